@@ -1,0 +1,1 @@
+"""evolution_manager library of neatnav."""

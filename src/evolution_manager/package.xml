@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypelevel="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>evolution_manager</name>
+  <version>0.1.0</version>
+  <description>Evolution manager: tasks, fitness, evaluators, run loop, campaigns, reports, MCAP logs, the neatnav CLI</description>
+  <maintainer email="dev@neatnav.invalid">neatnav developers</maintainer>
+  <license>MIT</license>
+  <exec_depend>footbot_sim</exec_depend>
+  <exec_depend>ibug_controller</exec_depend>
+  <exec_depend>neatgru_controller</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <test_depend>python3-pytest</test_depend>
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

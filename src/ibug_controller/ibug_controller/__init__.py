@@ -1,0 +1,1 @@
+"""ibug_controller library of neatnav."""

@@ -1,0 +1,1 @@
+"""neatgru_controller library of neatnav."""
