@@ -8,15 +8,14 @@ PACKAGES := footbot_sim ibug_controller neatgru_controller evolution_manager
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 57
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
-# numba compiles the kernels once and caches them on disk next to the sources.
-export NUMBA_CACHE_DIR ?= $(CURDIR)/.venv/numba-cache
 
 .PHONY: all venv demo test test-fast lint bench bench-sim ibug209 clean
 
 all: test
 
 $(PY):
-	command -v $(PYTHON) >/dev/null || PYTHON=python3; $${PYTHON:-$(PYTHON)} -m venv $(VENV) || python3 -m venv $(VENV)
+	$(PYTHON) -m venv $(VENV) 2>/dev/null || python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check --upgrade pip
 
 $(VENV)/.installed: $(PY) requirements.lock $(foreach p,$(PACKAGES),src/$(p)/setup.py)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.lock

@@ -6,7 +6,9 @@ from setuptools import find_packages, setup
 
 PACKAGE = "evolution_manager"
 # ros2 launch files, installed into share/<package>/launch for colcon builds.
-LAUNCH_FILES = sorted(os.path.join("launch", f) for f in os.listdir("launch")) if os.path.isdir("launch") else []
+LAUNCH_FILES = (
+    sorted(os.path.join("launch", f) for f in os.listdir("launch")) if os.path.isdir("launch") else []
+)
 
 setup(
     name=PACKAGE,
@@ -18,9 +20,20 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/launch", LAUNCH_FILES),
     ],
-    install_requires=["footbot_sim", "ibug_controller", "neatgru_controller", "mcap", "mcap-ros2-support", "matplotlib", "tomli-w"],
+    install_requires=[
+        "footbot_sim", "ibug_controller", "neatgru_controller",
+        "mcap", "mcap-ros2-support", "matplotlib", "tomli-w",
+    ],
     zip_safe=False,
-    description="Evolution manager: tasks, fitness, evaluators, run loop, campaigns, reports, MCAP logs, the neatnav CLI",
+    description=(
+        "Evolution manager: tasks, fitness, evaluators, run loop, campaigns, reports, MCAP, neatnav CLI"
+    ),
     license="MIT",
-    entry_points={"console_scripts": ["neatnav = evolution_manager.cli:main", "manager_node = evolution_manager.nodes.manager_node:main", "sim_worker_node = evolution_manager.nodes.sim_worker_node:main"]},
+    entry_points={
+        "console_scripts": [
+            "neatnav = evolution_manager.cli:main",
+            "manager_node = evolution_manager.nodes.manager_node:main",
+            "sim_worker_node = evolution_manager.nodes.sim_worker_node:main",
+        ]
+    },
 )

@@ -6,7 +6,9 @@ from setuptools import find_packages, setup
 
 PACKAGE = "footbot_sim"
 # ros2 launch files, installed into share/<package>/launch for colcon builds.
-LAUNCH_FILES = sorted(os.path.join("launch", f) for f in os.listdir("launch")) if os.path.isdir("launch") else []
+LAUNCH_FILES = (
+    sorted(os.path.join("launch", f) for f in os.listdir("launch")) if os.path.isdir("launch") else []
+)
 
 setup(
     name=PACKAGE,
@@ -20,7 +22,13 @@ setup(
     ],
     install_requires=["numpy", "numba", "pymunk", "pillow"],
     zip_safe=False,
-    description="Foot-bot simulator: environments, A*, batched engine, pymunk reference engine, simulator node",
+    description=(
+        "Foot-bot simulator: environments, A*, batched engine, pymunk reference engine, simulator node"
+    ),
     license="MIT",
-    entry_points={"console_scripts": ["simulator_node = footbot_sim.nodes.simulator_node:main"]},
+    entry_points={
+        "console_scripts": [
+            "simulator_node = footbot_sim.nodes.simulator_node:main",
+        ]
+    },
 )

@@ -6,7 +6,9 @@ from setuptools import find_packages, setup
 
 PACKAGE = "ibug_controller"
 # ros2 launch files, installed into share/<package>/launch for colcon builds.
-LAUNCH_FILES = sorted(os.path.join("launch", f) for f in os.listdir("launch")) if os.path.isdir("launch") else []
+LAUNCH_FILES = (
+    sorted(os.path.join("launch", f) for f in os.listdir("launch")) if os.path.isdir("launch") else []
+)
 
 setup(
     name=PACKAGE,
@@ -20,7 +22,13 @@ setup(
     ],
     install_requires=["footbot_sim"],
     zip_safe=False,
-    description="I-Bug 2 baseline controller and its reusable wall follower, as a batched policy and a ROS node",
+    description=(
+        "I-Bug 2 baseline controller and its reusable wall follower, as a batched policy and a ROS node"
+    ),
     license="MIT",
-    entry_points={"console_scripts": ["ibug_node = ibug_controller.nodes.ibug_node:main"]},
+    entry_points={
+        "console_scripts": [
+            "ibug_node = ibug_controller.nodes.ibug_node:main",
+        ]
+    },
 )

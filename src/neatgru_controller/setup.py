@@ -6,7 +6,9 @@ from setuptools import find_packages, setup
 
 PACKAGE = "neatgru_controller"
 # ros2 launch files, installed into share/<package>/launch for colcon builds.
-LAUNCH_FILES = sorted(os.path.join("launch", f) for f in os.listdir("launch")) if os.path.isdir("launch") else []
+LAUNCH_FILES = (
+    sorted(os.path.join("launch", f) for f in os.listdir("launch")) if os.path.isdir("launch") else []
+)
 
 setup(
     name=PACKAGE,
@@ -20,7 +22,13 @@ setup(
     ],
     install_requires=["footbot_sim"],
     zip_safe=False,
-    description="NEAT and NEAT-GRU: genomes, file formats, batched networks, evolution operators, genome controller node",
+    description=(
+        "NEAT and NEAT-GRU: genomes, file formats, batched networks, evolution operators, controller node"
+    ),
     license="MIT",
-    entry_points={"console_scripts": ["genome_controller_node = neatgru_controller.nodes.genome_controller_node:main"]},
+    entry_points={
+        "console_scripts": [
+            "genome_controller_node = neatgru_controller.nodes.genome_controller_node:main",
+        ]
+    },
 )

@@ -1,0 +1,299 @@
+"""MCAP episode bags (ros2 profile): recording, and reading back what standard readers see.
+
+A bag holds CDR-encoded messages whose schemas are the ROS 2 `.msg` texts in the `ros2msg` concatenated
+format (the main definition, then each nested type after a line of 80 `=` and `MSG: pkg/Type`), so that
+mcap-ros2-support, Foxglove or `ros2 bag` decode it without our code. The environment travels inside the
+bag: metadata record `neatnav.episode` (environment path, name, sensors, robot…) and an attachment holding
+the environment file's bytes (`environment.json` or `environment.png`).
+
+Writes go straight to an unbuffered file in small chunks, so a recording process killed mid-episode leaves a
+file that `read_bag` (and any linear MCAP reader) decodes up to the last complete chunk.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+import tempfile
+import time
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from mcap.exceptions import McapError
+from mcap.records import Attachment, Channel, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
+from mcap.writer import CompressionType
+from mcap.writer import Writer as McapWriter
+from mcap_ros2 import __version__ as mcap_ros2_version
+from mcap_ros2.decoder import DecoderFactory
+
+EPISODE_METADATA = "neatnav.episode"
+DEFAULT_CHUNK_BYTES = 8 * 1024     # about 10 ticks of one robot: a kill loses at most ~1 s of episode
+_PRIMITIVES = {
+    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
+    "int64", "uint64", "string", "wstring",
+}
+_SEPARATOR = "=" * 80
+
+
+class BagError(ValueError):
+    """A bag that cannot be read or written (names the file and the problem)."""
+
+
+# ---------------------------------------------------------------------------------------------- schemas
+def _split_datatype(datatype: str) -> tuple[str, str]:
+    """'sensor_msgs/msg/LaserScan' or 'sensor_msgs/LaserScan' -> ('sensor_msgs', 'LaserScan')."""
+    parts = datatype.split("/")
+    if len(parts) == 3 and parts[1] == "msg":
+        return parts[0], parts[2]
+    if len(parts) == 2:
+        return parts[0], parts[1]
+    raise BagError(f"message type {datatype!r}: expected 'pkg/msg/Type' or 'pkg/Type'")
+
+
+def _share_dirs() -> list[Path]:
+    """Where ROS packages keep share/<pkg>/msg: the ament prefixes, then this interpreter's prefix."""
+    prefixes = [p for p in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    prefixes += [sys.prefix, "/opt/ros/jazzy"]
+    return [Path(p) / "share" for p in prefixes]
+
+
+def msg_file(package: str, name: str) -> Path:
+    for share in _share_dirs():
+        candidate = share / package / "msg" / f"{name}.msg"
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError(f"{package}/msg/{name}.msg not found under {[str(s) for s in _share_dirs()]}")
+
+
+def _field_types(package: str, text: str) -> list[tuple[str, str]]:
+    """Non-primitive field types of a .msg text, as (package, Type)."""
+    found: list[tuple[str, str]] = []
+    for raw_line in text.splitlines():
+        line = raw_line.split("#", 1)[0].strip()
+        if not line or "=" in line.split()[0] or len(line.split()) < 2:
+            continue
+        if re.match(r"^\S+\s+[A-Z0-9_]+\s*=", line):   # constants
+            continue
+        base = re.sub(r"\[.*\]$", "", line.split()[0])
+        base = re.sub(r"<=\d+$", "", base)
+        if base in _PRIMITIVES:
+            continue
+        if base == "Header":
+            found.append(("std_msgs", "Header"))
+        elif "/" in base:
+            found.append(_split_datatype(base))
+        else:
+            found.append((package, base))
+    return found
+
+
+def message_definition(datatype: str) -> str:
+    """The ros2msg schema text of a type: its .msg text plus every nested definition, depth first."""
+    package, name = _split_datatype(datatype)
+    main = msg_file(package, name).read_text()
+    seen: set[tuple[str, str]] = {(package, name)}
+    sections: list[str] = []
+    pending = _field_types(package, main)
+    while pending:
+        dep = pending.pop(0)
+        if dep in seen:
+            continue
+        seen.add(dep)
+        text = msg_file(*dep).read_text()
+        sections.append(f"{_SEPARATOR}\nMSG: {dep[0]}/{dep[1]}\n{text}")
+        pending.extend(_field_types(dep[0], text))
+    return "\n".join([main.rstrip("\n")] + [s.rstrip("\n") for s in sections]) + "\n"
+
+
+def _schema_name(datatype: str) -> str:
+    package, name = _split_datatype(datatype)
+    return f"{package}/msg/{name}"
+
+
+# ---------------------------------------------------------------------------------------------- writing
+class _WriteThrough:
+    """Unbuffered file for McapWriter: it would wrap a raw file in a BufferedWriter it never flushes."""
+
+    def __init__(self, raw: Any) -> None:
+        self._raw = raw
+
+    def write(self, data: bytes) -> int:
+        view = memoryview(data)
+        while view.nbytes:   # raw writes may be partial
+            written = self._raw.write(view)
+            view = view[written:]
+        return len(data)
+
+    def tell(self) -> int:
+        return self._raw.tell()
+
+    def flush(self) -> None:
+        self._raw.flush()
+
+
+class EpisodeRecorder:
+    """Writes one bag from CDR bytes (`rclpy.serialization.serialize_message`, or a raw subscription).
+
+    Messages are stored exactly as they travelled on the wire, like rosbag2 does; the schema records and
+    profile are those that mcap_ros2.writer.Writer writes, so its reader (and every ros2 tool) decodes them.
+    """
+
+    def __init__(self, path: str | Path, *, metadata: dict[str, str] | None = None,
+                 environment_file: str | Path | None = None, chunk_bytes: int = DEFAULT_CHUNK_BYTES) -> None:
+        self.path = Path(path)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            # Unbuffered: every finished chunk reaches the OS at once, so SIGKILL loses only the open chunk.
+            self._file = open(self.path, "wb", buffering=0)  # noqa: SIM115 - closed in close()
+        except OSError as exc:
+            raise BagError(f"{self.path}: cannot create bag ({exc.strerror})") from exc
+        self._writer = McapWriter(_WriteThrough(self._file), chunk_size=chunk_bytes,
+                                  compression=CompressionType.NONE)
+        self._writer.start(profile=Profile.ROS2, library=f"neatnav mcap-ros2-support/{mcap_ros2_version}")
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self.message_count = 0
+        episode_meta = dict(metadata or {})
+        if environment_file is not None:
+            env_path = Path(environment_file)
+            data = env_path.read_bytes()
+            suffix = env_path.suffix.lower() or ".json"
+            media = "image/png" if suffix == ".png" else "application/json"
+            self._writer.add_attachment(time.time_ns(), time.time_ns(), f"environment{suffix}", media, data)
+            episode_meta.setdefault("environment_path", str(env_path.resolve()))
+        self._writer.add_metadata(EPISODE_METADATA, {k: str(v) for k, v in episode_meta.items()})
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+
+    def write(self, topic: str, datatype: str, cdr: bytes, log_time_ns: int | None = None) -> None:
+        """Append one CDR-encoded message of `datatype` (pkg/msg/Type) on `topic`."""
+        channel_id = self._channels.get(topic)
+        if channel_id is None:
+            name = _schema_name(datatype)
+            schema_id = self._schemas.get(name)
+            if schema_id is None:
+                text = message_definition(datatype).encode()
+                schema_id = self._writer.register_schema(name, SchemaEncoding.ROS2, text)
+                self._schemas[name] = schema_id
+            channel_id = self._writer.register_channel(topic, MessageEncoding.CDR, schema_id)
+            self._channels[topic] = channel_id
+        stamp = time.time_ns() if log_time_ns is None else int(log_time_ns)
+        self._writer.add_message(channel_id, log_time=stamp, data=bytes(cdr), publish_time=stamp,
+                                 sequence=self.message_count)
+        self.message_count += 1
+
+    def close(self) -> None:
+        if self._file.closed:
+            return
+        self._writer.finish()
+        self._file.close()
+
+    def __enter__(self) -> EpisodeRecorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+# ---------------------------------------------------------------------------------------------- reading
+@dataclass
+class BagMessage:
+    topic: str
+    datatype: str          # pkg/msg/Type
+    log_time_ns: int
+    message: Any           # decoded by mcap-ros2-support (attribute access like rclpy messages)
+
+
+@dataclass
+class EpisodeBag:
+    path: Path
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    attachments: dict[str, bytes] = field(default_factory=dict)
+    messages: list[BagMessage] = field(default_factory=list)
+    truncated: bool = False          # the file ends without a footer (recording killed)
+
+    @property
+    def episode(self) -> dict[str, str]:
+        return self.metadata.get(EPISODE_METADATA, {})
+
+    def topic(self, name: str) -> list[BagMessage]:
+        return [m for m in self.messages if m.topic == name or m.topic.endswith("/" + name.lstrip("/"))]
+
+
+def _records(path: Path) -> Iterator[Any]:
+    """Records in file order, chunks opened; stops quietly where a killed recording ends."""
+    with open(path, "rb") as stream:
+        reader = StreamReader(stream, skip_magic=False)
+        yield from reader.records
+
+
+def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBag:
+    """Read a bag linearly (works on finished and on truncated files) and decode every message."""
+    bag_path = Path(path)
+    if not bag_path.is_file():
+        raise FileNotFoundError(f"{bag_path}: no such bag")
+    wanted = set(topics) if topics is not None else None
+    bag = EpisodeBag(path=bag_path, truncated=True)
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    factory = DecoderFactory()
+    decoders: dict[int, Any] = {}
+    records = _records(bag_path)
+    while True:
+        try:
+            record = next(records)
+        except StopIteration:
+            break
+        except (McapError, EOFError, ValueError, OSError) as exc:
+            if not bag.messages and not schemas and not bag.metadata:
+                raise BagError(f"{bag_path}: not a readable MCAP file ({exc})") from exc
+            break   # a record cut by a kill: keep everything before it
+        if isinstance(record, Schema):
+            schemas[record.id] = record
+        elif isinstance(record, Channel):
+            channels[record.id] = record
+        elif isinstance(record, Metadata):
+            bag.metadata[record.name] = dict(record.metadata)
+        elif isinstance(record, Attachment):
+            bag.attachments[record.name] = bytes(record.data)
+        elif isinstance(record, Message):
+            channel = channels.get(record.channel_id)
+            if channel is None:
+                raise BagError(f"{bag_path}: message on unknown channel id {record.channel_id}")
+            if wanted is not None and channel.topic not in wanted:
+                continue
+            schema = schemas[channel.schema_id]
+            decoder = decoders.get(channel.schema_id)
+            if decoder is None:
+                decoder = factory.decoder_for(channel.message_encoding, schema)
+                if decoder is None:
+                    raise BagError(f"{bag_path}: no decoder for {schema.name} ({channel.message_encoding})")
+                decoders[channel.schema_id] = decoder
+            bag.messages.append(BagMessage(channel.topic, schema.name, record.log_time, decoder(record.data)))
+        elif type(record).__name__ == "Footer":
+            bag.truncated = False
+    bag.messages.sort(key=lambda m: m.log_time_ns)
+    return bag
+
+
+def environment_from_bag(bag: EpisodeBag) -> Any:
+    """The recorded environment: from the attachment, else from the metadata path."""
+    from footbot_sim.environment import load_environment
+
+    for name, data in bag.attachments.items():
+        if name.startswith("environment"):
+            suffix = Path(name).suffix or ".json"
+            with tempfile.TemporaryDirectory() as tmp:
+                file = Path(tmp) / f"{bag.episode.get('env_name', 'environment')}{suffix}"
+                file.write_bytes(data)
+                return load_environment(file)
+    recorded = bag.episode.get("environment_path")
+    if recorded:
+        return load_environment(recorded)
+    raise BagError(f"{bag.path}: the bag carries no environment (no attachment, no environment_path)")

@@ -1,0 +1,54 @@
+"""Fitness functions of the paper (facts §7) and the aggregation of trials per genome.
+
+All functions work on arrays shaped [..., n_trials] so that a whole generation is scored at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# The no-bearing generator's constant sqrt(14^2 + 14^2), kept even in the 10 m arena (facts §7).
+NO_BEARING_L_M = float(np.sqrt(14.0**2 + 14.0**2))
+CRASH_DIVISOR = 10.0
+# The trajectory ratio adds 1 m (the test stop radius) to the path, in training too (facts §6).
+TRAJECTORY_BONUS_M = 1.0
+AGGREGATIONS = ("mean", "median")
+
+
+def trajectory_ratio(path_length_m: np.ndarray, astar_m: np.ndarray) -> np.ndarray:
+    """T = (path + 1 m) / A*  (original A* convention)."""
+    return (np.asarray(path_length_m, dtype=np.float64) + TRAJECTORY_BONUS_M) / np.asarray(
+        astar_m, dtype=np.float64
+    )
+
+
+def bearing_fitness(
+    success: np.ndarray, collided: np.ndarray, path_length_m: np.ndarray, astar_m: np.ndarray
+) -> np.ndarray:
+    """f1 = 1/sqrt(T) if the target was reached else 0; divided by 10 after any crash; >= 0."""
+    ratio = trajectory_ratio(path_length_m, astar_m)
+    reached = np.asarray(success, dtype=bool)
+    # Guard the sqrt only where it is used: a failed robot scores 0 whatever its ratio.
+    score = np.where(reached, 1.0 / np.sqrt(np.where(reached, ratio, 1.0)), 0.0)
+    score = np.where(np.asarray(collided, dtype=bool), score / CRASH_DIVISOR, score)
+    return np.maximum(score, 0.0)
+
+
+def no_bearing_fitness(final_distance_m: np.ndarray, collided: np.ndarray) -> np.ndarray:
+    """f2 = (L - d)^3 with L = 19.799 m; after a crash (L - d)/10 is cubed."""
+    margin = NO_BEARING_L_M - np.asarray(final_distance_m, dtype=np.float64)
+    margin = np.where(np.asarray(collided, dtype=bool), margin / CRASH_DIVISOR, margin)
+    return margin**3
+
+
+def aggregate_trials(per_trial: np.ndarray, how: str = "mean") -> np.ndarray:
+    """One fitness per genome from [n_genomes, n_trials]: the paper's mean or HEAD's median."""
+    values = np.asarray(per_trial, dtype=np.float64)
+    if values.ndim != 2 or values.shape[1] == 0:
+        raise ValueError(f"aggregate_trials: expected [n_genomes, n_trials>0], got shape {values.shape}")
+    if how == "mean":
+        return values.mean(axis=1)
+    if how == "median":
+        # numpy's median averages the two middle values for an even count, as HEAD does.
+        return np.median(values, axis=1)
+    raise ValueError(f"aggregation: unknown value {how!r} (expected one of {', '.join(AGGREGATIONS)})")

@@ -1,0 +1,163 @@
+"""`neatnav bench sim`: robot-steps per second of the batched engine against a plain pymunk loop.
+
+Prints ONE JSON object. `robot_steps_per_s` is the batched engine with EVOLVED_12 on `--robots` robots
+spread over the kim209 environments (all numba threads, i.e. every core); `pymunk_loop_steps_per_s` is a
+plain per-robot Python loop of pymunk stepping plus 12 `segment_query_first` rays, measured in the same
+run on fewer robots and ticks; `ratio` is their quotient. Every figure is the median over `--repeats`
+timed repeats, after a warm-up (numba compilation or cache load is reported separately). Both sides
+replay the same precomputed forward-biased random wheel commands, so robots travel and hit walls.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from footbot_sim.constants import BODY_RADIUS_M, DT_S, MAX_WHEEL_CM_S, WHEEL_BASE_M
+
+
+def default_envs_dir() -> Path:
+    """../shared/datasets/kim209/envs next to the repository (or under $NEATNAV_SHARED)."""
+    shared = os.environ.get("NEATNAV_SHARED")
+    root = Path(shared) if shared else Path(__file__).resolve().parents[3].parent / "shared"
+    return root / "datasets" / "kim209" / "envs"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--envs", type=Path, default=None, help="directory of environment PNG/JSON files")
+    parser.add_argument("--robots", type=int, default=1500, help="robots in the batched run")
+    parser.add_argument("--ticks", type=int, default=200, help="ticks per timed batched repeat")
+    parser.add_argument("--repeats", type=int, default=5, help="timed repeats (median reported)")
+    parser.add_argument("--pymunk-robots", type=int, default=20, help="robots in the pymunk loop")
+    parser.add_argument("--pymunk-ticks", type=int, default=50, help="ticks per pymunk repeat")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the wheel commands")
+
+
+def _load_envs(directory: Path) -> list[Any]:
+    from footbot_sim.environment import load_environment
+
+    if not directory.is_dir():
+        raise FileNotFoundError(f"bench sim: environment directory {directory} does not exist")
+    paths = sorted(p for p in directory.iterdir() if p.suffix.lower() in (".png", ".json"))
+    if not paths:
+        raise ValueError(f"bench sim: no .png or .json environments in {directory}")
+    return [load_environment(p) for p in paths]
+
+
+def wheel_commands(seed: int, ticks: int, robots: int, hold_ticks: int = 20) -> np.ndarray:
+    """float64 [ticks, robots, 2]: forward-biased random commands held for `hold_ticks` ticks."""
+    rng = np.random.default_rng(seed)
+    blocks = math.ceil(ticks / hold_ticks)
+    forward = rng.uniform(0.3, 1.0, size=(blocks, robots, 1))
+    turn = rng.uniform(-0.4, 0.4, size=(blocks, robots, 1))
+    held = MAX_WHEEL_CM_S * np.clip(np.concatenate([forward - turn, forward + turn], axis=2), -1, 1)
+    return np.repeat(held, hold_ticks, axis=0)[:ticks]
+
+
+def _time_batched(
+    worlds: Any, sensors: Any, world_index: np.ndarray, commands: np.ndarray, repeats: int
+) -> float:
+    from footbot_sim.engine import EpisodeParams, reset, step
+
+    params = EpisodeParams(time_limit_ticks=10**9)  # nobody times out during the measurement
+    rates = []
+    for _ in range(repeats):
+        state, _obs = reset(worlds, sensors, world_index)
+        started = time.perf_counter()
+        for tick_command in commands:
+            state, _obs = step(worlds, sensors, params, state, tick_command)
+        rates.append(world_index.size * len(commands) / (time.perf_counter() - started))
+    return statistics.median(rates)
+
+
+def _time_pymunk_loop(
+    worlds: Any, sensors: Any, world_index: np.ndarray, commands: np.ndarray, repeats: int
+) -> float:
+    """The plain loop a pymunk user writes: per robot, set the velocity, step its space, cast the rays."""
+    import pymunk
+
+    from footbot_sim.pymunk_engine import WALL_QUERY, PymunkEngine
+
+    angles = sensors.ray_angles
+    length = sensors.ray_length_m
+    rates = []
+    for _ in range(repeats):
+        robots = []
+        for world in world_index:
+            # One space per robot, its walls built as the reference engine builds them.
+            space = PymunkEngine(worlds, sensors).space(int(world))
+            body = pymunk.Body(1.6, math.inf)
+            body.position = tuple(worlds.start[world, :2])
+            body.angle = float(worlds.start[world, 2])
+            space.add(body, pymunk.Circle(body, BODY_RADIUS_M))
+            robots.append((space, body))
+        started = time.perf_counter()
+        for tick_command in commands:
+            for (space, body), (left, right) in zip(robots, tick_command.tolist(), strict=True):
+                speed = (left + right) / 200.0
+                body.velocity = (speed * math.cos(body.angle), speed * math.sin(body.angle))
+                body.angular_velocity = (right - left) / (100.0 * WHEEL_BASE_M)
+                space.step(DT_S)
+                x, y = body.position
+                proximity = []
+                for angle in angles:
+                    dx, dy = math.cos(body.angle + angle), math.sin(body.angle + angle)
+                    ox, oy = x + BODY_RADIUS_M * dx, y + BODY_RADIUS_M * dy
+                    hit = space.segment_query_first(
+                        (ox, oy), (ox + length * dx, oy + length * dy), 0.0, WALL_QUERY
+                    )
+                    proximity.append(hit.alpha * length if hit is not None else 0.0)
+        rates.append(world_index.size * len(commands) / (time.perf_counter() - started))
+    return statistics.median(rates)
+
+
+def run(args: argparse.Namespace) -> int:
+    from footbot_sim.sensors import EVOLVED_12, IBUG_24
+    from footbot_sim.world import WorldBatch
+
+    for name in ("robots", "ticks", "repeats", "pymunk_robots", "pymunk_ticks"):
+        if getattr(args, name) < 1:
+            raise ValueError(f"bench sim: --{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    envs = _load_envs(args.envs if args.envs is not None else default_envs_dir())
+    worlds = WorldBatch.from_environments(envs)
+    world_index = (np.arange(args.robots) % worlds.n).astype(np.int32)
+    commands = wheel_commands(args.seed, args.ticks, args.robots)
+
+    import numba
+
+    warm_started = time.perf_counter()
+    for sensors in (EVOLVED_12, IBUG_24):  # compile, or load the on-disk cache
+        _time_batched(worlds, sensors, world_index[:2], commands[:2, :2], 1)
+    warmup_s = time.perf_counter() - warm_started
+
+    batched = _time_batched(worlds, EVOLVED_12, world_index, commands, args.repeats)
+    batched_ibug = _time_batched(worlds, IBUG_24, world_index, commands, args.repeats)
+    py_index = (np.arange(args.pymunk_robots) % worlds.n).astype(np.int32)
+    py_commands = wheel_commands(args.seed, args.pymunk_ticks, args.pymunk_robots)
+    pymunk_loop = _time_pymunk_loop(worlds, EVOLVED_12, py_index, py_commands, args.repeats)
+    report = {
+        "robot_steps_per_s": round(batched),
+        "pymunk_loop_steps_per_s": round(pymunk_loop),
+        "ratio": round(batched / pymunk_loop, 1),
+        "robot_steps_per_s_ibug24": round(batched_ibug),
+        "sensors": "EVOLVED_12",
+        "robots": args.robots,
+        "ticks": args.ticks,
+        "environments": worlds.n,
+        "pymunk_robots": args.pymunk_robots,
+        "pymunk_ticks": args.pymunk_ticks,
+        "repeats": args.repeats,
+        "statistic": "median",
+        "numba_threads": numba.get_num_threads(),
+        "warmup_s": round(warmup_s, 2),
+    }
+    print(json.dumps(report))
+    return 0

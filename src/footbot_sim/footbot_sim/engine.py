@@ -1,0 +1,256 @@
+"""The batched Foot-bot engine: N independent robots in N (possibly shared) worlds, one tick per call.
+
+One tick, in ARGoS order (facts §4): apply the commanded (left, right) wheel speeds in cm/s, advance 0.1 s
+with contact against walls, set the sticky crash flag, end on `distance < success_radius` or on the time
+limit, then sense.
+
+Motion model. Differential drive: v = (l + r)/2/100 m/s, ω = (r − l)/(100 · 0.14) rad/s, each wheel clamped
+to ±`max_wheel_cm_s` (None = no clamp), NaN/±inf wheel commands read as 0. Integration is Chipmunk's (the
+pymunk reference): the position moves with the velocity held constant over the tick, v·(cos ψ, sin ψ)·dt
+with ψ the heading at the start of the tick, and the heading advances by ω·dt. In free space the two
+engines therefore agree to ~1e-12 m.
+
+Contact model. The body is a disc of radius 0.085036758 m; walls are the solid cells of the `WorldBatch`
+(exactly the union of the wall squares). The tick's displacement is split into substeps of at most
+`MAX_SUBSTEP_M` (2 at full speed, more for unclamped fast commands, so nothing tunnels through a wall);
+after each substep the disc is projected out of every penetrated cell along the contact normal (closest
+point of the square to the centre), a few iterations for corners. The normal part of the motion is
+removed and the tangential part kept: the robot stops at walls it drives into and slides along walls it
+hits at an angle, without friction; it never penetrates (up to 1e-13 m). The crash flag is set whenever
+the disc is within 1e-9 m of a wall cell during the tick or a push was needed. Robots do not collide with
+each other (every robot runs its own episode). The heading is not affected by contact (the wheels drive
+the rotation; a disc's rotation does not push walls).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from footbot_sim.constants import BODY_RADIUS_M, DT_S, MAX_WHEEL_CM_S, WHEEL_BASE_M
+from footbot_sim.sensors import SensorConfig
+from footbot_sim.world import WorldBatch
+
+MAX_SUBSTEP_M = 0.02  # longest unresolved move; well under the radius and the 0.1 m thinnest wall
+# Below this many robots a tick is cheaper on the calling thread than waking the thread pool
+# (~0.6 µs per robot-step against tens of µs to start a parallel region).
+PARALLEL_MIN_ROBOTS = 128
+
+
+@dataclass
+class EpisodeParams:
+    success_radius_m: float = 1.0
+    time_limit_ticks: int = 3000  # 300 s at 10 Hz
+    # Clamp of each wheel; None = no clamp (I-Bug's ROS bridge does not saturate: its 0.8 m arcs need
+    # 37.3 cm/s on the outer wheel).
+    max_wheel_cm_s: float | None = MAX_WHEEL_CM_S
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.success_radius_m) and self.success_radius_m >= 0):
+            raise ValueError(
+                f"EpisodeParams: field 'success_radius_m' must be >= 0, got {self.success_radius_m}"
+            )
+        if int(self.time_limit_ticks) != self.time_limit_ticks or self.time_limit_ticks < 1:
+            raise ValueError(
+                "EpisodeParams: field 'time_limit_ticks' must be an integer >= 1, "
+                f"got {self.time_limit_ticks!r}"
+            )
+        if self.max_wheel_cm_s is not None and not (self.max_wheel_cm_s >= 0):
+            raise ValueError(
+                f"EpisodeParams: field 'max_wheel_cm_s' must be >= 0 or None, got {self.max_wheel_cm_s}"
+            )
+
+    @property
+    def wheel_clamp(self) -> float:
+        return np.inf if self.max_wheel_cm_s is None else float(self.max_wheel_cm_s)
+
+
+@dataclass
+class RobotState:
+    """Structure of arrays, one row per robot."""
+
+    world: np.ndarray  # int32 [N], index into the WorldBatch
+    x: np.ndarray  # float64 [N]
+    y: np.ndarray
+    yaw: np.ndarray  # in [-π, π)
+    collided: np.ndarray  # bool [N], sticky crash flag
+    done: np.ndarray  # bool [N], success or time limit reached
+    success: np.ndarray  # bool [N]
+    steps: np.ndarray  # int32 [N], ticks simulated
+    path_length: np.ndarray  # float64 [N], metres travelled by the centre
+
+    @property
+    def n(self) -> int:
+        return int(self.x.shape[0])
+
+    def copy(self) -> RobotState:
+        return RobotState(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
+
+
+class Observation(NamedTuple):
+    """What the controller sees after a tick."""
+
+    proximity: np.ndarray  # float64 [N, n_rays], metres from the ray start, 0 = nothing
+    range_cm: np.ndarray  # float64 [N], centre-to-centre distance to the goal through walls (0 if disabled)
+    bearing: np.ndarray  # float64 [N], goal direction in the robot frame, CCW positive (0 if disabled)
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    collided: np.ndarray
+    done: np.ndarray
+
+
+def _kernels() -> Any:
+    # numba is imported only when something is simulated (CLI start-up stays fast).
+    from footbot_sim import _kernels
+
+    return _kernels
+
+
+def _ray_tables(sensors: SensorConfig) -> tuple[np.ndarray, np.ndarray]:
+    angles = sensors.angles_array()
+    return np.cos(angles), np.sin(angles)
+
+
+def _check_world_index(worlds: WorldBatch, world_index: Any) -> np.ndarray:
+    index = np.atleast_1d(np.asarray(world_index))
+    if index.ndim != 1 or index.size == 0 or not np.issubdtype(index.dtype, np.integer):
+        raise ValueError(
+            f"world_index: expected a non-empty 1-D integer array, got {index.dtype} {index.shape}"
+        )
+    if index.min() < 0 or index.max() >= worlds.n:
+        raise ValueError(
+            f"world_index: values must be in [0, {worlds.n}), got [{index.min()}, {index.max()}]"
+        )
+    return index.astype(np.int32)
+
+
+def _check_start(start: Any, n: int) -> np.ndarray:
+    poses = np.asarray(start, dtype=np.float64)
+    if poses.shape != (n, 3):
+        raise ValueError(f"start: expected shape ({n}, 3) (x, y, yaw per robot), got {poses.shape}")
+    if not np.all(np.isfinite(poses)):
+        raise ValueError("start: poses must be finite numbers")
+    return poses
+
+
+def check_wheels(wheel_cm_s: Any, n: int) -> np.ndarray:
+    """Wheel commands as float64 [n, 2] (left, right) in cm/s; wrong shape -> ValueError."""
+    try:
+        wheels = np.asarray(wheel_cm_s, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"wheel_cm_s: expected float64 [{n}, 2] wheel speeds in cm/s ({exc})") from exc
+    if wheels.shape != (n, 2):
+        raise ValueError(f"wheel_cm_s: expected shape ({n}, 2) (left, right per robot), got {wheels.shape}")
+    return np.ascontiguousarray(wheels)
+
+
+def _check_state(worlds: WorldBatch, state: RobotState) -> None:
+    # The kernels do not bounds-check: a foreign or hand-made state must not index past the worlds.
+    if state.n == 0 or int(state.world.min()) < 0 or int(state.world.max()) >= worlds.n:
+        raise ValueError(f"state.world: values must be in [0, {worlds.n}) for this WorldBatch")
+    for name in ("y", "yaw", "collided", "done", "success", "steps", "path_length"):
+        if getattr(state, name).shape != (state.n,):
+            raise ValueError(f"state.{name}: expected shape ({state.n},), got {getattr(state, name).shape}")
+
+
+def new_state(worlds: WorldBatch, world_index: Any, start: Any = None) -> RobotState:
+    """A fresh RobotState at the worlds' start poses (or at `start`, float64 [N, 3])."""
+    index = _check_world_index(worlds, world_index)
+    poses = worlds.start[index] if start is None else _check_start(start, index.size)
+    n = index.size
+    return RobotState(
+        world=index,
+        x=poses[:, 0].copy(),
+        y=poses[:, 1].copy(),
+        yaw=wrap_angles(poses[:, 2]),
+        collided=np.zeros(n, dtype=bool),
+        done=np.zeros(n, dtype=bool),
+        success=np.zeros(n, dtype=bool),
+        steps=np.zeros(n, dtype=np.int32),
+        path_length=np.zeros(n, dtype=np.float64),
+    )
+
+
+def wrap_angles(angles: np.ndarray) -> np.ndarray:
+    """Angles in [-π, π) (the kernels' convention)."""
+    angles = np.asarray(angles, dtype=np.float64)
+    return angles - 2 * np.pi * np.floor((angles + np.pi) / (2 * np.pi))
+
+
+def _empty_observation(state: RobotState, n_rays: int) -> Observation:
+    n = state.n
+    return Observation(
+        proximity=np.zeros((n, n_rays), dtype=np.float64),
+        range_cm=np.zeros(n, dtype=np.float64),
+        bearing=np.zeros(n, dtype=np.float64),
+        x=state.x,
+        y=state.y,
+        yaw=state.yaw,
+        collided=state.collided,
+        done=state.done,
+    )
+
+
+def observe(worlds: WorldBatch, sensors: SensorConfig, state: RobotState) -> Observation:
+    """Sense without moving (what `reset` returns)."""
+    obs = _empty_observation(state, sensors.n_rays)
+    ray_cos, ray_sin = _ray_tables(sensors)
+    kernels = _kernels()
+    sense = kernels.sense_batch if state.n >= PARALLEL_MIN_ROBOTS else kernels.sense_serial
+    sense(
+        worlds.solid, worlds.clearance, worlds.lower_left, worlds.goal, worlds.cell_m,
+        state.world, state.x, state.y, state.yaw,
+        ray_cos, ray_sin, float(sensors.ray_origin_radius_m), float(sensors.ray_length_m),
+        bool(sensors.range), bool(sensors.bearing), obs.proximity, obs.range_cm, obs.bearing,
+    )  # fmt: skip
+    return obs
+
+
+def reset(
+    worlds: WorldBatch, sensors: SensorConfig, world_index: Any, start: Any = None
+) -> tuple[RobotState, Observation]:
+    state = new_state(worlds, world_index, start)
+    return state, observe(worlds, sensors, state)
+
+
+def step(
+    worlds: WorldBatch, sensors: SensorConfig, params: EpisodeParams, state: RobotState, wheel_cm_s: Any
+) -> tuple[RobotState, Observation]:
+    """One tick for all robots; returns a new state (the input state is not modified)."""
+    wheels = check_wheels(wheel_cm_s, state.n)
+    _check_state(worlds, state)
+    nxt = state.copy()
+    obs = _empty_observation(nxt, sensors.n_rays)
+    ray_cos, ray_sin = _ray_tables(sensors)
+    kernels = _kernels()
+    advance = kernels.step_batch if state.n >= PARALLEL_MIN_ROBOTS else kernels.step_serial
+    advance(
+        worlds.solid, worlds.clearance, worlds.lower_left, worlds.goal, worlds.cell_m,
+        nxt.world, nxt.x, nxt.y, nxt.yaw,
+        nxt.collided, nxt.done, nxt.success, nxt.steps, nxt.path_length, wheels, params.wheel_clamp,
+        DT_S, WHEEL_BASE_M, BODY_RADIUS_M, MAX_SUBSTEP_M, float(params.success_radius_m),
+        int(params.time_limit_ticks), ray_cos, ray_sin, float(sensors.ray_origin_radius_m),
+        float(sensors.ray_length_m), bool(sensors.range), bool(sensors.bearing),
+        obs.proximity, obs.range_cm, obs.bearing,
+    )  # fmt: skip
+    return nxt, obs
+
+
+class Engine:
+    """A thin object over `reset` / `step` for one WorldBatch, sensor set and episode parameters."""
+
+    def __init__(
+        self, worlds: WorldBatch, sensors: SensorConfig, params: EpisodeParams | None = None
+    ) -> None:
+        self.worlds = worlds
+        self.sensors = sensors
+        self.params = params if params is not None else EpisodeParams()
+
+    def reset(self, world_index: Any, start: Any = None) -> tuple[RobotState, Observation]:
+        return reset(self.worlds, self.sensors, world_index, start)
+
+    def step(self, state: RobotState, wheel_cm_s: Any) -> tuple[RobotState, Observation]:
+        return step(self.worlds, self.sensors, self.params, state, wheel_cm_s)

@@ -1,0 +1,89 @@
+"""`run_episodes`: the one episode loop (engine ticks + a batched policy), in ARGoS order.
+
+`reset`, then `cmd = 0`; repeat `step(cmd)` then `policy.act(obs)` until every robot is done. Tick 1
+therefore moves with the zero command, as in ARGoS, and the policy first sees the observation taken after
+tick 1. Trajectories hold the start plus one (x, y) per simulated tick, so a timed-out 3000-tick episode
+has 3001 points and a finished one ends at its first point inside the success radius.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from footbot_sim.engine import EpisodeParams, check_wheels, reset, step
+from footbot_sim.policy import BatchedPolicy
+from footbot_sim.sensors import SensorConfig
+from footbot_sim.world import WorldBatch
+
+# progress(tick, n_done, n_total), called after every tick.
+ProgressCallback = Callable[[int, int, int], Any]
+
+
+@dataclass
+class EpisodeResults:
+    success: np.ndarray  # bool [N]
+    collided: np.ndarray  # bool [N]
+    steps: np.ndarray  # int32 [N]
+    path_length_m: np.ndarray  # float64 [N]
+    final_distance_m: np.ndarray  # float64 [N], centre to goal at the end
+    trajectories: list[np.ndarray] | None  # float64 [steps_i + 1, 2] per robot, or None
+    world_index: np.ndarray | None = None  # int32 [N], the world each robot ran in
+
+    @property
+    def n(self) -> int:
+        return int(self.success.shape[0])
+
+
+def run_episodes(
+    worlds: WorldBatch,
+    sensors: SensorConfig,
+    params: EpisodeParams,
+    policy: BatchedPolicy,
+    world_index: Any,
+    *,
+    start: Any = None,
+    record_trajectories: bool = False,
+    progress: ProgressCallback | None = None,
+) -> EpisodeResults:
+    state, obs = reset(worlds, sensors, world_index, start)
+    n = state.n
+    pstate = policy.reset(n)
+    command = np.zeros((n, 2), dtype=np.float64)
+    # Per tick we keep the whole batch's positions; robots are cut to their own length at the end.
+    xs: list[np.ndarray] = [state.x.copy()] if record_trajectories else []
+    ys: list[np.ndarray] = [state.y.copy()] if record_trajectories else []
+    tick = 0
+    while not state.done.all():
+        state, obs = step(worlds, sensors, params, state, command)
+        tick += 1
+        if record_trajectories:
+            xs.append(state.x.copy())
+            ys.append(state.y.copy())
+        if progress is not None:
+            progress(tick, int(state.done.sum()), n)
+        if state.done.all():
+            break
+        pstate, command = policy.act(pstate, obs)
+        command = check_wheels(command, n)
+    trajectories = None
+    if record_trajectories:
+        x_all = np.stack(xs)
+        y_all = np.stack(ys)
+        trajectories = [
+            np.column_stack([x_all[: state.steps[k] + 1, k], y_all[: state.steps[k] + 1, k]])
+            for k in range(n)
+        ]
+    goal = worlds.goal[state.world]
+    return EpisodeResults(
+        success=state.success.copy(),
+        collided=state.collided.copy(),
+        steps=state.steps.copy(),
+        path_length_m=state.path_length.copy(),
+        final_distance_m=np.hypot(goal[:, 0] - state.x, goal[:, 1] - state.y),
+        trajectories=trajectories,
+        world_index=state.world.copy(),
+    )

@@ -1,0 +1,269 @@
+"""One policy on a list of environments, one robot per environment, as one batch (docs/interfaces.md).
+
+I-Bug and genome evaluation both write their results through `run_experiment`, so that their files compare
+line by line:
+
+- `summary.json`: n, success_rate (0..1), traj_astar_mean / _median (over all environments, failures
+  included), the same over successes only, quartiles, counts, label, wall_s, parameters;
+- `per_env.csv`: env,success,steps,path_m,astar_m,ratio,collided (one row per environment, input order);
+- `trajectories/<env>.csv` (footbot_sim.trajectory format) and `grid.png` (renders, failures marked).
+
+The ratio is the paper's: (path length + 1 m) / A*, A* in the original convention (`astar_original_m`)
+unless the caller passes its own lengths (e.g. the original's per-environment file).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, is_dataclass
+from pathlib import Path
+from typing import Any, TextIO
+
+import numpy as np
+
+from footbot_sim.metrics import traj_astar_ratio
+
+PER_ENV_COLUMNS = ("env", "success", "steps", "path_m", "astar_m", "ratio", "collided")
+
+
+class ProgressBar:
+    """A one-line progress bar on stderr (no dependency): robots finished, tick, elapsed time."""
+
+    def __init__(self, total: int, label: str = "", stream: TextIO | None = None, width: int = 30) -> None:
+        self.total = max(total, 1)
+        self.label = label
+        self.stream = stream if stream is not None else sys.stderr
+        self.width = width
+        self.started = time.perf_counter()
+        self._last_draw = -1.0
+
+    def __call__(self, tick: int, n_done: int, *_: Any) -> None:
+        now = time.perf_counter()
+        if now - self._last_draw < 0.2 and n_done < self.total:
+            return  # redraw at most 5 times per second
+        self._last_draw = now
+        filled = int(self.width * n_done / self.total)
+        bar = "#" * filled + "." * (self.width - filled)
+        self.stream.write(
+            f"\r{self.label} [{bar}] {n_done}/{self.total} done, tick {tick}, {now - self.started:.1f} s"
+        )
+        self.stream.flush()
+
+    def close(self) -> None:
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+def summarize(
+    success: np.ndarray, ratios: np.ndarray, collided: np.ndarray, steps: np.ndarray
+) -> dict[str, Any]:
+    """The figures the paper reports (over all environments) plus a few diagnostics."""
+    success = np.asarray(success, dtype=bool)
+    n = int(success.size)
+    ok = ratios[success]
+    quartiles = np.percentile(ratios, [25, 50, 75]).tolist() if n else [math.nan] * 3
+    return {
+        "n": n,
+        "n_success": int(success.sum()),
+        "success_rate": float(success.mean()) if n else math.nan,
+        "traj_astar_mean": float(np.mean(ratios)) if n else math.nan,
+        "traj_astar_median": float(np.median(ratios)) if n else math.nan,
+        "traj_astar_quartiles": [float(q) for q in quartiles],
+        "traj_astar_mean_success": float(np.mean(ok)) if ok.size else math.nan,
+        "traj_astar_median_success": float(np.median(ok)) if ok.size else math.nan,
+        "n_collided": int(np.asarray(collided, dtype=bool).sum()),
+        "steps_median_success": float(np.median(steps[success])) if ok.size else math.nan,
+    }
+
+
+def _resolve_policy(make_policy: Any, n: int) -> Any:
+    # A BatchedPolicy has act(); anything else is a factory called with the number of robots.
+    return make_policy if hasattr(make_policy, "act") else make_policy(n)
+
+
+def _safe_name(name: str, index: int, seen: set[str]) -> str:
+    """A file name for the environment's trajectory: its name, made unique and free of path characters."""
+    base = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name) or f"env_{index}"
+    candidate = base
+    while candidate in seen:
+        candidate = f"{base}_{index}"
+        index += 1
+    seen.add(candidate)
+    return candidate
+
+
+def _jsonable(value: Any) -> Any:
+    if is_dataclass(value) and not isinstance(value, type):
+        return {k: _jsonable(v) for k, v in asdict(value).items()}
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, float | int | str | bool) or value is None:
+        return value
+    if isinstance(value, np.generic):
+        return value.item()
+    return str(value)
+
+
+def write_per_env_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(PER_ENV_COLUMNS)
+        for row in rows:
+            writer.writerow(
+                [
+                    row["env"],
+                    int(row["success"]),
+                    int(row["steps"]),
+                    f"{row['path_m']:.6f}",
+                    f"{row['astar_m']:.6f}",
+                    f"{row['ratio']:.6f}",
+                    int(row["collided"]),
+                ]
+            )
+
+
+def read_per_env_csv(path: str | Path) -> list[dict[str, Any]]:
+    """Read a per_env.csv back (for comparisons and reports)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such per-environment results file")
+    rows: list[dict[str, Any]] = []
+    with path.open(newline="") as handle:
+        reader = csv.DictReader(handle)
+        missing = set(PER_ENV_COLUMNS) - set(reader.fieldnames or ())
+        if missing:
+            raise ValueError(f"{path}: line 1: missing columns {sorted(missing)}")
+        for line, raw in enumerate(reader, start=2):
+            try:
+                rows.append(
+                    {
+                        "env": raw["env"],
+                        "success": bool(int(raw["success"])),
+                        "steps": int(raw["steps"]),
+                        "path_m": float(raw["path_m"]),
+                        "astar_m": float(raw["astar_m"]),
+                        "ratio": float(raw["ratio"]),
+                        "collided": bool(int(raw["collided"])),
+                    }
+                )
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{path}: line {line}: {exc}") from None
+    return rows
+
+
+def run_experiment(
+    envs: Sequence[Any],
+    make_policy: Callable[[int], Any] | Any,
+    sensors: Any,
+    params: Any,
+    out_dir: str | Path | None,
+    *,
+    label: str,
+    progress: bool = True,
+    write_trajectories: bool = True,
+    astar_lengths_m: Sequence[float] | None = None,
+    render: bool = True,
+    extra_summary: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Run one robot per environment as one batch; write the shared result files into out_dir.
+
+    Returns the summary dict, plus `per_env` (the rows) and `trajectories` (list of [T, 2] arrays or
+    None) which are not written to summary.json. `out_dir=None` computes without writing.
+    """
+    from footbot_sim.episode import run_episodes
+    from footbot_sim.world import WorldBatch
+
+    envs = list(envs)
+    if not envs:
+        raise ValueError(f"{label}: no environments to run")
+    n = len(envs)
+    if astar_lengths_m is None:
+        from footbot_sim.astar import astar_original_m
+
+        astar = np.array([astar_original_m(env) for env in envs], dtype=np.float64)
+    else:
+        astar = np.asarray(astar_lengths_m, dtype=np.float64)
+        if astar.shape != (n,):
+            raise ValueError(f"{label}: {astar.size} A* lengths for {n} environments")
+    started = time.perf_counter()
+    worlds = WorldBatch.from_environments(envs)
+    policy = _resolve_policy(make_policy, n)
+    need_xy = write_trajectories or render
+    bar = ProgressBar(n, label) if progress else None
+    results = run_episodes(
+        worlds,
+        sensors,
+        params,
+        policy,
+        np.arange(n, dtype=np.int32),
+        record_trajectories=need_xy,
+        progress=bar,
+    )
+    if bar is not None:
+        bar.close()
+    wall_s = time.perf_counter() - started
+
+    success = np.asarray(results.success, dtype=bool)
+    collided = np.asarray(results.collided, dtype=bool)
+    steps = np.asarray(results.steps, dtype=np.int64)
+    path_m = np.asarray(results.path_length_m, dtype=np.float64)
+    ratios = traj_astar_ratio(path_m, astar)
+    seen: set[str] = set()
+    names = [_safe_name(getattr(env, "name", "") or f"env_{i}", i, seen) for i, env in enumerate(envs)]
+    rows = [
+        {
+            "env": names[i],
+            "success": bool(success[i]),
+            "steps": int(steps[i]),
+            "path_m": float(path_m[i]),
+            "astar_m": float(astar[i]),
+            "ratio": float(ratios[i]),
+            "collided": bool(collided[i]),
+        }
+        for i in range(n)
+    ]
+    summary: dict[str, Any] = {"label": label, **summarize(success, ratios, collided, steps)}
+    summary["wall_s"] = wall_s
+    summary["params"] = _jsonable(params)
+    given = astar_lengths_m is not None
+    summary["astar_convention"] = "given by the caller" if given else "original (C++ A*, Manhattan heuristic)"
+    if extra_summary:
+        summary.update(_jsonable(extra_summary))
+
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
+        write_per_env_csv(out / "per_env.csv", rows)
+        trajectories = results.trajectories
+        if write_trajectories and trajectories is not None:
+            from footbot_sim.trajectory import write_trajectory_csv
+
+            (out / "trajectories").mkdir(exist_ok=True)
+            for name, xy in zip(names, trajectories, strict=True):
+                write_trajectory_csv(out / "trajectories" / f"{name}.csv", xy)
+        if render and trajectories is not None:
+            radius = getattr(params, "success_radius_m", None)
+            _render_grid(out / "grid.png", envs, trajectories, rows, radius)
+    return {**summary, "per_env": rows, "trajectories": results.trajectories}
+
+
+def _render_grid(path: Path, envs: Sequence[Any], trajectories: Sequence[np.ndarray],
+                 rows: Sequence[dict[str, Any]], success_radius_m: float | None) -> None:
+    from footbot_sim.render import render_grid
+
+    items = [
+        (env, xy, bool(r["success"]), f"{r['env']} {'ok' if r['success'] else 'FAIL'} {r['ratio']:.2f}")
+        for env, xy, r in zip(envs, trajectories, rows, strict=True)
+    ]
+    # Square-ish sheet; smaller panels when there are many (209 envs -> 15 columns).
+    ncols = max(1, min(15, math.ceil(math.sqrt(len(items)))))
+    panel_in = 2.6 if len(items) <= 36 else 1.8
+    render_grid(items, path, ncols, success_radius_m=success_radius_m, panel_in=panel_in)

@@ -1,0 +1,144 @@
+"""`neatnav ibug`: the paper's I-Bug 2 experiment on a set of environments.
+
+    neatnav ibug --envs ../shared/datasets/kim209/envs --out runs/ibug209
+    neatnav ibug --generate 209 --seed 1 --out runs/ibug_gen
+
+Writes the shared experiment files (footbot_sim.experiment): summary.json, per_env.csv, trajectories/,
+grid.png. Heavy modules (numba kernels, matplotlib) are imported only in run(), so --help answers fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ENV_SUFFIXES = (".png", ".json")
+TICKS_PER_S = 10
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--envs", nargs="+", metavar="DIR_OR_FILE",
+                        help="environment files (PNG or neatnav JSON) or directories of them")
+    source.add_argument("--generate", type=int, metavar="N", help="run on N environments from our generator")
+    parser.add_argument("--seed", type=int, default=0, help="first generator seed (env i uses seed + i)")
+    parser.add_argument("--out", required=True, type=Path, help="output directory")
+    parser.add_argument("--time-limit", type=float, default=300.0, metavar="S", help="episode limit (s)")
+    parser.add_argument("--success-radius", type=float, default=1.0, metavar="M", help="stop radius (m)")
+    parser.add_argument("--astar-file", type=Path, metavar="FILE",
+                        help="per-environment A* lengths, one per line in environment order "
+                             "(default: computed, original C++ convention)")
+    parser.add_argument("--wall-box-px", type=int, metavar="PX",
+                        help="override the wall square side of every environment, in pixels (kim: 2 = 0.2 m; "
+                             "4 = the 0.4 m walls of some original builds, ibug-facts §9 Q4)")
+    parser.add_argument("--no-trajectories", action="store_true", help="skip trajectories/*.csv")
+    parser.add_argument("--no-render", action="store_true", help="skip grid.png")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _natural_key(path: Path) -> list[Any]:
+    # rand_env_2 before rand_env_10, so per_env.csv follows the original numbering
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path.name)]
+
+
+def environment_files(items: list[str]) -> list[Path]:
+    """Expand directories to their PNG/JSON files (natural order); files are kept as given."""
+    files: list[Path] = []
+    for item in items:
+        path = Path(item)
+        if path.is_dir():
+            found = sorted((p for p in path.iterdir() if p.suffix.lower() in ENV_SUFFIXES), key=_natural_key)
+            if not found:
+                raise FileNotFoundError(f"{path}: directory has no .png or .json environment files")
+            files.extend(found)
+        elif path.is_file():
+            files.append(path)
+        else:
+            raise FileNotFoundError(f"{path}: no such environment file or directory")
+    return files
+
+
+def read_astar_file(path: Path, n: int) -> list[float]:
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such A* lengths file")
+    values: list[float] = []
+    for line_no, line in enumerate(path.read_text().splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            value = float(line)
+        except ValueError:
+            raise ValueError(f"{path}: line {line_no}: not a number: {line.strip()!r}") from None
+        if not value > 0:
+            raise ValueError(f"{path}: line {line_no}: A* length must be > 0, got {value}")
+        values.append(value)
+    if len(values) < n:
+        raise ValueError(f"{path}: {len(values)} A* lengths for {n} environments")
+    return values[:n]
+
+
+def load_envs(args: argparse.Namespace) -> list[Any]:
+    from footbot_sim.environment import generate_environment, load_environment
+
+    if args.generate is not None:
+        if args.generate < 1:
+            raise ValueError(f"--generate: need at least 1 environment, got {args.generate}")
+        return [generate_environment(args.seed + i) for i in range(args.generate)]
+    return [load_environment(path) for path in environment_files(args.envs)]
+
+
+def with_wall_box(envs: list[Any], wall_box_px: int | None) -> list[Any]:
+    if wall_box_px is None:
+        return envs
+    if wall_box_px < 1:
+        raise ValueError(f"--wall-box-px: must be >= 1, got {wall_box_px}")
+    import dataclasses
+
+    return [dataclasses.replace(env, wall_box_px=wall_box_px) for env in envs]
+
+
+def run(args: argparse.Namespace) -> int:
+    if not args.time_limit > 0:
+        raise ValueError(f"--time-limit: must be > 0 s, got {args.time_limit}")
+    if not args.success_radius > 0:
+        raise ValueError(f"--success-radius: must be > 0 m, got {args.success_radius}")
+    started = time.perf_counter()
+    envs = with_wall_box(load_envs(args), args.wall_box_px)
+    astar = read_astar_file(args.astar_file, len(envs)) if args.astar_file else None
+
+    from footbot_sim.engine import EpisodeParams
+    from footbot_sim.experiment import run_experiment
+    from footbot_sim.sensors import IBUG_24
+
+    from ibug_controller.ibug import IBugPolicy
+
+    params = EpisodeParams(
+        success_radius_m=args.success_radius,
+        time_limit_ticks=int(round(args.time_limit * TICKS_PER_S)),
+        max_wheel_cm_s=None,  # the I-Bug bridge does not saturate the wheels (ibug-facts §5)
+    )
+    summary = run_experiment(
+        envs,
+        IBugPolicy(IBUG_24),
+        IBUG_24,
+        params,
+        args.out,
+        label="ibug2",
+        progress=not args.quiet,
+        write_trajectories=not args.no_trajectories,
+        astar_lengths_m=astar,
+        render=not args.no_render,
+    )
+    wall = time.perf_counter() - started
+    print(
+        f"I-Bug 2 on {summary['n']} environments: success {summary['n_success']}/{summary['n']} "
+        f"= {100 * summary['success_rate']:.1f} %, trajectory/A* mean {summary['traj_astar_mean']:.4f}, "
+        f"median {summary['traj_astar_median']:.4f}, collided {summary['n_collided']}"
+    )
+    print(f"results in {args.out}; wall time {wall:.1f} s (simulation {summary['wall_s']:.1f} s)")
+    sys.stdout.flush()
+    return 0

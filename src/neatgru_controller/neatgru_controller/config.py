@@ -1,0 +1,386 @@
+"""Every NEAT / NEAT-GRU hyper-parameter in one place: defaults, presets, TOML and `.ne` files.
+
+The keys and their order follow the original positional parameter files (facts §8); a few keys at the end
+name constants that the original hard-codes (weight caps, severe-mutation probabilities, …) so that one
+file really holds every knob. `load_config` reads our TOML (`[neat]` table), `config_from_ne` imports an
+original `.ne` file, `Config.to_toml` writes the resolved configuration back.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """A malformed configuration file or value (the message names the file, key and problem)."""
+
+
+@dataclass(frozen=True)
+class Config:
+    """NEAT parameters. Defaults = preset ap_35 (NEAT-GRU, bearing task); see `DOCS` for each key."""
+
+    # --- the original .ne keys, in file order (facts §8) ---
+    trait_param_mut_prob: float = 0.5
+    trait_mutation_power: float = 1.0
+    linktrait_mut_sig: float = 1.0
+    nodetrait_mut_sig: float = 0.5
+    weight_mut_power: float = 1.5
+    gru_weight_mut_power: float = 1.5
+    recur_prob: float = 0.05
+    disjoint_coeff: float = 1.0
+    excess_coeff: float = 2.0
+    mutdiff_coeff: float = 0.0
+    gru_compat_coeff: float = 0.0
+    compat_threshold: float = 3.0
+    age_significance: float = 1.0
+    survival_thresh: float = 0.55
+    mutate_only_prob: float = 1.0
+    mutate_random_trait_prob: float = 0.1
+    mutate_link_trait_prob: float = 0.1
+    mutate_node_trait_prob: float = 0.1
+    mutate_link_weights_prob: float = 0.8
+    mutate_gene_rate_prob: float = 0.1
+    mutate_gru_link_weights_prob: float = 0.5
+    mutate_gru_gene_rate_prob: float = 0.1
+    mutate_toggle_enable_prob: float = 0.01
+    mutate_gene_reenable_prob: float = 0.01
+    mutate_add_node_prob: float = 0.005
+    mutate_add_gru_node_prob: float = 0.003
+    mutate_add_link_prob: float = 0.04
+    interspecies_mate_rate: float = 0.001
+    mate_multipoint_prob: float = 0.6
+    mate_multipoint_avg_prob: float = 0.4
+    mate_singlepoint_prob: float = 0.0
+    mate_only_prob: float = 0.2
+    recur_only_prob: float = 0.2
+    pop_size: int = 150
+    dropoff_age: int = 25
+    newlink_tries: int = 20
+    print_every: int = 199
+    babies_stolen: int = 0
+    num_runs: int = 1
+    num_gens: int = 1000
+    num_trials: int = 10
+    # --- constants the original hard-codes (named here so that one file holds every knob) ---
+    link_severe_prob: float = 0.5
+    gru_severe_prob: float = 0.1
+    weight_cap: float = 8.0
+    gru_weight_cap: float = 8.0
+    add_node_tries: int = 20
+    start_weight_range: float = 1.0
+    champion_clone_min_offspring: int = 2
+    stagnation_penalty: float = 0.01
+    offspring_guard: float = 1e-6
+
+    def replace(self, **changes: Any) -> Config:
+        """A copy with some keys changed (validated like a file)."""
+        return config_from_mapping({**self.to_dict(), **changes}, source="Config.replace")
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def to_toml(self, header: str | None = None) -> str:
+        """The resolved configuration as a commented TOML document that `load_config` reads back."""
+        lines = [f"# {line}" if line else "#" for line in (header or _TOML_HEADER).splitlines()]
+        lines += ["", "[neat]"]
+        for f in fields(self):
+            lines.append(f"# {DOCS[f.name]}")
+            lines.append(f"{f.name} = {_toml_value(getattr(self, f.name))}")
+        return "\n".join(lines) + "\n"
+
+
+# One line per key: what it does and where it comes from. Written above each key in TOML files.
+DOCS: dict[str, str] = {
+    "trait_param_mut_prob": "Trait mutation: a trait parameter is perturbed when U > this "
+    "(traits never affect activation).",
+    "trait_mutation_power": "Trait mutation: size of a trait parameter perturbation.",
+    "linktrait_mut_sig": "Unused by the operators (kept for the .ne file order).",
+    "nodetrait_mut_sig": "Unused by the operators (kept for the .ne file order).",
+    "weight_mut_power": "Link-weight mutation power P: delta = +-U(0,1)*P.",
+    "gru_weight_mut_power": "GRU-parameter mutation power (same rule as link weights).",
+    "recur_prob": "Unused by the operators (kept for the .ne file order).",
+    "disjoint_coeff": "Compatibility: coefficient c_d of the raw number of disjoint genes.",
+    "excess_coeff": "Compatibility: coefficient c_e of the raw number of excess genes.",
+    "mutdiff_coeff": "Compatibility: coefficient of the mean |mutation_num| difference of matching genes.",
+    "gru_compat_coeff": "Compatibility: GRU term coefficient (0 in every original file; not implemented).",
+    "compat_threshold": "Compatibility threshold: a genome joins the first species closer than this.",
+    "age_significance": "Fitness multiplier for species of age <= 10 (1 = no boost).",
+    "survival_thresh": "Fraction s of each species kept as parents: floor(s*|S| + 1) best survive.",
+    "mutate_only_prob": "Probability that a baby is mutation-only (1.0 = crossover off, as in the original).",
+    "mutate_random_trait_prob": "Probability of mutating one random trait's parameters.",
+    "mutate_link_trait_prob": "Probability of pointing one random gene at a random trait.",
+    "mutate_node_trait_prob": "Probability of pointing one random node at a random trait.",
+    "mutate_link_weights_prob": "Probability of the link-weight mutation.",
+    "mutate_gene_rate_prob": "Link-weight mutation rate q (per-gene thresholds 1-q / 1-q-0.1).",
+    "mutate_gru_link_weights_prob": "Probability of the GRU-parameter mutation (one GRU node).",
+    "mutate_gru_gene_rate_prob": "GRU-parameter mutation rate (per-parameter thresholds as for links).",
+    "mutate_toggle_enable_prob": "Probability of toggling one random gene's enabled flag.",
+    "mutate_gene_reenable_prob": "Probability of re-enabling the first disabled gene.",
+    "mutate_add_node_prob": "Probability of splitting a gene with a new neuron.",
+    "mutate_add_gru_node_prob": "Probability of splitting a gene with a new GRU node (0 = plain NEAT).",
+    "mutate_add_link_prob": "Probability of adding a link.",
+    "interspecies_mate_rate": "Crossover: probability that the father comes from another species.",
+    "mate_multipoint_prob": "Crossover: probability of multipoint crossover.",
+    "mate_multipoint_avg_prob": "Crossover: relative weight of multipoint-average (vs singlepoint).",
+    "mate_singlepoint_prob": "Crossover: relative weight of singlepoint (vs multipoint-average).",
+    "mate_only_prob": "Crossover: probability that a crossover baby is not mutated afterwards.",
+    "recur_only_prob": "Add link: probability of the recurrent mode (half its tries are self-loops).",
+    "pop_size": "Population size.",
+    "dropoff_age": "Species stagnation: fitness x stagnation_penalty after >= dropoff_age - 1 "
+    "generations without improvement.",
+    "newlink_tries": "Add link: attempts to find a new pair of nodes.",
+    "print_every": "Original logging interval (read for .ne fidelity; the run loop decides what it logs).",
+    "babies_stolen": "Stolen babies (only 0 is supported: off in every original file).",
+    "num_runs": "Number of runs (original .ne field; campaigns decide the seeds).",
+    "num_gens": "Generations per run.",
+    "num_trials": "Trials (environments) per genome per generation.",
+    "link_severe_prob": "Link-weight mutation: probability that a call is severe (thresholds 0.3 / 0.1). "
+    "Hard-coded 0.5 in the original.",
+    "gru_severe_prob": "GRU-parameter mutation: probability of a severe call. "
+    "Hard-coded 0.1 in the original.",
+    "weight_cap": "Link weights are clamped to +-this after mutation (8 in the original).",
+    "gru_weight_cap": "GRU parameters are clamped to +-this after mutation (8 in the original).",
+    "add_node_tries": "Add node / add GRU: random picks for an enabled non-bias gene (20 in the original).",
+    "start_weight_range": "Initial population: start-genome weights drawn from U(-r, r) "
+    "(r = 1 in the original).",
+    "champion_clone_min_offspring": "A species expecting at least this many babies first clones its "
+    "champion (2 in NEAT-GRU).",
+    "stagnation_penalty": "Fitness factor of a stagnant species (0.01 in the original).",
+    "offspring_guard": "An organism whose shared fitness is <= this expects no offspring (HEAD guard).",
+}
+
+# The .ne files hold the first 41 keys, label/value pairs in this order (facts §8).
+NE_KEYS: tuple[str, ...] = tuple(f.name for f in fields(Config))[:41]
+# Keys the original parser reads only when the label at that position matches (optional in old files).
+NE_OPTIONAL: frozenset[str] = frozenset(
+    {"gru_weight_mut_power", "mutate_gene_rate_prob", "mutate_gru_gene_rate_prob"}
+)
+# Present in some files but never read by the original parser: skipped with its value, stays 0.
+NE_IGNORED: frozenset[str] = frozenset({"mutate_delete_link_prob"})
+
+_INT_KEYS = frozenset(f.name for f in fields(Config) if f.type in ("int", int))
+_PROBABILITIES = frozenset(
+    name
+    for name in DOCS
+    if name.endswith(("_prob", "_rate")) or name in ("survival_thresh", "link_severe_prob")
+)
+_POSITIVE_INTS = frozenset(
+    {"pop_size", "dropoff_age", "newlink_tries", "add_node_tries", "num_trials", "num_gens"}
+)
+
+_TOML_HEADER = (
+    "neatnav NEAT / NEAT-GRU configuration: every hyper-parameter of the search.\n"
+    "Read with neatgru_controller.config.load_config(path). Keys missing from [neat] take the value of the\n"
+    "optional `preset` key (ap_35, ap_39, ap_4_nb, ap_5_nb; default ap_35). Unknown keys are errors.\n"
+    "Defaults: preset ap_35 = NEAT-GRU on the bearing task (original-system facts section 8)."
+)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return repr(value)  # shortest round-trip form; valid TOML for finite floats
+    return '"' + str(value).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _check_value(name: str, value: Any, source: str) -> int | float:
+    """Type- and range-check one key; ints are accepted for float keys."""
+    where = f"{source}: key {name!r}"
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(f"{where} must be a number, got {type(value).__name__} {value!r}")
+    if name in _INT_KEYS:
+        if isinstance(value, float):
+            if not value.is_integer():
+                raise ConfigError(f"{where} must be an integer, got {value!r}")
+            value = int(value)
+        if name in _POSITIVE_INTS and value < 1:
+            raise ConfigError(f"{where} must be >= 1, got {value}")
+        if value < 0:
+            raise ConfigError(f"{where} must be >= 0, got {value}")
+        if name == "babies_stolen" and value != 0:
+            raise ConfigError(f"{where}: only 0 is supported (stolen babies are off in the original runs)")
+        return value
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(f"{where} must be finite, got {value!r}")
+    if name in _PROBABILITIES and not 0.0 <= value <= 1.0:
+        raise ConfigError(f"{where} is a probability and must lie in [0, 1], got {value!r}")
+    if value < 0.0 and name not in ("age_significance",):
+        raise ConfigError(f"{where} must be >= 0, got {value!r}")
+    return value
+
+
+def config_from_mapping(
+    data: Mapping[str, Any], source: str = "<config>", base: Config | None = None
+) -> Config:
+    """Validate a flat key -> value mapping; missing keys come from `base` (or the optional `preset` key)."""
+    values = dict(data)
+    preset = values.pop("preset", None)
+    if preset is not None:
+        if not isinstance(preset, str) or preset not in PRESETS:
+            raise ConfigError(f"{source}: key 'preset' must be one of {sorted(PRESETS)}, got {preset!r}")
+        base = PRESETS[preset]
+    resolved = (base or Config()).to_dict()
+    for name, value in values.items():
+        if name not in resolved:
+            raise ConfigError(f"{source}: unknown key {name!r} (see {DEFAULT_CONFIG_PATH.name} for the keys)")
+        resolved[name] = _check_value(name, value, source)
+    if resolved["mate_multipoint_avg_prob"] + resolved["mate_singlepoint_prob"] <= 0.0 and (
+        resolved["mutate_only_prob"] < 1.0
+    ):
+        raise ConfigError(
+            f"{source}: mate_multipoint_avg_prob + mate_singlepoint_prob must be > 0 when mating"
+        )
+    return Config(**resolved)
+
+
+def parse_config_text(text: str, source: str = "<config>") -> Config:
+    """Parse a TOML document holding one `[neat]` table."""
+    try:
+        document = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: not valid TOML: {exc}") from exc
+    unknown = sorted(set(document) - {"neat"})
+    if unknown:
+        raise ConfigError(
+            f"{source}: unknown top-level key(s) {unknown}; the parameters live in a [neat] table"
+        )
+    table = document.get("neat", {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: 'neat' must be a table")
+    return config_from_mapping(table, source=f"{source} [neat]")
+
+
+def load_config(path: str | Path) -> Config:
+    """Read a TOML configuration file (see config/default.toml)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"config file not found: {path}")
+    return parse_config_text(path.read_text(encoding="utf-8"), source=str(path))
+
+
+def write_config(path: str | Path, config: Config | str = "ap_35") -> Path:
+    """Write a configuration (a Config or a preset name) as commented TOML; for `neatnav ... config`."""
+    if isinstance(config, str):
+        if config not in PRESETS:
+            raise ConfigError(f"unknown preset {config!r}; choose one of {sorted(PRESETS)}")
+        header = f"{_TOML_HEADER}\nWritten from preset {config}."
+        config = PRESETS[config]
+    else:
+        header = None
+    path = Path(path)
+    path.write_text(config.to_toml(header), encoding="utf-8")
+    return path
+
+
+# ------------------------------------------------------------------------------------- original .ne files
+
+
+def _ne_tokens(text: str) -> list[tuple[str, int]]:
+    """Whitespace-separated tokens with their 1-based line numbers (the original reads with >>)."""
+    return [(token, number) for number, line in enumerate(text.splitlines(), 1) for token in line.split()]
+
+
+def parse_ne_text(text: str, source: str = "<.ne>") -> Config:
+    """Read label/value pairs in the fixed order of NE_KEYS (labels are ignored, as in the original)."""
+    tokens = _ne_tokens(text)
+    values: dict[str, Any] = {}
+    position = 0
+
+    def skip_ignored() -> None:
+        nonlocal position
+        while position < len(tokens) and tokens[position][0] in NE_IGNORED:
+            position += 2
+
+    for name in NE_KEYS:
+        skip_ignored()
+        if position >= len(tokens):
+            raise ConfigError(
+                f"{source}: file ends before parameter {name!r} (expected {len(NE_KEYS)} pairs)"
+            )
+        label, line = tokens[position]
+        if name in NE_OPTIONAL and label != name:
+            continue  # optional parameter absent: keep the default, re-read this label for the next key
+        if position + 1 >= len(tokens):
+            raise ConfigError(f"{source}: line {line}: label {label!r} ({name}) has no value")
+        text_value, line = tokens[position + 1]
+        try:
+            number: int | float = int(text_value) if name in _INT_KEYS else float(text_value)
+        except ValueError:
+            kind = "an integer" if name in _INT_KEYS else "a number"
+            raise ConfigError(
+                f"{source}: line {line}: value of {name!r} (label {label!r}) must be {kind}, "
+                f"got {text_value!r}"
+            ) from None
+        values[name] = _check_value(name, number, f"{source}: line {line}")
+        position += 2
+    skip_ignored()
+    if position < len(tokens):
+        token, line = tokens[position]
+        raise ConfigError(f"{source}: line {line}: unexpected token {token!r} after the last parameter")
+    return config_from_mapping(values, source=source)
+
+
+def config_from_ne(path: str | Path) -> Config:
+    """Import an original positional `.ne` parameter file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f".ne parameter file not found: {path}")
+    return parse_ne_text(path.read_text(encoding="ascii", errors="replace"), source=str(path))
+
+
+def format_ne(config: Config) -> str:
+    """The .ne form of a Config (label value per line, in file order)."""
+    return "".join(f"{name} {getattr(config, name)}\n" for name in NE_KEYS)
+
+
+# ------------------------------------------------------------------------------------------------ presets
+
+_NEAT_BEARING = dict(gru_weight_mut_power=1.5, mutate_add_gru_node_prob=0.0)
+_NO_BEARING = dict(
+    weight_mut_power=0.5,
+    disjoint_coeff=1.25,
+    excess_coeff=1.25,
+    survival_thresh=0.4,
+    mutate_link_weights_prob=0.7,
+    mutate_gene_rate_prob=0.5,
+    mutate_add_node_prob=0.006,
+    num_gens=5000,
+    num_trials=5,
+)
+
+# The columns of the facts §8 table.
+PRESETS: dict[str, Config] = {
+    "ap_35": Config(),  # A: NEAT-GRU, bearing
+    "ap_39": Config(**_NEAT_BEARING),  # B: NEAT, bearing
+    "ap_4_nb": Config(  # C: NEAT-GRU, no-bearing
+        **_NO_BEARING,
+        gru_weight_mut_power=0.5,
+        mutate_gru_link_weights_prob=0.5,
+        mutate_gru_gene_rate_prob=0.3,
+        mutate_add_gru_node_prob=0.006,
+    ),
+    "ap_5_nb": Config(  # D: NEAT, no-bearing
+        **_NO_BEARING,
+        gru_weight_mut_power=0.0,
+        mutate_gru_link_weights_prob=0.0,
+        mutate_gru_gene_rate_prob=0.0,
+        mutate_add_gru_node_prob=0.0,
+    ),
+}
+
+DEFAULT_CONFIG_PATH = Path(__file__).resolve().parent / "config" / "default.toml"
+
+
+def default_config() -> Config:
+    """The packaged config/default.toml (equal to preset ap_35)."""
+    return load_config(DEFAULT_CONFIG_PATH)

@@ -1,0 +1,139 @@
+"""The NEAT / NEAT-GRU genome data model (docs/interfaces.md, facts §1).
+
+Plain dataclasses shared by the network code (formats, network, batched) and the search code
+(mutation, crossover, species). Nothing here simulates or reads files.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+
+class NodeKind(StrEnum):
+    BIAS = "bias"
+    INPUT = "input"
+    OUTPUT = "output"
+    HIDDEN = "hidden"
+    GRU = "gru"
+
+
+# The kinds that are loaded from the sensors (never computed).
+SENSOR_KINDS = (NodeKind.BIAS, NodeKind.INPUT)
+
+
+@dataclass
+class GruParams:
+    """GRU scalars and per-incoming-gene weight vectors (facts §1/§2)."""
+
+    b: float  # candidate bias
+    b_u: float  # update-gate bias
+    b_r: float  # reset-gate bias
+    w: float  # candidate recurrent weight
+    w_r: float  # reset-gate recurrent weight
+    w_u: float  # update-gate recurrent weight
+    # One slot per gene into this node (enabled or not), in gene order.
+    U: list[float] = field(default_factory=list)
+    U_r: list[float] = field(default_factory=list)
+    U_u: list[float] = field(default_factory=list)
+
+
+@dataclass
+class NodeGene:
+    id: int
+    kind: NodeKind
+    trait_id: int = 0  # 0 = no trait
+    gru: GruParams | None = None  # set iff kind is GRU
+
+    @property
+    def is_sensor(self) -> bool:
+        return self.kind in SENSOR_KINDS
+
+
+@dataclass
+class ConnectionGene:
+    innovation: int
+    in_id: int
+    out_id: int
+    weight: float
+    enabled: bool = True
+    recurrent: bool = False  # kept for the file format; activation ignores it
+    trait_id: int = 1
+    mutation_num: float = 0.0
+
+
+@dataclass
+class Trait:
+    id: int
+    params: list[float]  # 8 reals, never affect activation
+
+
+@dataclass
+class Genome:
+    """Nodes sorted by id, connections by innovation (the original files keep that order)."""
+
+    id: int
+    nodes: list[NodeGene]
+    connections: list[ConnectionGene]
+    traits: list[Trait] = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+
+    def copy(self) -> Genome:
+        return copy.deepcopy(self)
+
+    @property
+    def input_ids(self) -> list[int]:
+        """Bias and input node ids in node order (bias first in all original files)."""
+        return [n.id for n in self.nodes if n.kind in SENSOR_KINDS]
+
+    @property
+    def output_ids(self) -> list[int]:
+        return [n.id for n in self.nodes if n.kind is NodeKind.OUTPUT]
+
+    @property
+    def gru_nodes(self) -> list[NodeGene]:
+        return [n for n in self.nodes if n.kind is NodeKind.GRU]
+
+    def node(self, node_id: int) -> NodeGene:
+        for n in self.nodes:
+            if n.id == node_id:
+                return n
+        raise KeyError(node_id)
+
+    def incoming(self, node_id: int) -> list[ConnectionGene]:
+        """Genes into `node_id`, enabled or not, in gene order (= GRU slot order)."""
+        return [c for c in self.connections if c.out_id == node_id]
+
+    def sort(self) -> None:
+        """Restore the canonical order after edits (nodes by id, genes by innovation)."""
+        self.nodes.sort(key=lambda n: n.id)
+        self.connections.sort(key=lambda c: c.innovation)
+
+    def validate(self, source: str = "genome") -> None:
+        """Raise GenomeError if the genome is not self-consistent."""
+        ids = [n.id for n in self.nodes]
+        if len(set(ids)) != len(ids):
+            raise GenomeError(f"{source}: duplicate node id")
+        known = set(ids)
+        for c in self.connections:
+            for end in (c.in_id, c.out_id):
+                if end not in known:
+                    raise GenomeError(f"{source}: gene {c.innovation} refers to missing node {end}")
+            if self.node(c.out_id).is_sensor:
+                raise GenomeError(f"{source}: gene {c.innovation} points into sensor node {c.out_id}")
+        for n in self.nodes:
+            if (n.kind is NodeKind.GRU) != (n.gru is not None):
+                raise GenomeError(f"{source}: node {n.id} GRU parameters do not match its kind")
+            if n.gru is not None:
+                m = len(self.incoming(n.id))
+                for name in ("U", "U_r", "U_u"):
+                    if len(getattr(n.gru, name)) != m:
+                        raise GenomeError(
+                            f"{source}: GRU node {n.id} vector {name} has {len(getattr(n.gru, name))} "
+                            f"values but {m} genes enter it"
+                        )
+
+
+class GenomeError(ValueError):
+    """A malformed or inconsistent genome (message names the file, line and problem)."""

@@ -1,0 +1,48 @@
+"""The Evaluator interface: backends agree exactly; work items round-trip; bad names are errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from evolution_manager.evaluator import ProcessEvaluator, make_evaluator, split_evenly
+from evolution_manager.work import decode_outcomes, encode_work, run_work_json
+from toy_components import ToyPopulation, ToyTask
+
+
+def _task() -> ToyTask:
+    return ToyTask(experiment="bearing", seed=11, n_trials=4, time_limit_ticks=10, success_radius_m=0.4)
+
+
+def test_split_evenly_covers_everything() -> None:
+    assert split_evenly(7, 2) == [(0, 4), (4, 7)]
+    assert split_evenly(1, 4) == [(0, 1)]
+    assert split_evenly(0, 2) == []
+
+
+def test_work_item_round_trip_is_exact() -> None:
+    task, genomes = _task(), ToyPopulation(5, 1).ask()
+    trials = task.trials(3)
+    direct = task.simulate(genomes, trials)
+    via_json = decode_outcomes(run_work_json(encode_work(task, trials, genomes)))
+    np.testing.assert_array_equal(via_json.final_distance_m, direct.final_distance_m)
+    np.testing.assert_array_equal(via_json.success, direct.success)
+
+
+def test_inprocess_and_processes_give_identical_fitness() -> None:
+    task, genomes = _task(), ToyPopulation(9, 2).ask()
+    inprocess = make_evaluator("inprocess").evaluate(genomes, task, generation=5)
+    with ProcessEvaluator(workers=2) as evaluator:
+        parallel = evaluator.evaluate(genomes, task, generation=5)
+        again = evaluator.evaluate(genomes, task, generation=6)
+        assert evaluator.last is not None and evaluator.last.per_trial.shape == (9, 4)
+    np.testing.assert_array_equal(parallel, inprocess)
+    assert not np.array_equal(again, inprocess)  # a new generation brings new trials
+
+
+def test_unknown_backend_and_bad_work_items() -> None:
+    with pytest.raises(ValueError, match="backend: unknown value 'gpu'"):
+        make_evaluator("gpu")
+    with pytest.raises(ValueError, match="work item: malformed"):
+        run_work_json('{"format": "neatnav-eval-work"}')
+    with pytest.raises(ValueError, match="not a neatnav Task"):
+        run_work_json('{"format": "neatnav-eval-work", "task_class": "os:system", "task": {}}')
