@@ -17,7 +17,7 @@ $(PY):
 	$(PYTHON) -m venv $(VENV) 2>/dev/null || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check --upgrade pip
 
-$(VENV)/.installed: $(PY) requirements.lock $(foreach p,$(PACKAGES),src/$(p)/setup.py)
+$(VENV)/.installed: $(PY) requirements.lock $(foreach p,$(PACKAGES),src/$(p)/setup.cfg)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.lock
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps $(foreach p,$(PACKAGES),-e src/$(p))
 	$(PY) scripts/ament_overlay.py $(VENV) $(PACKAGES)

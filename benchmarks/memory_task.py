@@ -1,17 +1,24 @@
-"""A task that needs memory: recall a cue given only at the start (T-maze style). Prints a table.
+"""Tasks that need memory: recall a value given once, after a delay (T-maze style). Prints a table.
 
-Each trial: tick 0 shows a cue on one input (+1 = "turn right", -1 = "turn left"), then `delay` ticks of
-silence (cue 0), then one "go" tick (go input 1); the output read on the go tick must be > 0.5 for a right
-cue and < 0.5 for a left cue. At the go tick the inputs are identical for both cues, so a network without
-internal state scores at most half the trials. The delays vary between trials (--delays), so that the
-one-tick-per-hop delay of the relaxation network cannot stand in for memory. Fitness = (T - sum |error|)^2
-over the T = 2 x len(delays) trials; solved when every trial is on the right side of 0.5.
+Inputs: bias, value, store, go. The output read on the go tick must be > 0.5 when the remembered value
+was +1 and < 0.5 when it was -1. At the go tick nothing in the inputs tells the answer, so a network
+without internal state scores about half the trials. The delays vary between trials (--delays), so that
+the one-tick-per-hop delay of the relaxation network cannot stand in for memory.
+- `gated` (default, the benchmark): the value input carries a random +-1 on EVERY tick (fixed distractor
+  sequences); the store input marks the one tick (1..3) whose value must be recalled at go. A lone
+  sigmoid latch cannot be both deaf to the distractors and writable on store (a gated memory is needed:
+  one GRU, or several neurons).
+- `cue`: the value is shown on tick 0 only, then silence (a T-maze cue); a self-looped neuron suffices.
+Fitness = (T - sum |error|)^2 over the T = 2 x len(delays) trials; solved when every trial is on the right
+side of 0.5. "held-out" re-tests each first solver on 10 fresh distractor sequences (memorising the
+training sequences instead of the value shows up there).
 
 Both methods share one configuration and differ only in the GRU operators (crossover off for both,
-mutation-only as in the original NEAT-GRU); NEAT can still build memory with recurrent links (self-loops),
-NEAT-GRU also with GRU nodes.
+mutation-only as in the original NEAT-GRU); NEAT can still build memory with recurrent links, NEAT-GRU
+also with GRU nodes.
 
-    .venv/bin/python benchmarks/memory_task.py --seeds 20 --workers 2      (a few minutes on 2 cores)
+    .venv/bin/python benchmarks/memory_task.py --seeds 10 --workers 2      (about 6 min on 2 cores)
+    .venv/bin/python benchmarks/memory_task.py --task cue --delays 3,6,9,12   (the easy variant, seconds)
 """
 
 from __future__ import annotations
@@ -125,10 +132,10 @@ def run_one(job: tuple[str, int, int, tuple[int, ...], str]) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20, help="runs per method (seeds 0..N-1)")
+    parser.add_argument("--seeds", type=int, default=10, help="runs per method (seeds 0..N-1)")
     parser.add_argument("--cap", type=int, default=200, help="generation cap")
     parser.add_argument(
-        "--delays", default="3,6,9,12", help="comma-separated silent ticks between cue and go"
+        "--delays", default="3,6,9,12,15,18,21,24", help="comma-separated silent ticks between cue and go"
     )
     parser.add_argument("--task", choices=("gated", "cue"), default="gated", help="see trial_inputs")
     parser.add_argument("--workers", type=int, default=2)

@@ -8,14 +8,18 @@ An editable pip install puts console scripts in `.venv/bin` but no ament resourc
 
 from __future__ import annotations
 
-import re
+import configparser
 import shutil
 import sys
 from pathlib import Path
 
 
-def console_scripts(setup_py: Path) -> list[str]:
-    return re.findall(r'"(\w+) = [\w.]+:\w+"', setup_py.read_text())
+def console_scripts(setup_cfg: Path) -> list[str]:
+    """Executable names declared under [options.entry_points] console_scripts."""
+    cfg = configparser.ConfigParser(interpolation=None)
+    cfg.read(setup_cfg)
+    lines = cfg.get("options.entry_points", "console_scripts", fallback="").splitlines()
+    return [line.split("=")[0].strip() for line in lines if "=" in line]
 
 
 def main(prefix: str, packages: list[str]) -> None:
@@ -33,7 +37,7 @@ def main(prefix: str, packages: list[str]) -> None:
             shutil.copytree(src / "launch", share / "launch", dirs_exist_ok=True)
         libdir = prefix_path / "lib" / pkg
         libdir.mkdir(parents=True, exist_ok=True)
-        for exe in console_scripts(src / "setup.py"):
+        for exe in console_scripts(src / "setup.cfg"):
             link = libdir / exe
             target = prefix_path / "bin" / exe
             if link.is_symlink() or link.exists():

@@ -1,34 +1,5 @@
-"""ament_python package neatgru_controller; also pip-installable into the project's venv."""
+"""ament_python package neatgru_controller; all metadata is declared in setup.cfg."""
 
-import os
+from setuptools import setup
 
-from setuptools import find_packages, setup
-
-PACKAGE = "neatgru_controller"
-# ros2 launch files, installed into share/<package>/launch for colcon builds.
-LAUNCH_FILES = (
-    sorted(os.path.join("launch", f) for f in os.listdir("launch")) if os.path.isdir("launch") else []
-)
-
-setup(
-    name=PACKAGE,
-    version="0.1.0",
-    packages=find_packages(exclude=["test", "tests"]),
-    package_data={PACKAGE: ["data/*", "config/*"]},
-    data_files=[
-        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
-        ("share/" + PACKAGE, ["package.xml"]),
-        ("share/" + PACKAGE + "/launch", LAUNCH_FILES),
-    ],
-    install_requires=["footbot_sim"],
-    zip_safe=False,
-    description=(
-        "NEAT and NEAT-GRU: genomes, file formats, batched networks, evolution operators, controller node"
-    ),
-    license="MIT",
-    entry_points={
-        "console_scripts": [
-            "genome_controller_node = neatgru_controller.nodes.genome_controller_node:main",
-        ]
-    },
-)
+setup()

@@ -52,3 +52,14 @@ def test_campaign_runs_resumes_and_refuses_another(tmp_path: Path) -> None:
     assert [[r[c] for c in fitness] for r in again] == [[r[c] for c in fitness] for r in reference]
     with pytest.raises(ValueError, match="another campaign"):
         run_campaign(_spec(runs=3), tmp_path, jobs=2, progress=log)
+
+
+def test_campaign_cli_rejects_unknown_method(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from evolution_manager.cli import main
+
+    assert (
+        main(["campaign", "--experiment", "bearing", "--methods", "neat,hyperneat", "--out", str(tmp_path)])
+        == 2
+    )
+    assert "unknown method(s) ['hyperneat']" in capsys.readouterr().err
+    assert not (tmp_path / "campaign.toml").exists()

@@ -46,3 +46,31 @@ def test_unknown_backend_and_bad_work_items() -> None:
         run_work_json('{"format": "neatnav-eval-work"}')
     with pytest.raises(ValueError, match="not a neatnav Task"):
         run_work_json('{"format": "neatnav-eval-work", "task_class": "os:system", "task": {}}')
+
+
+def test_ros_backend_plugs_into_the_client_contract(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The `ros` backend only needs RosEvaluationClient(workers).run(list[str]) -> list[str] + close()."""
+    import sys
+    import types
+
+    calls: list[int] = []
+
+    class FakeClient:
+        def __init__(self, workers: int) -> None:
+            self.workers = workers
+
+        def run(self, requests: list[str]) -> list[str]:
+            calls.append(len(requests))
+            return [run_work_json(r) for r in requests]  # what each worker node does with its request
+
+        def close(self) -> None:
+            calls.append(-1)
+
+    module = types.ModuleType("evolution_manager.nodes.evaluation_client")
+    module.RosEvaluationClient = FakeClient  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "evolution_manager.nodes.evaluation_client", module)
+    task, genomes = _task(), ToyPopulation(7, 3).ask()
+    with make_evaluator("ros", workers=3) as ros:
+        got = ros.evaluate(genomes, task, generation=2)
+    np.testing.assert_array_equal(got, make_evaluator("inprocess").evaluate(genomes, task, generation=2))
+    assert calls == [3, -1]

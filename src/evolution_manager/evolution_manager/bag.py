@@ -208,6 +208,7 @@ class BagMessage:
     datatype: str          # pkg/msg/Type
     log_time_ns: int
     message: Any           # decoded by mcap-ros2-support (attribute access like rclpy messages)
+    cdr: bytes = b""       # the message as recorded (for playback)
 
 
 @dataclass
@@ -275,7 +276,8 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBa
                 if decoder is None:
                     raise BagError(f"{bag_path}: no decoder for {schema.name} ({channel.message_encoding})")
                 decoders[channel.schema_id] = decoder
-            bag.messages.append(BagMessage(channel.topic, schema.name, record.log_time, decoder(record.data)))
+            data = bytes(record.data)
+            bag.messages.append(BagMessage(channel.topic, schema.name, record.log_time, decoder(data), data))
         elif type(record).__name__ == "Footer":
             bag.truncated = False
     bag.messages.sort(key=lambda m: m.log_time_ns)

@@ -268,7 +268,7 @@ class Evolution:
             while self.state.generation < config.generations:
                 generation = self.state.generation + 1
                 self._one_generation(generation, gens, tests)
-                if generation % config.checkpoint_every == 0 or generation == config.generations:
+                if generation % config.checkpoint_every == 0 and generation < config.generations:
                     self._checkpoint(gens, tests)
                 if stop_after is not None and generation >= stop_after:
                     return self.dir
@@ -293,10 +293,11 @@ class Evolution:
         assert self._evaluator is not None
         fitness = np.asarray(self._evaluator.evaluate(genomes, self.task, generation), dtype=np.float64)
         info = self._evaluator.last
-        self.population.tell(fitness)
         order = np.argsort(-fitness, kind="stable")  # ties keep population order: deterministic
+        # Record the evaluated genomes (and their species count) before tell() breeds the next generation.
         self._remember(generation, genomes, fitness, order)
         row = self._generation_row(generation, genomes, fitness, order, info)
+        self.population.tell(fitness)
         if tests is not None and generation % self.config.test_every == 0:
             self._test_evaluation(generation, tests)
         row["generation_s"] = time.perf_counter() - started

@@ -12,6 +12,9 @@ from __future__ import annotations
 
 import math
 import os
+import types
+from collections.abc import Callable
+from typing import Any
 
 # Passive OpenMP waiting: on a machine shared with other jobs, spinning worker threads steal the cores
 # the other gang member needs (measured 10x slower under load). Must be set before libgomp starts.
@@ -28,6 +31,21 @@ MIN_PUSH_M = 1e-13  # pushes below this are rounding noise; stop iterating
 # wall cells (whose shared face coordinates can differ by an ulp) must not act as a corner whose slanted
 # normal would drift a robot pressed against a flat wall sideways.
 SEAM_SNAP_M = 1e-12
+
+# The kernels' argument groups, passed as tuples so that each signature names a group once (numba
+# unpacks them for free). Arrays hold one entry per robot unless noted; outputs are written in place.
+# geometry: the WorldBatch's solid, clearance, lower_left [W, 2], goal [W, 2] and cell_m
+Geometry = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]
+# poses: world index, x, y, yaw
+Poses = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+# status: collided, done, success, steps, path_length
+Status = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+# motion: max_wheel (cm/s), dt, wheel_base, radius, max_substep_m, success_radius, time_limit (ticks)
+Motion = tuple[float, float, float, float, float, float, int]
+# sensing: ray_cos, ray_sin (per ray), ray_origin, ray_length, use_range, use_bearing
+Sensing = tuple[np.ndarray, np.ndarray, float, float, bool, bool]
+# readings (outputs): proximity [N, rays], range_cm, bearing
+Readings = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 @njit(cache=True)
@@ -228,27 +246,12 @@ def sense_one(
 
 
 @njit(cache=True)
-def sense_robot(
-    k: int,
-    solid: np.ndarray,
-    clearance: np.ndarray,
-    lower_left: np.ndarray,
-    goal: np.ndarray,
-    cell: float,
-    world: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    ray_cos: np.ndarray,
-    ray_sin: np.ndarray,
-    ray_origin: float,
-    ray_length: float,
-    use_range: bool,
-    use_bearing: bool,
-    proximity: np.ndarray,
-    range_cm: np.ndarray,
-    bearing: np.ndarray,
-) -> None:
+def sense_robot(k: int, geometry: Geometry, poses: Poses, sensing: Sensing, readings: Readings) -> None:
+    """Fill robot k's row of the readings."""
+    solid, clearance, lower_left, goal, cell = geometry
+    world, x, y, yaw = poses
+    ray_cos, ray_sin, ray_origin, ray_length, use_range, use_bearing = sensing
+    proximity, range_cm, bearing = readings
     w = world[k]
     range_cm[k], bearing[k] = sense_one(
         solid, clearance, w, lower_left[w, 0], lower_left[w, 1], cell, x[k], y[k], yaw[k],
@@ -259,31 +262,13 @@ def sense_robot(
 
 @njit(cache=True)
 def move_robot(
-    k: int,
-    solid: np.ndarray,
-    clearance: np.ndarray,
-    lower_left: np.ndarray,
-    goal: np.ndarray,
-    cell: float,
-    world: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    collided: np.ndarray,
-    done: np.ndarray,
-    success: np.ndarray,
-    steps: np.ndarray,
-    path_length: np.ndarray,
-    wheels: np.ndarray,
-    max_wheel: float,
-    dt: float,
-    wheel_base: float,
-    radius: float,
-    max_substep_m: float,
-    success_radius: float,
-    time_limit: int,
+    k: int, geometry: Geometry, poses: Poses, status: Status, wheels: np.ndarray, motion: Motion
 ) -> None:
     """One tick of robot k, in place: drive, contact, crash flag, termination. Done robots stay put."""
+    solid, clearance, lower_left, goal, cell = geometry
+    world, x, y, yaw = poses
+    collided, done, success, steps, path_length = status
+    max_wheel, dt, wheel_base, radius, max_substep_m, success_radius, time_limit = motion
     if done[k]:
         return
     w = world[k]
@@ -334,151 +319,42 @@ def move_robot(
         done[k] = True
 
 
-@njit(cache=True, parallel=True)
-def sense_batch(
-    solid: np.ndarray,
-    clearance: np.ndarray,
-    lower_left: np.ndarray,
-    goal: np.ndarray,
-    cell: float,
-    world: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    ray_cos: np.ndarray,
-    ray_sin: np.ndarray,
-    ray_origin: float,
-    ray_length: float,
-    use_range: bool,
-    use_bearing: bool,
-    proximity: np.ndarray,
-    range_cm: np.ndarray,
-    bearing: np.ndarray,
-) -> None:
-    """Sense every robot (threads over robots)."""
-    for k in prange(x.shape[0]):
-        sense_robot(
-            k, solid, clearance, lower_left, goal, cell, world, x, y, yaw, ray_cos, ray_sin, ray_origin,
-            ray_length, use_range, use_bearing, proximity, range_cm, bearing,
-        )  # fmt: skip
+def _sense_all(geometry: Geometry, poses: Poses, sensing: Sensing, readings: Readings) -> None:
+    """Sense every robot."""
+    for k in prange(poses[1].shape[0]):
+        sense_robot(k, geometry, poses, sensing, readings)
 
 
-@njit(cache=True)
-def sense_serial(
-    solid: np.ndarray,
-    clearance: np.ndarray,
-    lower_left: np.ndarray,
-    goal: np.ndarray,
-    cell: float,
-    world: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    ray_cos: np.ndarray,
-    ray_sin: np.ndarray,
-    ray_origin: float,
-    ray_length: float,
-    use_range: bool,
-    use_bearing: bool,
-    proximity: np.ndarray,
-    range_cm: np.ndarray,
-    bearing: np.ndarray,
-) -> None:
-    """Sense every robot on the calling thread (small batches)."""
-    for k in range(x.shape[0]):
-        sense_robot(
-            k, solid, clearance, lower_left, goal, cell, world, x, y, yaw, ray_cos, ray_sin, ray_origin,
-            ray_length, use_range, use_bearing, proximity, range_cm, bearing,
-        )  # fmt: skip
-
-
-@njit(cache=True, parallel=True)
-def step_batch(
-    solid: np.ndarray,
-    clearance: np.ndarray,
-    lower_left: np.ndarray,
-    goal: np.ndarray,
-    cell: float,
-    world: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    collided: np.ndarray,
-    done: np.ndarray,
-    success: np.ndarray,
-    steps: np.ndarray,
-    path_length: np.ndarray,
+def _step_all(
+    geometry: Geometry,
+    poses: Poses,
+    status: Status,
     wheels: np.ndarray,
-    max_wheel: float,
-    dt: float,
-    wheel_base: float,
-    radius: float,
-    max_substep_m: float,
-    success_radius: float,
-    time_limit: int,
-    ray_cos: np.ndarray,
-    ray_sin: np.ndarray,
-    ray_origin: float,
-    ray_length: float,
-    use_range: bool,
-    use_bearing: bool,
-    proximity: np.ndarray,
-    range_cm: np.ndarray,
-    bearing: np.ndarray,
+    motion: Motion,
+    sensing: Sensing,
+    readings: Readings,
 ) -> None:
-    """One tick for every robot, in place: move, then sense (threads over robots)."""
-    for k in prange(x.shape[0]):
-        move_robot(
-            k, solid, clearance, lower_left, goal, cell, world, x, y, yaw, collided, done, success, steps,
-            path_length, wheels, max_wheel, dt, wheel_base, radius, max_substep_m, success_radius, time_limit,
-        )  # fmt: skip
-        sense_robot(
-            k, solid, clearance, lower_left, goal, cell, world, x, y, yaw, ray_cos, ray_sin, ray_origin,
-            ray_length, use_range, use_bearing, proximity, range_cm, bearing,
-        )  # fmt: skip
+    """One tick for every robot, in place: move, then sense."""
+    for k in prange(poses[1].shape[0]):
+        move_robot(k, geometry, poses, status, wheels, motion)
+        sense_robot(k, geometry, poses, sensing, readings)
 
 
-@njit(cache=True)
-def step_serial(
-    solid: np.ndarray,
-    clearance: np.ndarray,
-    lower_left: np.ndarray,
-    goal: np.ndarray,
-    cell: float,
-    world: np.ndarray,
-    x: np.ndarray,
-    y: np.ndarray,
-    yaw: np.ndarray,
-    collided: np.ndarray,
-    done: np.ndarray,
-    success: np.ndarray,
-    steps: np.ndarray,
-    path_length: np.ndarray,
-    wheels: np.ndarray,
-    max_wheel: float,
-    dt: float,
-    wheel_base: float,
-    radius: float,
-    max_substep_m: float,
-    success_radius: float,
-    time_limit: int,
-    ray_cos: np.ndarray,
-    ray_sin: np.ndarray,
-    ray_origin: float,
-    ray_length: float,
-    use_range: bool,
-    use_bearing: bool,
-    proximity: np.ndarray,
-    range_cm: np.ndarray,
-    bearing: np.ndarray,
-) -> None:
-    """`step_batch` on the calling thread: no thread start-up cost for small batches."""
-    for k in range(x.shape[0]):
-        move_robot(
-            k, solid, clearance, lower_left, goal, cell, world, x, y, yaw, collided, done, success, steps,
-            path_length, wheels, max_wheel, dt, wheel_base, radius, max_substep_m, success_radius, time_limit,
-        )  # fmt: skip
-        sense_robot(
-            k, solid, clearance, lower_left, goal, cell, world, x, y, yaw, ray_cos, ray_sin, ray_origin,
-            ray_length, use_range, use_bearing, proximity, range_cm, bearing,
-        )  # fmt: skip
+def _compile(body: Callable[..., None], name: str, *, parallel: bool) -> Any:
+    """`body` compiled under its own name: prange threads over robots with parallel=True, runs as range
+    without. A renamed copy of the function, because numba keys its disk cache by the function's name
+    and bytecode, not by the compile flags: two dispatchers of one function would load each other's code.
+    """
+    func = types.FunctionType(body.__code__, body.__globals__, name)
+    func.__qualname__ = name
+    where = "threads over robots" if parallel else "on the calling thread: no thread start-up cost"
+    func.__doc__ = f"{(body.__doc__ or '').rstrip('.')} ({where})."
+    return njit(cache=True, parallel=parallel)(func)
+
+
+# Each body compiled twice: threads for big batches, the calling thread for small ones. One body, so
+# both give bit-identical results.
+sense_batch = _compile(_sense_all, "sense_batch", parallel=True)
+sense_serial = _compile(_sense_all, "sense_serial", parallel=False)
+step_batch = _compile(_step_all, "step_batch", parallel=True)
+step_serial = _compile(_step_all, "step_serial", parallel=False)

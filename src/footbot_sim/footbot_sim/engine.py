@@ -194,18 +194,50 @@ def _empty_observation(state: RobotState, n_rays: int) -> Observation:
     )
 
 
+# The kernels' argument groups (see `footbot_sim._kernels`).
+
+
+def _geometry(worlds: WorldBatch) -> tuple[Any, ...]:
+    return worlds.solid, worlds.clearance, worlds.lower_left, worlds.goal, worlds.cell_m
+
+
+def _poses(state: RobotState) -> tuple[np.ndarray, ...]:
+    return state.world, state.x, state.y, state.yaw
+
+
+def _status(state: RobotState) -> tuple[np.ndarray, ...]:
+    return state.collided, state.done, state.success, state.steps, state.path_length
+
+
+def _motion(params: EpisodeParams) -> tuple[float | int, ...]:
+    return (
+        params.wheel_clamp, DT_S, WHEEL_BASE_M, BODY_RADIUS_M, MAX_SUBSTEP_M, float(params.success_radius_m),
+        int(params.time_limit_ticks),
+    )  # fmt: skip
+
+
+def _sensing(sensors: SensorConfig) -> tuple[Any, ...]:
+    ray_cos, ray_sin = _ray_tables(sensors)
+    return (
+        ray_cos, ray_sin, float(sensors.ray_origin_radius_m), float(sensors.ray_length_m),
+        bool(sensors.range), bool(sensors.bearing),
+    )  # fmt: skip
+
+
+def _readings(obs: Observation) -> tuple[np.ndarray, ...]:
+    return obs.proximity, obs.range_cm, obs.bearing
+
+
+def _threaded(n_robots: int) -> bool:
+    return n_robots >= PARALLEL_MIN_ROBOTS
+
+
 def observe(worlds: WorldBatch, sensors: SensorConfig, state: RobotState) -> Observation:
     """Sense without moving (what `reset` returns)."""
     obs = _empty_observation(state, sensors.n_rays)
-    ray_cos, ray_sin = _ray_tables(sensors)
     kernels = _kernels()
-    sense = kernels.sense_batch if state.n >= PARALLEL_MIN_ROBOTS else kernels.sense_serial
-    sense(
-        worlds.solid, worlds.clearance, worlds.lower_left, worlds.goal, worlds.cell_m,
-        state.world, state.x, state.y, state.yaw,
-        ray_cos, ray_sin, float(sensors.ray_origin_radius_m), float(sensors.ray_length_m),
-        bool(sensors.range), bool(sensors.bearing), obs.proximity, obs.range_cm, obs.bearing,
-    )  # fmt: skip
+    sense = kernels.sense_batch if _threaded(state.n) else kernels.sense_serial
+    sense(_geometry(worlds), _poses(state), _sensing(sensors), _readings(obs))
     return obs
 
 
@@ -224,18 +256,10 @@ def step(
     _check_state(worlds, state)
     nxt = state.copy()
     obs = _empty_observation(nxt, sensors.n_rays)
-    ray_cos, ray_sin = _ray_tables(sensors)
     kernels = _kernels()
-    advance = kernels.step_batch if state.n >= PARALLEL_MIN_ROBOTS else kernels.step_serial
-    advance(
-        worlds.solid, worlds.clearance, worlds.lower_left, worlds.goal, worlds.cell_m,
-        nxt.world, nxt.x, nxt.y, nxt.yaw,
-        nxt.collided, nxt.done, nxt.success, nxt.steps, nxt.path_length, wheels, params.wheel_clamp,
-        DT_S, WHEEL_BASE_M, BODY_RADIUS_M, MAX_SUBSTEP_M, float(params.success_radius_m),
-        int(params.time_limit_ticks), ray_cos, ray_sin, float(sensors.ray_origin_radius_m),
-        float(sensors.ray_length_m), bool(sensors.range), bool(sensors.bearing),
-        obs.proximity, obs.range_cm, obs.bearing,
-    )  # fmt: skip
+    advance = kernels.step_batch if _threaded(state.n) else kernels.step_serial
+    geometry, sensing = _geometry(worlds), _sensing(sensors)
+    advance(geometry, _poses(nxt), _status(nxt), wheels, _motion(params), sensing, _readings(obs))
     return nxt, obs
 
 

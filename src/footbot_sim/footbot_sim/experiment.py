@@ -1,7 +1,8 @@
 """One policy on a list of environments, one robot per environment, as one batch (docs/interfaces.md).
 
-I-Bug and genome evaluation both write their results through `run_experiment`, so that their files compare
-line by line:
+I-Bug and genome evaluation both write their results through `write_experiment_files` (which
+`run_experiment` calls; a batch of several genomes writes one slice per genome), so that their files
+compare line by line:
 
 - `summary.json`: n, success_rate (0..1), traj_astar_mean / _median (over all environments, failures
   included), the same over successes only, quartiles, counts, label, wall_s, parameters;
@@ -158,6 +159,10 @@ def read_per_env_csv(path: str | Path) -> list[dict[str, Any]]:
     return rows
 
 
+ASTAR_ORIGINAL = "original (C++ A*, Manhattan heuristic)"
+ASTAR_GIVEN = "given by the caller"
+
+
 def run_experiment(
     envs: Sequence[Any],
     make_policy: Callable[[int], Any] | Any,
@@ -174,8 +179,9 @@ def run_experiment(
 ) -> dict[str, Any]:
     """Run one robot per environment as one batch; write the shared result files into out_dir.
 
-    Returns the summary dict, plus `per_env` (the rows) and `trajectories` (list of [T, 2] arrays or
-    None) which are not written to summary.json. `out_dir=None` computes without writing.
+    Returns the summary dict, plus `per_env` (the rows), `trajectories` (list of [T, 2] arrays or None)
+    and `final_distance_m` (list, centre to goal at the end), which are not written to summary.json.
+    `out_dir=None` computes without writing (write a slice later with `write_experiment_files`).
     """
     from footbot_sim.episode import run_episodes
     from footbot_sim.world import WorldBatch
@@ -195,7 +201,6 @@ def run_experiment(
     started = time.perf_counter()
     worlds = WorldBatch.from_environments(envs)
     policy = _resolve_policy(make_policy, n)
-    need_xy = write_trajectories or render
     bar = ProgressBar(n, label) if progress else None
     results = run_episodes(
         worlds,
@@ -203,37 +208,91 @@ def run_experiment(
         params,
         policy,
         np.arange(n, dtype=np.int32),
-        record_trajectories=need_xy,
+        record_trajectories=write_trajectories or render,
         progress=bar,
     )
     if bar is not None:
         bar.close()
     wall_s = time.perf_counter() - started
 
-    success = np.asarray(results.success, dtype=bool)
-    collided = np.asarray(results.collided, dtype=bool)
-    steps = np.asarray(results.steps, dtype=np.int64)
     path_m = np.asarray(results.path_length_m, dtype=np.float64)
     ratios = traj_astar_ratio(path_m, astar)
-    seen: set[str] = set()
-    names = [_safe_name(getattr(env, "name", "") or f"env_{i}", i, seen) for i, env in enumerate(envs)]
-    rows = [
+    outcomes = [
         {
-            "env": names[i],
-            "success": bool(success[i]),
-            "steps": int(steps[i]),
+            "success": bool(results.success[i]),
+            "steps": int(results.steps[i]),
             "path_m": float(path_m[i]),
             "astar_m": float(astar[i]),
             "ratio": float(ratios[i]),
-            "collided": bool(collided[i]),
+            "collided": bool(results.collided[i]),
         }
         for i in range(n)
     ]
-    summary: dict[str, Any] = {"label": label, **summarize(success, ratios, collided, steps)}
-    summary["wall_s"] = wall_s
+    written = write_experiment_files(
+        out_dir,
+        envs,
+        outcomes,
+        results.trajectories,
+        label=label,
+        params=params,
+        wall_s=wall_s,
+        astar_convention=ASTAR_ORIGINAL if astar_lengths_m is None else ASTAR_GIVEN,
+        extra_summary=extra_summary,
+        write_trajectories=write_trajectories,
+        render=render,
+    )
+    written["final_distance_m"] = [float(d) for d in results.final_distance_m]
+    return written
+
+
+def write_experiment_files(
+    out_dir: str | Path | None,
+    envs: Sequence[Any],
+    outcomes: Sequence[dict[str, Any]],
+    trajectories: Sequence[np.ndarray] | None = None,
+    *,
+    label: str,
+    params: Any,
+    wall_s: float | None = None,
+    astar_convention: str = ASTAR_GIVEN,
+    extra_summary: dict[str, Any] | None = None,
+    write_trajectories: bool = True,
+    render: bool = True,
+) -> dict[str, Any]:
+    """Write one result set (summary.json, per_env.csv, trajectories/, grid.png) into out_dir.
+
+    `outcomes[i]` is environment i's result: success, steps, path_m, astar_m, ratio, collided (a slice of
+    `run_experiment(...)["per_env"]` will do). Its `env` name is derived from `envs[i]` (unique, file-safe),
+    which also names its trajectory file, so a slice of a larger batch gets the names it would get alone.
+    summary.json holds label, the `summarize` figures, wall_s (omitted when None), params,
+    astar_convention and extra_summary, in that order. Trajectories and grid.png need `trajectories`
+    (the [T_i + 1, 2] arrays); `out_dir=None` writes nothing. Returns the summary plus `per_env` (the
+    rows as written) and `trajectories`, the shape `run_experiment` returns.
+    """
+    envs = list(envs)
+    if len(outcomes) != len(envs):
+        raise ValueError(f"{label}: {len(outcomes)} results for {len(envs)} environments")
+    seen: set[str] = set()
+    names = [_safe_name(getattr(env, "name", "") or f"env_{i}", i, seen) for i, env in enumerate(envs)]
+    # PER_ENV_COLUMNS starts with "env", so the rows keep the CSV's column order.
+    rows = [
+        {"env": name, **{column: outcome[column] for column in PER_ENV_COLUMNS[1:]}}
+        for name, outcome in zip(names, outcomes, strict=True)
+    ]
+    success = np.array([row["success"] for row in rows], dtype=bool)
+    summary: dict[str, Any] = {
+        "label": label,
+        **summarize(
+            success,
+            np.array([row["ratio"] for row in rows], dtype=np.float64),
+            np.array([row["collided"] for row in rows], dtype=bool),
+            np.array([row["steps"] for row in rows], dtype=np.int64),
+        ),
+    }
+    if wall_s is not None:
+        summary["wall_s"] = wall_s
     summary["params"] = _jsonable(params)
-    given = astar_lengths_m is not None
-    summary["astar_convention"] = "given by the caller" if given else "original (C++ A*, Manhattan heuristic)"
+    summary["astar_convention"] = astar_convention
     if extra_summary:
         summary.update(_jsonable(extra_summary))
 
@@ -242,7 +301,6 @@ def run_experiment(
         out.mkdir(parents=True, exist_ok=True)
         (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
         write_per_env_csv(out / "per_env.csv", rows)
-        trajectories = results.trajectories
         if write_trajectories and trajectories is not None:
             from footbot_sim.trajectory import write_trajectory_csv
 
@@ -252,7 +310,7 @@ def run_experiment(
         if render and trajectories is not None:
             radius = getattr(params, "success_radius_m", None)
             _render_grid(out / "grid.png", envs, trajectories, rows, radius)
-    return {**summary, "per_env": rows, "trajectories": results.trajectories}
+    return {**summary, "per_env": rows, "trajectories": trajectories}
 
 
 def _render_grid(path: Path, envs: Sequence[Any], trajectories: Sequence[np.ndarray],

@@ -33,7 +33,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from footbot_sim.environment import Environment, validate_environment
+from footbot_sim.environment_model import Environment, dilate_3x3, validate_environment
 
 _HEADINGS = ((0, 1), (1, 0), (0, -1), (-1, 0))  # (row, col) steps, the original's list order
 
@@ -141,24 +141,10 @@ def corridor_cells(rng: np.random.Generator, params: GeneratorParams) -> tuple[n
 # step 4: the mask
 
 
-def _dilate(mask: np.ndarray, iterations: int) -> np.ndarray:
-    """3x3 binary dilation; pixels beyond the edge do not contribute (same as a replicated border)."""
-    out = mask.copy()
-    for _ in range(iterations):
-        grown = out.copy()
-        grown[1:, :] |= out[:-1, :]
-        grown[:-1, :] |= out[1:, :]
-        wide = grown.copy()
-        wide[:, 1:] |= grown[:, :-1]
-        wide[:, :-1] |= grown[:, 1:]
-        out = wide
-    return out
-
-
 def corridor_mask(corridor: np.ndarray, params: GeneratorParams) -> np.ndarray:
     px = params.cell_px
     mask = np.kron(corridor, np.ones((px, px), dtype=bool)).astype(bool)
-    mask = _dilate(mask, params.dilate_px)
+    mask = dilate_3x3(mask, params.dilate_px)  # same as a replicated border: edges add nothing
     size = params.size_px
     for k in (0, params.cells - 2):
         lo, hi = max(px * k - px // 2, 0), min(px * k + px + px // 2, size - 1)  # [20k-10, 20k+30]

@@ -22,6 +22,9 @@ if TYPE_CHECKING:
 WALL_COLOUR = "#3a3a3a"
 TRAJECTORY_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#9467bd", "#8c564b")
 FAIL_COLOUR = "#d62728"
+# Top margins of `render_grid`: a 9 pt panel title plus matplotlib's 6 pt pad; a 12 pt suptitle.
+PANEL_TITLE_IN = 0.3
+SUPTITLE_IN = 0.3
 
 
 def wall_raster(env: Environment) -> tuple[np.ndarray, tuple[float, float, float, float]]:
@@ -173,15 +176,21 @@ def render_grid(
     nrows = -(-len(items) // ncols)
     figure = new_figure(nrows, ncols, panel_in=panel_in, layout=None)
     axes = np.atleast_1d(figure.subplots(nrows, ncols)).ravel()
-    # A fixed layout: constrained layout is slow with hundreds of panels.
-    top = 1.0 - (0.5 / (panel_in * nrows) if title else 0.1 / (panel_in * nrows))
-    figure.subplots_adjust(left=0.01, right=0.99, bottom=0.01, top=top, wspace=0.05, hspace=0.15)
+    # A fixed layout (constrained layout is slow with hundreds of panels), with the top margin in inches:
+    # room for the top row's panel titles and the suptitle, added to the figure so panels keep their size.
+    top_in = (PANEL_TITLE_IN if any(name for *_, name in items) else 0.1) + (SUPTITLE_IN if title else 0.0)
+    width_in, panels_in = figure.get_size_inches()
+    height_in = panels_in + top_in
+    figure.set_size_inches(width_in, height_in)
+    figure.subplots_adjust(
+        left=0.01, right=0.99, bottom=0.01, top=1.0 - top_in / height_in, wspace=0.05, hspace=0.15
+    )
     for ax, (env, xy, ok, name) in zip(axes, items, strict=False):
         render_environment(env, xy, ax, success_radius_m=success_radius_m, title=name, failed=not ok,
                            show_axes=False)
     for ax in axes[len(items) :]:
         ax.set_axis_off()
     if title:
-        figure.suptitle(title, fontsize=12, y=1.0 - 0.08 / (panel_in * nrows), va="top")
+        figure.suptitle(title, fontsize=12, y=1.0 - 0.08 / height_in, va="top")
     figure.savefig(out_png, dpi=dpi)
     return out_png

@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import MISSING, asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -150,6 +150,13 @@ class EpisodeStatus:
     distance_m: float       # centre-to-centre distance to the goal
     env: str                # environment name
     sensors: str            # sensor preset name (gives the beam angles of `proximity`)
+    # The tick's scalar readings, exact (JSON floats round-trip): the same values as goal_range,
+    # goal_bearing and the pose topics, so a controller needs only `proximity` + `status` per tick.
+    range_cm: float = 0.0
+    bearing: float = 0.0
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True)
@@ -162,10 +169,11 @@ class EpisodeStatus:
             raise MessageError(f"status: not JSON ({exc.msg} at char {exc.pos})") from exc
         if not isinstance(payload, dict):
             raise MessageError("status: expected a JSON object")
-        missing = [name for name in cls.__dataclass_fields__ if name not in payload]
+        required = [n for n, f in cls.__dataclass_fields__.items() if f.default is MISSING]
+        missing = [name for name in required if name not in payload]
         if missing:
             raise MessageError(f"status: missing field(s) {', '.join(missing)}")
-        return cls(**{name: payload[name] for name in cls.__dataclass_fields__})
+        return cls(**{name: payload[name] for name in cls.__dataclass_fields__ if name in payload})
 
 
 def observation_vector(proximity: np.ndarray, range_cm: float, bearing: float, x: float, y: float,

@@ -10,13 +10,16 @@ grid.png. Heavy modules (numba kernels, matplotlib) are imported only in run(), 
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-ENV_SUFFIXES = (".png", ".json")
+# environment_files and read_astar_file are re-exported: tests and benchmarks import them from here.
+from footbot_sim.envset import environment_files, load_environment_set, read_astar_file
+
+__all__ = ["add_arguments", "environment_files", "read_astar_file", "run", "with_wall_box"]
+
 TICKS_PER_S = 10
 
 
@@ -40,57 +43,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _natural_key(path: Path) -> list[Any]:
-    # rand_env_2 before rand_env_10, so per_env.csv follows the original numbering
-    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", path.name)]
-
-
-def environment_files(items: list[str]) -> list[Path]:
-    """Expand directories to their PNG/JSON files (natural order); files are kept as given."""
-    files: list[Path] = []
-    for item in items:
-        path = Path(item)
-        if path.is_dir():
-            found = sorted((p for p in path.iterdir() if p.suffix.lower() in ENV_SUFFIXES), key=_natural_key)
-            if not found:
-                raise FileNotFoundError(f"{path}: directory has no .png or .json environment files")
-            files.extend(found)
-        elif path.is_file():
-            files.append(path)
-        else:
-            raise FileNotFoundError(f"{path}: no such environment file or directory")
-    return files
-
-
-def read_astar_file(path: Path, n: int) -> list[float]:
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such A* lengths file")
-    values: list[float] = []
-    for line_no, line in enumerate(path.read_text().splitlines(), start=1):
-        if not line.strip():
-            continue
-        try:
-            value = float(line)
-        except ValueError:
-            raise ValueError(f"{path}: line {line_no}: not a number: {line.strip()!r}") from None
-        if not value > 0:
-            raise ValueError(f"{path}: line {line_no}: A* length must be > 0, got {value}")
-        values.append(value)
-    if len(values) < n:
-        raise ValueError(f"{path}: {len(values)} A* lengths for {n} environments")
-    return values[:n]
-
-
-def load_envs(args: argparse.Namespace) -> list[Any]:
-    from footbot_sim.environment import generate_environment, load_environment
-
-    if args.generate is not None:
-        if args.generate < 1:
-            raise ValueError(f"--generate: need at least 1 environment, got {args.generate}")
-        return [generate_environment(args.seed + i) for i in range(args.generate)]
-    return [load_environment(path) for path in environment_files(args.envs)]
-
-
 def with_wall_box(envs: list[Any], wall_box_px: int | None) -> list[Any]:
     if wall_box_px is None:
         return envs
@@ -107,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     if not args.success_radius > 0:
         raise ValueError(f"--success-radius: must be > 0 m, got {args.success_radius}")
     started = time.perf_counter()
-    envs = with_wall_box(load_envs(args), args.wall_box_px)
+    envs = with_wall_box(load_environment_set(args.envs, args.generate, args.seed), args.wall_box_px)
     astar = read_astar_file(args.astar_file, len(envs)) if args.astar_file else None
 
     from footbot_sim.engine import EpisodeParams

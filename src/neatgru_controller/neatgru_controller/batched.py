@@ -186,9 +186,12 @@ def _sigmoid(s: float) -> float:
 
 @njit(cache=True, parallel=True)
 def _activate_kernel(
-    node_start, n_nodes, node_kind, node_gru, link_start, link_source, link_coef, gru_params,
-    input_nodes, output_nodes, net_index, act, out, count, active, sums, passes, inputs, skip, outputs,
-):  # fmt: skip
+    node_start: np.ndarray, n_nodes: np.ndarray, node_kind: np.ndarray, node_gru: np.ndarray,
+    link_start: np.ndarray, link_source: np.ndarray, link_coef: np.ndarray, gru_params: np.ndarray,
+    input_nodes: np.ndarray, output_nodes: np.ndarray, net_index: np.ndarray, act: np.ndarray,
+    out: np.ndarray, count: np.ndarray, active: np.ndarray, sums: np.ndarray, passes: np.ndarray,
+    inputs: np.ndarray, skip: np.ndarray, outputs: np.ndarray,
+) -> None:  # fmt: skip
     # out[r, j] caches out(n) = a if c > 0 else 0, so the link loops need no branch. Sensors get f = true
     # when loaded, which makes "source is a sensor or its f is true" a single test.
     n_in = input_nodes.shape[1]

@@ -5,8 +5,9 @@
     neatnav evaluate --genome ../shared/genomes/no_bearing/g4 --task no-bearing --out runs/eval_nb_g4
 
 Robots = genomes × environments, all stepped together. One genome writes its files straight into --out;
-several write --out/<genome-name>/ plus --out/genomes.csv. The files are footbot_sim.experiment's
-(summary.json, per_env.csv, trajectories/, grid.png), the same as `neatnav ibug` writes.
+several write --out/<genome-name>/ plus --out/genomes.csv. Each genome's slice of the batch goes through
+footbot_sim.experiment.write_experiment_files (summary.json, per_env.csv, trajectories/, grid.png), the
+writer `neatnav ibug` uses, so the files compare line by line.
 
 Tasks (facts §3, §4): bearing = EVOLVED_12 rays + range and bearing, 300 s; no-bearing = the empty 10 m
 arena, start (-2.5, -2.5) with yaws 0, π/2, π, 3π/2, 5π/4, goal (4, 4), range only, 80 s.
@@ -91,15 +92,9 @@ def _load_envs(args: argparse.Namespace, task: str) -> list[Any]:
         return no_bearing_trials()
     if not args.envs:
         raise ValueError("--envs: the bearing task needs environment files or directories")
-    from footbot_sim.environment import load_environment
-    from ibug_controller.cli import environment_files  # the same expansion and order as `neatnav ibug`
+    from footbot_sim.envset import load_environment_set  # the same expansion and order as `neatnav ibug`
 
-    return [load_environment(path) for path in environment_files(args.envs)]
-
-
-def _final_distances(trajectories: list[Any], envs: list[Any]) -> list[float]:
-    pairs = zip(trajectories, envs, strict=True)
-    return [math.hypot(xy[-1, 0] - env.goal[0], xy[-1, 1] - env.goal[1]) for xy, env in pairs]
+    return load_environment_set(args.envs)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -120,13 +115,13 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
     from footbot_sim.astar import astar_original_m
     from footbot_sim.engine import EpisodeParams
-    from footbot_sim.experiment import run_experiment
+    from footbot_sim.experiment import run_experiment, write_experiment_files
     from footbot_sim.sensors import EVOLVED_12, RANGE_ONLY
 
     from neatgru_controller.policy import GenomePolicy
 
     if args.astar_file:
-        from ibug_controller.cli import read_astar_file
+        from footbot_sim.envset import read_astar_file
 
         astar = read_astar_file(args.astar_file, len(envs))
     else:
@@ -141,37 +136,31 @@ def run(args: argparse.Namespace) -> int:
     render = not args.no_render and _renderer_available()
     single = len(genomes) == 1
     extra = {"task": task, "sensors": "EVOLVED_12" if task == "bearing" else "RANGE_ONLY"}
-    if single:
-        extra["genome"] = str(args.genome[0])
-    result = run_experiment(
-        envs * len(genomes), policy, sensors, params, args.out if single else None,
+    write_trajectories = not args.no_trajectories
+    batch = run_experiment(
+        envs * len(genomes), policy, sensors, params, None,
         label=names[0] if single else f"{len(genomes)} genomes", progress=not args.quiet,
-        write_trajectories=not args.no_trajectories, astar_lengths_m=list(astar) * len(genomes),
-        render=render, extra_summary=extra,
+        write_trajectories=write_trajectories, astar_lengths_m=list(astar) * len(genomes), render=render,
     )  # fmt: skip
-    trajectories = result["trajectories"]
     summaries = []
     for g, name in enumerate(names):
-        rows = result["per_env"][g * n_envs : (g + 1) * n_envs]
-        xy = trajectories[g * n_envs : (g + 1) * n_envs] if trajectories is not None else None
-        info: dict[str, Any] = {}
-        if xy is not None:
-            final = _final_distances(xy, envs)
-            info["final_distance_m"] = final
-            if task == "no-bearing":
-                fitness = [no_bearing_fitness(d, r["collided"]) for d, r in zip(final, rows, strict=True)]
-                info["no_bearing_fitness"] = fitness
-                info["no_bearing_fitness_mean"] = float(np.mean(fitness))
-        if single:
-            summary = {k: v for k, v in result.items() if k not in ("per_env", "trajectories")}
-            summary.update(info)
-            _rewrite_summary(args.out, summary)
-        else:
-            summary = _write_genome(
-                args.out / name, result, rows, envs, xy, {**extra, "genome": str(args.genome[g]), **info},
-                name, write_trajectories=not args.no_trajectories, render=render,
-            )  # fmt: skip
-        summaries.append((name, summary))
+        robots = slice(g * n_envs, (g + 1) * n_envs)
+        rows, final = batch["per_env"][robots], batch["final_distance_m"][robots]
+        info: dict[str, Any] = {"genome": str(args.genome[g]), "final_distance_m": final}
+        if task == "no-bearing":
+            fitness = [no_bearing_fitness(d, r["collided"]) for d, r in zip(final, rows, strict=True)]
+            info["no_bearing_fitness"] = fitness
+            info["no_bearing_fitness_mean"] = float(np.mean(fitness))
+        if not single:
+            info["batch_wall_s"] = batch["wall_s"]  # the whole batch's time, all genomes together
+        trajectories = batch["trajectories"]
+        written = write_experiment_files(
+            args.out if single else args.out / name, envs, rows,
+            trajectories[robots] if trajectories is not None else None, label=name, params=params,
+            wall_s=batch["wall_s"] if single else None, astar_convention=batch["astar_convention"],
+            extra_summary={**extra, **info}, write_trajectories=write_trajectories, render=render,
+        )  # fmt: skip
+        summaries.append((name, {k: v for k, v in written.items() if k not in ("per_env", "trajectories")}))
     if not single:
         _write_genome_table(args.out / "genomes.csv", summaries)
     _print_table(summaries, task)
@@ -183,50 +172,6 @@ def _renderer_available() -> bool:
         print("neatnav evaluate: footbot_sim.render is not available; skipping grid.png", file=sys.stderr)
         return False
     return True
-
-
-def _rewrite_summary(out: Path, summary: dict[str, Any]) -> None:
-    import json
-
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
-
-
-def _write_genome(
-    out: Path, batch: dict[str, Any], rows: list[dict[str, Any]], envs: list[Any], xy: list[Any] | None,
-    extra: dict[str, Any], label: str, *, write_trajectories: bool, render: bool,
-) -> dict[str, Any]:  # fmt: skip
-    """One genome's slice of the batch, written with footbot_sim.experiment's own writers."""
-    import numpy as np
-
-    from footbot_sim import experiment
-
-    # Repeated environments got suffixed names in the batch; each genome uses the first copy's names.
-    clean = batch["per_env"][: len(envs)]
-    rows = [{**row, "env": first["env"]} for row, first in zip(rows, clean, strict=True)]
-    success = np.array([r["success"] for r in rows], dtype=bool)
-    ratios = np.array([r["ratio"] for r in rows])
-    collided = np.array([r["collided"] for r in rows], dtype=bool)
-    steps = np.array([r["steps"] for r in rows])
-    shared = {k: v for k, v in batch.items() if k not in ("per_env", "trajectories", "label")}
-    summary = {**shared, "label": label, **experiment.summarize(success, ratios, collided, steps), **extra}
-    summary["batch_wall_s"] = summary.pop("wall_s")  # the whole batch's time, all genomes together
-    out.mkdir(parents=True, exist_ok=True)
-    _rewrite_summary(out, summary)
-    experiment.write_per_env_csv(out / "per_env.csv", rows)
-    if xy is not None and write_trajectories:
-        from footbot_sim.trajectory import write_trajectory_csv
-
-        (out / "trajectories").mkdir(exist_ok=True)
-        for row, points in zip(rows, xy, strict=True):
-            write_trajectory_csv(out / "trajectories" / f"{row['env']}.csv", points)
-    if xy is not None and render:
-        # experiment has no public "write one result set" yet; its private renderer is still changing,
-        # so a signature mismatch costs the picture only, never the results written above.
-        try:
-            experiment._render_grid(out / "grid.png", envs, xy, rows, summary["params"]["success_radius_m"])
-        except TypeError as exc:
-            print(f"neatnav evaluate: grid.png skipped ({exc})", file=sys.stderr)
-    return summary
 
 
 def _write_genome_table(path: Path, summaries: list[tuple[str, dict[str, Any]]]) -> None:
@@ -249,7 +194,7 @@ def _print_table(summaries: list[tuple[str, dict[str, Any]]], task: str) -> None
             f"{name:<16} {s['n']:>4} {100 * s['success_rate']:>7.1f}% {s['traj_astar_mean']:>8.4f} "
             f"{s['traj_astar_median']:>9.4f} {s['n_collided']:>8}"
         )
-        if task == "no-bearing" and "no_bearing_fitness_mean" in s:
+        if task == "no-bearing":
             distances = " ".join(f"{d:.2f}" for d in s["final_distance_m"])
             line += f" {s['no_bearing_fitness_mean']:>9.1f}  {distances}"
         print(line)

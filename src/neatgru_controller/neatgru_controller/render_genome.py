@@ -121,7 +121,7 @@ def render_genome(
         elif into_gru:
             colour, width, style = "#f5a142", 1.0, "-"
         else:
-            colour = "#c0392b" if c.weight > 0 else "#2e6fc0"
+            colour = "#c0392b" if c.weight > 0 else "#2e6fc0" if c.weight < 0 else "#888888"
             width, style = 0.4 + 2.6 * abs(c.weight) / max_w, "-"
         if c.in_id == c.out_id:
             rad, start, end = 0.0, (start[0] - 0.12, start[1] + 0.1), (start[0] + 0.12, start[1] + 0.1)

@@ -1,11 +1,13 @@
 """A controller node: sensor topics in, `wheel_speeds` out, around any footbot_sim BatchedPolicy (n = 1).
 
-Synchronisation. The simulator publishes a tick's topics with `status` last. The controller acts once per
-(episode, tick): when the status has arrived and every other sensor topic has delivered a message since
-the last action, whose stamp (where the type has one) is the status tick. In lockstep the simulator waits
-for the answer, so exactly one tick is in flight and the assembled observation is exact. Tick 0 (a new
-episode) resets the policy and is answered with zero speeds, which triggers tick 1 (ARGoS moves tick 1
-with zero command). Finished episodes get no answer.
+Inputs per tick: `proximity` (LaserScan) and `status` (JSON, last of the simulator's tick; it carries the
+tick's exact range, bearing and ground-truth pose, the same values as goal_range, goal_bearing and odom).
+Two subscriptions instead of six keep a lockstep round trip under a millisecond with rclpy's executor.
+
+Synchronisation. The controller acts once per (episode, tick), when that tick's status and a scan stamped
+with that tick have both arrived. In lockstep the simulator waits for the answer, so exactly one tick is in
+flight and the observation is exact. Tick 0 (a new episode) resets the policy and is answered with zero
+speeds, which triggers tick 1 (ARGoS moves tick 1 with zero command). Finished episodes get no answer.
 """
 
 from __future__ import annotations
@@ -13,10 +15,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import Bool, Float64, Float64MultiArray, String
+from std_msgs.msg import Float64MultiArray, String
 
 from footbot_sim.engine import Observation
 from footbot_sim.nodes import common
@@ -25,13 +26,9 @@ from footbot_sim.ros_msgs import (
     MessageError,
     finite_float,
     observation_vector,
-    quaternion_to_yaw,
     ranges_to_proximity,
     stamp_to_tick,
 )
-
-_STAMPED = (common.PROXIMITY, common.ODOM)
-_TOPICS = (common.PROXIMITY, common.GOAL_RANGE, common.GOAL_BEARING, common.ODOM, common.COLLISION)
 
 
 class ControllerNode(Node):
@@ -43,27 +40,20 @@ class ControllerNode(Node):
         self.policy = policy
         self.expected_sensors = expected_sensors
         self.pstate: Any = None
-        self.latest: dict[str, Any] = {}
-        self.fresh: set[str] = set()
         self.pending: EpisodeStatus | None = None
         self.last_acted: tuple[int, int] | None = None
         self.ticks_acted = 0
         self._warned_sensors = False
         qos = common.SENSOR_QOS
-        types = {common.PROXIMITY: LaserScan, common.GOAL_RANGE: Float64, common.GOAL_BEARING: Float64,
-                 common.ODOM: Odometry, common.COLLISION: Bool}
-        for name in _TOPICS:
-            self.create_subscription(types[name], common.topic(robot, name), self._keeper(name), qos)
+        self.scan: LaserScan | None = None
+        self.create_subscription(LaserScan, common.topic(robot, common.PROXIMITY), self._on_scan, qos)
         self.create_subscription(String, common.topic(robot, common.STATUS), self._on_status, qos)
         wheels_topic = common.topic(robot, common.WHEEL_SPEEDS)
         self.pub_wheels = self.create_publisher(Float64MultiArray, wheels_topic, qos)
 
-    def _keeper(self, name: str) -> Any:
-        def keep(msg: Any) -> None:
-            self.latest[name] = msg
-            self.fresh.add(name)
-            self._try_act()
-        return keep
+    def _on_scan(self, msg: LaserScan) -> None:
+        self.scan = msg
+        self._try_act()
 
     def _on_status(self, msg: String) -> None:
         try:
@@ -72,8 +62,7 @@ class ControllerNode(Node):
             self.get_logger().warning(f"ignored status: {exc}")
             return
         if (status.episode, status.tick) == self.last_acted:
-            self.fresh.clear()  # a resent frame we already answered
-            return
+            return  # a resent frame we already answered
         if status.sensors != self.expected_sensors and not self._warned_sensors:
             self._warned_sensors = True
             self.get_logger().warning(f"simulator sensors {status.sensors!r}, this controller expects "
@@ -82,18 +71,13 @@ class ControllerNode(Node):
         self._try_act()
 
     def _ready(self, status: EpisodeStatus) -> bool:
-        if status.tick == 0:
-            return True
-        if not self.fresh.issuperset(_TOPICS):
-            return False
-        return all(stamp_to_tick(self.latest[name].header) == status.tick for name in _STAMPED)
+        return status.tick == 0 or (self.scan is not None and stamp_to_tick(self.scan.header) == status.tick)
 
     def _try_act(self) -> None:
         status = self.pending
         if status is None or not self._ready(status):
             return
         self.pending = None
-        self.fresh.clear()
         self.last_acted = (status.episode, status.tick)
         if status.done:
             return
@@ -102,7 +86,7 @@ class ControllerNode(Node):
             self._publish(np.zeros(2))
             return
         try:
-            obs = self.observation()
+            obs = self.observation(status)
         except MessageError as exc:
             self.get_logger().warning(f"tick {status.tick}: malformed sensor message, no command: {exc}")
             return
@@ -112,16 +96,14 @@ class ControllerNode(Node):
         self.ticks_acted += 1
         self._publish(np.asarray(wheels, dtype=np.float64).reshape(-1))
 
-    def observation(self) -> Observation:
-        scan, odom = self.latest[common.PROXIMITY], self.latest[common.ODOM]
-        pose = odom.pose.pose
+    def observation(self, status: EpisodeStatus) -> Observation:
+        assert self.scan is not None
         fields = observation_vector(
-            proximity=ranges_to_proximity(scan.ranges),
-            range_cm=finite_float(self.latest[common.GOAL_RANGE].data, common.GOAL_RANGE),
-            bearing=finite_float(self.latest[common.GOAL_BEARING].data, common.GOAL_BEARING),
-            x=finite_float(pose.position.x, common.ODOM), y=finite_float(pose.position.y, common.ODOM),
-            yaw=quaternion_to_yaw(pose.orientation),
-            collided=bool(self.latest[common.COLLISION].data), done=False,
+            proximity=ranges_to_proximity(self.scan.ranges),
+            range_cm=finite_float(status.range_cm, "status.range_cm"),
+            bearing=finite_float(status.bearing, "status.bearing"),
+            x=finite_float(status.x, "status.x"), y=finite_float(status.y, "status.y"),
+            yaw=finite_float(status.yaw, "status.yaw"), collided=bool(status.collided), done=False,
         )
         return Observation(**fields)
 

@@ -234,7 +234,8 @@ class SimulatorNode(Node):
             success=bool(state.success[0]), collided=bool(state.collided[0]),
             path_length_m=float(state.path_length[0]),
             distance_m=float(math.hypot(goal[0] - x, goal[1] - y)), env=self.env.name,
-            sensors=self.sensors_name,
+            sensors=self.sensors_name, range_cm=float(obs.range_cm[0]), bearing=float(obs.bearing[0]),
+            x=x, y=y, yaw=yaw,
         )
         self._frame = [
             (self.pub_scan, scan),
@@ -249,7 +250,8 @@ class SimulatorNode(Node):
 
     def _republish(self) -> None:
         for publisher, message in self._frame:
-            publisher.publish(message)
+            if publisher.get_subscription_count() > 0:  # unheard topics cost nothing
+                publisher.publish(message)
 
 
 def main(argv: list[str] | None = None) -> int:

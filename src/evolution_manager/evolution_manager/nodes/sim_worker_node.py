@@ -1,0 +1,79 @@
+"""sim_worker_node: runs evaluation batches (JSON work items) with the batched library, returns the outcomes.
+
+Parameters: `worker_name` (default worker_<pid>), `heartbeat_s` (0.5).
+Topics: evolution_manager.ros_evaluator.
+A batch runs on a thread of its own so that heartbeats keep flowing while it simulates.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import queue
+import threading
+
+from footbot_sim.nodes import common
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from evolution_manager.ros_evaluator import HEARTBEAT_TOPIC, RESULT_TOPIC, WORK_TOPIC, decode_message
+
+WORK_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+
+
+class SimWorkerNode(Node):
+    def __init__(self) -> None:
+        super().__init__(f"sim_worker_{os.getpid()}")
+        self.worker = str(self.declare_parameter("worker_name", f"worker_{os.getpid()}").value)
+        heartbeat_s = float(self.declare_parameter("heartbeat_s", 0.5).value)
+        self.busy = False
+        self.batches_done = 0
+        self.jobs: queue.Queue[tuple[int, str] | None] = queue.Queue()
+        self.pub_result = self.create_publisher(String, RESULT_TOPIC, WORK_QOS)
+        self.pub_heartbeat = self.create_publisher(String, HEARTBEAT_TOPIC, WORK_QOS)
+        self.create_subscription(String, WORK_TOPIC, self._on_work, WORK_QOS)
+        self.create_timer(heartbeat_s, self._beat)
+        self.thread = threading.Thread(target=self._work_loop, daemon=True)
+        self.thread.start()
+        self.get_logger().info(f"{self.worker} ready")
+
+    def _beat(self) -> None:
+        payload = {"worker": self.worker, "pid": os.getpid(), "busy": self.busy,
+                   "batches_done": self.batches_done}
+        self.pub_heartbeat.publish(String(data=json.dumps(payload)))
+
+    def _on_work(self, msg: String) -> None:
+        try:
+            job = decode_message(msg.data, ("batch", "worker", "request"), WORK_TOPIC)
+        except ValueError as exc:
+            self.get_logger().warning(f"ignored work message: {exc}")
+            return
+        if job["worker"] == self.worker:
+            self.jobs.put((int(job["batch"]), str(job["request"])))
+
+    def _work_loop(self) -> None:
+        from evolution_manager.work import run_work_json
+
+        while (job := self.jobs.get()) is not None:
+            batch, request = job
+            self.busy = True
+            result: dict[str, object] = {"batch": batch, "worker": self.worker}
+            try:
+                result.update(ok=True, reply=run_work_json(request))
+            except (ValueError, FileNotFoundError, KeyError, TypeError) as exc:
+                result.update(ok=False, error=f"{type(exc).__name__}: {exc}")
+            self.busy = False
+            self.batches_done += 1
+            self.pub_result.publish(String(data=json.dumps(result)))
+
+    def close(self) -> None:
+        self.jobs.put(None)
+
+
+def main(argv: list[str] | None = None) -> int:
+    return common.run_node(SimWorkerNode, argv)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,97 @@
+"""Simulator + controller nodes in separate processes over DDS (lockstep) against the in-process run."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosutil import bag_trajectory, domain_id, neatnav
+
+pytestmark = pytest.mark.ros
+
+
+class Float32Scan:
+    """The policy fed proximity rounded to float32, which is what a LaserScan carries."""
+
+    def __init__(self, policy: object) -> None:
+        self.policy = policy
+
+    def reset(self, n: int) -> object:
+        return self.policy.reset(n)  # type: ignore[attr-defined]
+
+    def act(self, pstate: object, obs: object) -> tuple[object, np.ndarray]:
+        rounded = obs.proximity.astype(np.float32).astype(np.float64)  # type: ignore[attr-defined]
+        return self.policy.act(pstate, obs._replace(proximity=rounded))  # type: ignore[attr-defined]
+
+
+def in_process(
+    env_path: Path, controller: str, genome: Path | None = None, float32_scan: bool = False
+) -> tuple[bool, int, np.ndarray]:
+    from footbot_sim.engine import EpisodeParams
+    from footbot_sim.environment import load_environment
+    from footbot_sim.episode import run_episodes
+    from footbot_sim.sensors import EVOLVED_12, IBUG_24
+    from footbot_sim.world import WorldBatch
+
+    worlds = WorldBatch.from_environments([load_environment(env_path)])
+    if controller == "ibug":
+        from ibug_controller.ibug import IBugPolicy
+
+        policy, sensors, params = IBugPolicy(), IBUG_24, EpisodeParams(max_wheel_cm_s=None)
+    else:
+        from neatgru_controller.formats import load_genome
+        from neatgru_controller.policy import GenomePolicy
+
+        assert genome is not None
+        policy = GenomePolicy.from_genomes([load_genome(genome)], np.zeros(1, dtype=np.int32), "bearing")
+        sensors, params = EVOLVED_12, EpisodeParams()
+    if float32_scan:
+        policy = Float32Scan(policy)
+    one = np.zeros(1, dtype=np.int32)
+    result = run_episodes(worlds, sensors, params, policy, one, record_trajectories=True)
+    assert result.trajectories is not None
+    return bool(result.success[0]), int(result.steps[0]), result.trajectories[0]
+
+
+def run_launch(tmp_path: Path, env_path: Path, controller: str) -> tuple[dict, np.ndarray]:
+    bag = tmp_path / "episode.mcap"
+    done = neatnav("launch", "--env", str(env_path), "--controller", controller, "--lockstep",
+                   "--record", str(bag), "--log-dir", str(tmp_path / "logs"), "--timeout", "90",
+                   domain=domain_id())
+    assert done.returncode == 0, done.stderr + done.stdout
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    assert report["exit_codes"] == {"simulator": 0, "controller": 0}   # stopped cleanly by SIGINT
+    return report, bag_trajectory(bag)
+
+
+def assert_same_episode(report: dict, xy: np.ndarray, expected: tuple[bool, int, np.ndarray],
+                        quantized: tuple[bool, int, np.ndarray]) -> None:
+    success, steps, trajectory = expected
+    status = report["status"]
+    assert status["done"] and status["success"] == success
+    assert abs(status["tick"] - steps) <= 5
+    assert np.abs(xy[: min(len(xy), len(trajectory))] - trajectory[: len(xy)]).max() < 0.25
+    # LaserScan ranges are float32, the only difference: against that rounding the run is bit-exact,
+    # and the bag holds the start plus one pose per tick, nothing lost.
+    assert quantized[1] == status["tick"] and xy.shape == quantized[2].shape
+    assert np.array_equal(xy, quantized[2])
+
+
+def test_genome_episode_over_dds_matches_in_process(
+    tmp_path: Path, kim209_dir: Path, genomes_dir: Path
+) -> None:
+    env_path, genome = kim209_dir / "rand_env_32.png", genomes_dir / "bearing_neat_gru" / "g2"
+    expected = in_process(env_path, "genome", genome)
+    assert expected[0], "fixture choice: g2 reaches the goal in rand_env_32"
+    report, xy = run_launch(tmp_path, env_path, f"genome:{genome}")
+    assert_same_episode(report, xy, expected, in_process(env_path, "genome", genome, float32_scan=True))
+
+
+def test_ibug_episode_over_dds_matches_in_process(tmp_path: Path, kim209_dir: Path) -> None:
+    env_path = kim209_dir / "rand_env_3.png"
+    expected = in_process(env_path, "ibug")
+    assert expected[0]
+    report, xy = run_launch(tmp_path, env_path, "ibug")
+    assert_same_episode(report, xy, expected, in_process(env_path, "ibug", float32_scan=True))

@@ -1,0 +1,106 @@
+"""The simulator node survives bad input and a dead controller."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from rosutil import domain_id, ros_env
+
+pytestmark = pytest.mark.ros
+
+
+def _node(module: str, params: dict[str, str], domain: int, log: Path) -> subprocess.Popen[bytes]:
+    args = [sys.executable, "-m", module, "--ros-args"]
+    for key, value in params.items():
+        args += ["-p", f"{key}:={value}"]
+    return subprocess.Popen(args, env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT)
+
+
+def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
+    tmp_path: Path, kim209_dir: Path, genomes_dir: Path
+) -> None:
+    import rclpy
+    from footbot_sim.nodes.common import SENSOR_QOS
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    from std_msgs.msg import Float64MultiArray, String
+    from std_srvs.srv import Trigger
+
+    domain = domain_id()
+    sim_log, ctl_log = tmp_path / "sim.log", tmp_path / "ctl.log"
+    sim = _node("footbot_sim.nodes.simulator_node",
+                {"environment": str(kim209_dir / "rand_env_1.png"), "lockstep": "true"}, domain, sim_log)
+    ctl = _node("neatgru_controller.nodes.genome_controller_node",
+                {"genome": str(genomes_dir / "bearing_neat_gru" / "g1")}, domain, ctl_log)
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node("robustness_probe")
+    statuses: list[dict] = []
+    node.create_subscription(String, "bot0/status", lambda m: statuses.append(json.loads(m.data)), SENSOR_QOS)
+    wheels = node.create_publisher(Float64MultiArray, "bot0/wheel_speeds", SENSOR_QOS)
+
+    def spin_until(predicate: Callable[[], bool], timeout_s: float = 30.0) -> None:
+        deadline = time.monotonic() + timeout_s
+        while not predicate():
+            assert time.monotonic() < deadline, f"timed out; sim log:\n{sim_log.read_text()}"
+            _spin(node)
+
+    try:
+        spin_until(lambda: bool(statuses) and statuses[-1]["tick"] >= 30)
+        # Malformed commands: wrong length, NaN. They are rejected (no step) with a warning.
+        wheels.publish(Float64MultiArray(data=[1.0, 2.0, 3.0]))
+        wheels.publish(Float64MultiArray(data=[float("nan"), 0.0]))
+        # A missing environment file is refused; the running episode is not touched.
+        set_params = node.create_client(SetParameters, "/simulator/set_parameters")
+        assert set_params.wait_for_service(timeout_sec=10.0)
+        missing = str(tmp_path / "no_such_env.json")
+        value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=missing)
+        request = SetParameters.Request(parameters=[Parameter(name="environment", value=value)])
+        answer = _call(node, set_params, request)
+        assert not answer.results[0].successful and "no such file" in answer.results[0].reason
+        spin_until(lambda: sim_log.read_text().count("rejected message") >= 2)
+        assert "rejected environment" in sim_log.read_text()
+        # Kill the controller mid-episode: the simulator keeps running and serving.
+        ticks_before_kill = statuses[-1]["tick"]
+        assert not statuses[-1]["done"]
+        ctl.send_signal(signal.SIGKILL)
+        ctl.wait(timeout=10)
+        time.sleep(1.0)
+        assert sim.poll() is None
+        stalled = statuses[-1]["tick"]
+        assert stalled >= ticks_before_kill
+        wheels.publish(Float64MultiArray(data=[10.0, 10.0]))   # lockstep: one command, one tick
+        spin_until(lambda: statuses[-1]["tick"] == stalled + 1)
+        reset = node.create_client(Trigger, "bot0/reset_episode")
+        assert reset.wait_for_service(timeout_sec=10.0)
+        assert _call(node, reset, Trigger.Request()).success
+        spin_until(lambda: statuses[-1]["episode"] == 1 and statuses[-1]["tick"] == 0)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for process in (ctl, sim):
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        assert sim.wait(timeout=10) == 0          # a clean exit on SIGINT
+        ctl.wait(timeout=10)
+
+
+def _spin(node: object) -> None:
+    import rclpy
+
+    rclpy.spin_once(node, timeout_sec=0.05)  # type: ignore[arg-type]
+
+
+def _call(node: object, client: object, request: object) -> object:
+    import rclpy
+
+    future = client.call_async(request)  # type: ignore[attr-defined]
+    rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)  # type: ignore[arg-type]
+    assert future.done()
+    return future.result()
