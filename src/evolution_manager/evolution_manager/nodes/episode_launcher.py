@@ -53,7 +53,9 @@ class EpisodeWatcher(Node):
         self.first_tick_at: float | None = None
         self.last_message_at = time.monotonic()
         self.subs = []
-        for name, msg_type, datatype in ROBOT_TOPICS:
+        # Without a recorder only `status` is heard: every extra listener makes the simulator publish more.
+        topics = ROBOT_TOPICS if recorder is not None else [t for t in ROBOT_TOPICS if t[0] == common.STATUS]
+        for name, msg_type, datatype in topics:
             full = "/" + common.topic(robot, name)
             callback = self._recording(full, datatype, name == common.STATUS)
             self.subs.append(self.create_subscription(msg_type, full, callback, common.SENSOR_QOS, raw=True))
@@ -75,8 +77,8 @@ class EpisodeWatcher(Node):
         if self.count_publishers(common.topic(self.robot, common.WHEEL_SPEEDS)) < 1 and \
                 self.count_publishers(common.topic(self.robot, common.CMD_VEL)) < 1:
             return False
-        watched = self.subs if recording else self.subs[6:7]   # status only
-        return all(sub.get_publisher_count() >= 1 for sub in watched[:7])
+        # Every simulator topic (the first 7: commands come from the controller) has its publisher matched.
+        return all(sub.get_publisher_count() >= 1 for sub in self.subs[:7])
 
 
 def watch_episode(robot: str, recorder: EpisodeRecorder | None, timeout_s: float,

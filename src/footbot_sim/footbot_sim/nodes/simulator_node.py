@@ -89,6 +89,8 @@ class SimulatorNode(Node):
         self.command = np.zeros((1, 2), dtype=np.float64)
         self.rejected = 0
         self._frame: list[tuple[Any, Any]] = []
+        self._built: dict[int, Any] = {}
+        self._active: set[int] = set()   # publishers with listeners, refreshed by the 0.2 s timer
         self._listeners = 0
         self._create_interfaces()
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -175,13 +177,14 @@ class SimulatorNode(Node):
     def _watch_listeners(self) -> None:
         """Start once enough listeners are up; resend the frame to a listener that joined while we wait."""
         listeners = self.pub_status.get_subscription_count()
+        self._active = {id(p) for p, _ in self._frame if p.get_subscription_count() > 0}
         joined = listeners > self._listeners
         self._listeners = listeners
         if self.state is None:
             if bool(self._param("autostart")) and listeners >= int(self._param("min_subscribers")):
                 self.start_episode()
         elif joined and self.lockstep and not bool(self.state.done[0]):
-            self._republish()
+            self._republish(refresh=True)
 
     # ------------------------------------------------------------------------------------------ commands
     def _apply_command(self, wheels: np.ndarray) -> None:
@@ -211,46 +214,66 @@ class SimulatorNode(Node):
 
     # ------------------------------------------------------------------------------------------ output
     def publish_frame(self) -> None:
+        """Publish the tick's topics, status last; only topics someone listens to are built."""
         assert self.state is not None and self.obs is not None
         state, obs = self.state, self.obs
         tick = int(state.steps[0])
         x, y, yaw = float(state.x[0]), float(state.y[0]), float(state.yaw[0])
         base_frame = common.topic(self.robot, "base_link")
-        scan = fill_laser_scan(LaserScan(), obs.proximity[0], self.sensors.ray_angles,
-                               self.sensors.ray_length_m, tick, base_frame)
-        odom = Odometry()
-        set_stamp(odom.header, tick)
-        odom.header.frame_id, odom.child_frame_id = WORLD_FRAME, base_frame
-        fill_pose(odom.pose.pose, x, y, yaw)
-        moving = tick > 0 and not bool(state.done[0])
-        forward, turn = wheels_to_body_velocity(self.command[0]) if moving else (0.0, 0.0)
-        odom.twist.twist.linear.x, odom.twist.twist.angular.z = forward, turn
-        pose = PoseStamped()
-        pose.header = odom.header
-        pose.pose = odom.pose.pose
-        goal = self.worlds.goal[0]
-        status = EpisodeStatus(
-            robot=self.robot, episode=self.episode, tick=tick, done=bool(state.done[0]),
-            success=bool(state.success[0]), collided=bool(state.collided[0]),
-            path_length_m=float(state.path_length[0]),
-            distance_m=float(math.hypot(goal[0] - x, goal[1] - y)), env=self.env.name,
-            sensors=self.sensors_name, range_cm=float(obs.range_cm[0]), bearing=float(obs.bearing[0]),
-            x=x, y=y, yaw=yaw,
-        )
+
+        def scan() -> LaserScan:
+            return fill_laser_scan(LaserScan(), obs.proximity[0], self.sensors.ray_angles,
+                                   self.sensors.ray_length_m, tick, base_frame)
+
+        def odom() -> Odometry:
+            msg = Odometry()
+            set_stamp(msg.header, tick)
+            msg.header.frame_id, msg.child_frame_id = WORLD_FRAME, base_frame
+            fill_pose(msg.pose.pose, x, y, yaw)
+            moving = tick > 0 and not bool(state.done[0])
+            forward, turn = wheels_to_body_velocity(self.command[0]) if moving else (0.0, 0.0)
+            msg.twist.twist.linear.x, msg.twist.twist.angular.z = forward, turn
+            return msg
+
+        def pose() -> PoseStamped:
+            msg = PoseStamped()
+            set_stamp(msg.header, tick)
+            msg.header.frame_id = WORLD_FRAME
+            fill_pose(msg.pose, x, y, yaw)
+            return msg
+
+        def status() -> String:
+            goal = self.worlds.goal[0]
+            payload = EpisodeStatus(
+                robot=self.robot, episode=self.episode, tick=tick, done=bool(state.done[0]),
+                success=bool(state.success[0]), collided=bool(state.collided[0]),
+                path_length_m=float(state.path_length[0]),
+                distance_m=float(math.hypot(goal[0] - x, goal[1] - y)), env=self.env.name,
+                sensors=self.sensors_name, range_cm=float(obs.range_cm[0]), bearing=float(obs.bearing[0]),
+                x=x, y=y, yaw=yaw,
+            )
+            return String(data=payload.to_json())
+
         self._frame = [
             (self.pub_scan, scan),
-            (self.pub_range, Float64(data=float(obs.range_cm[0]))),
-            (self.pub_bearing, Float64(data=float(obs.bearing[0]))),
+            (self.pub_range, lambda: Float64(data=float(obs.range_cm[0]))),
+            (self.pub_bearing, lambda: Float64(data=float(obs.bearing[0]))),
             (self.pub_odom, odom),
             (self.pub_pose, pose),
-            (self.pub_collision, Bool(data=bool(state.collided[0]))),
-            (self.pub_status, String(data=status.to_json())),
+            (self.pub_collision, lambda: Bool(data=bool(state.collided[0]))),
+            (self.pub_status, status),
         ]
+        self._built: dict[int, Any] = {}
         self._republish()
 
-    def _republish(self) -> None:
-        for publisher, message in self._frame:
-            if publisher.get_subscription_count() > 0:  # unheard topics cost nothing
+    def _republish(self, refresh: bool = False) -> None:
+        if refresh or not self._active:
+            self._active = {id(p) for p, _ in self._frame if p.get_subscription_count() > 0}
+        for index, (publisher, build) in enumerate(self._frame):
+            if id(publisher) in self._active:   # unheard topics cost nothing
+                message = self._built.get(index)
+                if message is None:
+                    message = self._built[index] = build()
                 publisher.publish(message)
 
 

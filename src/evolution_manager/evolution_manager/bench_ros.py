@@ -1,0 +1,135 @@
+"""`neatnav bench ros`: speed over ROS 2, each figure against a baseline measured in the same run.
+
+1. Lockstep episode over topics: simulator and genome controller nodes in two processes, one kim
+   environment; control steps per second (median of `--repeats`), the real-time factor (10 steps/s = 1x)
+   and, as baseline, the same episode in process (`run_episodes`, n = 1).
+2. Distributed evaluation: one manager (RosEvaluationClient) evaluating a population through 1 and then 2
+   sim_worker_node processes; seconds per evaluation (median) and the speed-up 1 -> 2 workers.
+Prints one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+SHARED = Path(__file__).resolve().parents[3].parent / "shared"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--env", type=Path, default=SHARED / "datasets/kim209/envs/rand_env_32.png")
+    parser.add_argument("--genome", type=Path, default=SHARED / "genomes/bearing_neat_gru/g2")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--population", type=int, default=60, help="genomes per evaluation")
+    parser.add_argument("--trials", type=int, default=4, help="environments per genome")
+    parser.add_argument("--time-limit-s", type=float, default=60.0, help="episode limit of the evaluation")
+    parser.add_argument("--skip-workers", action="store_true")
+    parser.add_argument("--domain-id", type=int, default=None)
+
+
+def _in_process_steps_per_s(env_path: Path, genome_path: Path, repeats: int) -> tuple[float, int]:
+    from footbot_sim.engine import EpisodeParams
+    from footbot_sim.environment import load_environment
+    from footbot_sim.episode import run_episodes
+    from footbot_sim.sensors import EVOLVED_12
+    from footbot_sim.world import WorldBatch
+    from neatgru_controller.formats import load_genome
+    from neatgru_controller.policy import GenomePolicy
+
+    worlds = WorldBatch.from_environments([load_environment(env_path)])
+    one = np.zeros(1, dtype=np.int32)
+    policy = GenomePolicy.from_genomes([load_genome(genome_path)], one, "bearing")
+    rates, steps = [], 0
+    for _ in range(repeats + 1):   # the first run compiles
+        started = time.perf_counter()
+        result = run_episodes(worlds, EVOLVED_12, EpisodeParams(), policy, one)
+        steps = int(result.steps[0])
+        rates.append(steps / (time.perf_counter() - started))
+    return statistics.median(rates[1:]), steps
+
+
+def _lockstep_over_topics(env_path: Path, genome_path: Path, repeats: int, domain: int) -> dict[str, Any]:
+    import rclpy
+
+    from evolution_manager.cli_launch import simulator_params, start_node, stop_node
+    from evolution_manager.nodes.episode_launcher import watch_episode
+
+    sim = start_node("footbot_sim.nodes.simulator_node",
+                     simulator_params(env_path, "evolved_12", True, 1.0, "bot0", True, 3000), domain)
+    ctl = start_node("neatgru_controller.nodes.genome_controller_node",
+                     {"genome": str(genome_path), "task_io": "bearing"}, domain)
+    rclpy.init(args=[])
+    rates, ticks = [], 0
+    try:
+        for _ in range(repeats):
+            outcome = watch_episode("bot0", None, timeout_s=300.0)
+            if outcome.timed_out or outcome.status is None:
+                raise TimeoutError("lockstep episode did not finish within 300 s")
+            ticks = int(outcome.status["tick"])
+            rates.append(ticks / outcome.wall_s)
+    finally:
+        rclpy.try_shutdown()
+        stop_node(sim)
+        stop_node(ctl)
+    return {"ticks": ticks, "steps_per_s_runs": [round(r, 1) for r in rates],
+            "steps_per_s": round(statistics.median(rates), 1)}
+
+
+def _evaluation_seconds(workers: int, population: int, trials: int, time_limit_s: float,
+                        repeats: int, genome_path: Path) -> list[float]:
+    from neatgru_controller.formats import load_genome
+
+    from evolution_manager.evaluator import make_evaluator
+    from evolution_manager.tasks import make_task
+
+    task = make_task("bearing", seed=11, n_trials=trials, time_limit_s=time_limit_s)
+    genome = load_genome(genome_path)
+    genomes = [genome.copy() for _ in range(population)]
+    seconds = []
+    with make_evaluator("ros", workers=workers) as evaluator:
+        evaluator.evaluate(genomes, task, generation=0)   # workers up, kernels compiled
+        for generation in range(1, repeats + 1):
+            started = time.perf_counter()
+            evaluator.evaluate(genomes, task, generation=generation)
+            seconds.append(time.perf_counter() - started)
+    return seconds
+
+
+def run(args: argparse.Namespace) -> int:
+    from evolution_manager.cli_launch import default_domain_id, ros_environment
+
+    domain = args.domain_id if args.domain_id is not None else default_domain_id()
+    os.environ.update(ros_environment(domain))
+    baseline, steps = _in_process_steps_per_s(args.env, args.genome, args.repeats)
+    topics = _lockstep_over_topics(args.env, args.genome, args.repeats, domain)
+    report: dict[str, Any] = {
+        "lockstep_episode": {
+            "env": args.env.name, "genome": str(args.genome), **topics,
+            "real_time_factor": round(topics["steps_per_s"] / 10.0, 1),
+            "in_process_steps_per_s": round(baseline, 1), "in_process_ticks": steps,
+            "ratio_topics_vs_in_process": round(topics["steps_per_s"] / baseline, 4),
+            "target": ">= 1000 steps/s (100x real time)",
+        },
+        "cpu_count": os.cpu_count(),
+    }
+    if not args.skip_workers:
+        sizes = (args.population, args.trials, args.time_limit_s, args.repeats, args.genome)
+        one = _evaluation_seconds(1, *sizes)
+        two = _evaluation_seconds(2, *sizes)
+        report["workers"] = {
+            "population": args.population, "trials": args.trials, "time_limit_s": args.time_limit_s,
+            "seconds_1_worker": [round(s, 3) for s in one], "seconds_2_workers": [round(s, 3) for s in two],
+            "median_1_worker_s": round(statistics.median(one), 3),
+            "median_2_workers_s": round(statistics.median(two), 3),
+            "speedup_2_vs_1": round(statistics.median(one) / statistics.median(two), 3),
+            "target": ">= 1.7x",
+        }
+    print(json.dumps(report, indent=2))
+    return 0
