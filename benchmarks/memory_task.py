@@ -35,30 +35,12 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")  # small batches: threads cost m
 import numpy as np  # noqa: E402
 from neatgru_controller.config import PRESETS, Config  # noqa: E402
 from neatgru_controller.population import Population, start_genome  # noqa: E402
+from xor import GRU_RATES, XOR_RATES  # noqa: E402  (benchmarks/, the script's own folder, is on sys.path)
 
-RATES = dict(
-    pop_size=150,
-    mutate_only_prob=1.0,
-    mutate_add_node_prob=0.03,
-    mutate_add_link_prob=0.05,
-    mutate_link_weights_prob=0.9,
-    mutate_gene_rate_prob=1.0,
-    weight_mut_power=2.5,
-    mutdiff_coeff=0.4,
-    disjoint_coeff=1.0,
-    excess_coeff=1.0,
-    survival_thresh=0.2,
-    dropoff_age=15,
-)
+RATES = dict(XOR_RATES, mutate_only_prob=1.0)  # the XOR benchmark's rates, mutation only
 CONFIGS: dict[str, Config] = {
     "neat": PRESETS["ap_39"].replace(**RATES),
-    "neat-gru": PRESETS["ap_35"].replace(
-        **RATES,
-        mutate_add_gru_node_prob=0.03,
-        mutate_gru_link_weights_prob=0.8,
-        mutate_gru_gene_rate_prob=1.0,
-        gru_weight_mut_power=2.5,
-    ),
+    "neat-gru": PRESETS["ap_35"].replace(**RATES, **GRU_RATES),
 }
 
 

@@ -54,17 +54,17 @@ XOR_RATES = dict(
     survival_thresh=0.2,
     dropoff_age=15,
 )
+# What NEAT-GRU adds to those rates: its GRU operators (memory_task.py reuses both).
+GRU_RATES = dict(
+    mutate_add_gru_node_prob=0.03,
+    mutate_gru_link_weights_prob=0.8,
+    mutate_gru_gene_rate_prob=1.0,
+    gru_weight_mut_power=2.5,
+)
 CONFIGS: dict[str, Config] = {
     "neat": PRESETS["ap_39"].replace(**XOR_RATES, mutate_only_prob=0.25),
     "neat-mut": PRESETS["ap_39"].replace(**XOR_RATES, mutate_only_prob=1.0),
-    "neat-gru": PRESETS["ap_35"].replace(
-        **XOR_RATES,
-        mutate_only_prob=1.0,
-        mutate_add_gru_node_prob=0.03,
-        mutate_gru_link_weights_prob=0.8,
-        mutate_gru_gene_rate_prob=1.0,
-        gru_weight_mut_power=2.5,
-    ),
+    "neat-gru": PRESETS["ap_35"].replace(**XOR_RATES, mutate_only_prob=1.0, **GRU_RATES),
 }
 
 

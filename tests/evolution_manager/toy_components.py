@@ -85,22 +85,15 @@ class ToyTask(Task):
             astar_m=np.full(self.n_trials, 2.0),
         )
 
-    def simulate(
-        self,
-        genomes: list[Any],
-        trials: TrialSet,
-        *,
-        success_radius_m: float | None = None,
-        time_limit_ticks: int | None = None,
-        record_trajectories: bool = False,
+    def _simulate_batch(
+        self, genomes: list[Any], trials: TrialSet, radius_m: float, limit_ticks: int, record: bool
     ) -> Outcomes:
         w = np.array([[c.weight for c in g.connections] for g in genomes]).reshape(len(genomes), 1, 2)
         targets = np.array([e["target"] for e in trials.environments])[None, :, :]
         distance = np.sqrt(((w - targets) ** 2).sum(axis=2))
-        radius = self.success_radius_m if success_radius_m is None else success_radius_m
         collided = np.broadcast_to(np.abs(w).max(axis=2) > 2.0, distance.shape).copy()
         return Outcomes(
-            success=distance < radius,
+            success=distance < radius_m,
             collided=collided,
             steps=np.full(distance.shape, 10, dtype=np.int32),
             path_length_m=1.0 + distance,

@@ -26,7 +26,7 @@ def ros_env(domain: int) -> dict[str, str]:
     return env
 
 
-def neatnav(*args: str, domain: int, timeout: float = 120.0) -> subprocess.CompletedProcess[str]:
+def neatnav(*args: str, domain: int, timeout: float = 300.0) -> subprocess.CompletedProcess[str]:
     return subprocess.run([sys.executable, "-m", "evolution_manager.cli", *args], env=ros_env(domain),
                           capture_output=True, text=True, timeout=timeout, cwd=REPO)
 

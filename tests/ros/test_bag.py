@@ -66,7 +66,7 @@ def test_a_recording_killed_mid_episode_stays_readable(tmp_path: Path, kim209_di
          "--controller", "ibug", "--rate", "5", "--record", str(bag_path)],
         env=ros_env(domain_id()), cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 180   # generous: a cold numba cache compiles first
         while (not bag_path.exists() or bag_path.stat().st_size < 60_000) and time.monotonic() < deadline:
             time.sleep(0.2)
     finally:
@@ -83,3 +83,32 @@ def test_a_recording_killed_mid_episode_stays_readable(tmp_path: Path, kim209_di
 
     out = render(bag_path, tmp_path / "killed.png")
     assert out.stat().st_size > 10_000
+
+
+@pytest.mark.ros
+def test_replay_publishes_the_recorded_topics(tmp_path: Path) -> None:
+    """`neatnav replay --publish` sends every recorded message again, in order, at the recorded pace."""
+    import rclpy
+    from footbot_sim.nodes.common import SENSOR_QOS
+
+    path = tmp_path / "ep.mcap"
+    _write(path, 20)   # log times 0..19 ns apart: played back at once
+    domain = domain_id()
+    command = [sys.executable, "-m", "evolution_manager.cli", "replay", str(path), "--publish",
+               "--domain-id", str(domain)]
+    player = subprocess.Popen(command, env=ros_env(domain), cwd=REPO, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT)
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node("replay_probe")
+    heard: list[str] = []
+    node.create_subscription(String, "/bot0/status", lambda m: heard.append(m.data), SENSOR_QOS)
+    try:
+        deadline = time.monotonic() + 30
+        while len(heard) < 20 and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        output = player.communicate(timeout=30)[0].decode()
+    assert heard == [str(t) for t in range(20)], output
+    assert "published 60 messages" in output

@@ -63,6 +63,15 @@ def run_launch(tmp_path: Path, env_path: Path, controller: str) -> tuple[dict, n
     assert done.returncode == 0, done.stderr + done.stdout
     report = json.loads(done.stdout.strip().splitlines()[-1])
     assert report["exit_codes"] == {"simulator": 0, "controller": 0}   # stopped cleanly by SIGINT
+    # A standard reader (mcap-ros2-support) decodes every recorded message of every topic.
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    with bag.open("rb") as stream:
+        decoded = list(make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+    assert len(decoded) == report["recorded_messages"]
+    assert {m.channel.topic.rsplit("/", 1)[-1] for m in decoded} >= {
+        "proximity", "goal_range", "goal_bearing", "odom", "pose", "collision", "status", "wheel_speeds"}
     return report, bag_trajectory(bag)
 
 
@@ -95,3 +104,16 @@ def test_ibug_episode_over_dds_matches_in_process(tmp_path: Path, kim209_dir: Pa
     assert expected[0]
     report, xy = run_launch(tmp_path, env_path, "ibug")
     assert_same_episode(report, xy, expected, in_process(env_path, "ibug", float32_scan=True))
+
+
+def test_status_only_controller_is_bit_exact(tmp_path: Path, kim209_dir: Path, genomes_dir: Path) -> None:
+    """sensor_source=status: proximity travels as float64 JSON, so the DDS run equals the in-process run."""
+    env_path, genome = kim209_dir / "rand_env_32.png", genomes_dir / "bearing_neat_gru" / "g2"
+    bag = tmp_path / "episode.mcap"
+    done = neatnav("launch", "--env", str(env_path), "--controller", f"genome:{genome}", "--lockstep",
+                   "--sensor-source", "status", "--record", str(bag), "--timeout", "90", domain=domain_id())
+    assert done.returncode == 0, done.stderr + done.stdout
+    success, steps, trajectory = in_process(env_path, "genome", genome)
+    status = json.loads(done.stdout.strip().splitlines()[-1])["status"]
+    assert (status["success"], status["tick"]) == (success, steps)
+    assert np.array_equal(bag_trajectory(bag), trajectory)

@@ -52,7 +52,7 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
             _spin(node)
 
     try:
-        spin_until(lambda: bool(statuses) and statuses[-1]["tick"] >= 30)
+        spin_until(lambda: bool(statuses) and statuses[-1]["tick"] >= 30, timeout_s=180.0)  # cold numba cache
         # Malformed commands: wrong length, NaN. They are rejected (no step) with a warning.
         wheels.publish(Float64MultiArray(data=[1.0, 2.0, 3.0]))
         wheels.publish(Float64MultiArray(data=[float("nan"), 0.0]))
@@ -81,6 +81,15 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
         assert reset.wait_for_service(timeout_sec=10.0)
         assert _call(node, reset, Trigger.Request()).success
         spin_until(lambda: statuses[-1]["episode"] == 1 and statuses[-1]["tick"] == 0)
+        # A valid environment: set the parameter, then load it (a new episode starts there).
+        other = str(kim209_dir / "rand_env_2.png")
+        value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=other)
+        request = SetParameters.Request(parameters=[Parameter(name="environment", value=value)])
+        assert _call(node, set_params, request).results[0].successful
+        load = node.create_client(Trigger, "bot0/load_environment")
+        assert load.wait_for_service(timeout_sec=10.0)
+        assert _call(node, load, Trigger.Request()).success
+        spin_until(lambda: statuses[-1]["env"] == "rand_env_2" and statuses[-1]["episode"] == 2)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

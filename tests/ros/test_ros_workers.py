@@ -90,3 +90,41 @@ def test_ros_backend_evaluates_like_in_process(genomes_dir: Path, monkeypatch: p
     with make_evaluator("ros", workers=2) as ros:   # spawns two local sim_worker_node processes
         got = ros.evaluate(genomes, task, generation=1)
     np.testing.assert_array_equal(got, make_evaluator("inprocess").evaluate(genomes, task, generation=1))
+
+
+@pytest.mark.ros
+def test_manager_node_evaluate_service(genomes_dir: Path, tmp_path: Path) -> None:
+    import json
+
+    import rclpy
+    from evolution_manager.evaluator import make_evaluator
+    from evolution_manager.tasks import make_task
+    from neatgru_controller.formats import load_genome
+    from std_srvs.srv import Trigger
+
+    domain = domain_id()
+    paths = [str(genomes_dir / "bearing_neat_gru" / f"g{k}") for k in (1, 2)]
+    listed = "[" + ",".join(f"'{p}'" for p in paths) + "]"
+    manager = subprocess.Popen(
+        [sys.executable, "-m", "evolution_manager.nodes.manager_node", "--ros-args",
+         "-p", f"genomes:={listed}", "-p", "workers:=1", "-p", "trials:=1", "-p", "time_limit_s:=10.0",
+         "-p", "seed:=2", "-p", "generation:=3"],
+        env=ros_env(domain), stdout=(tmp_path / "manager.log").open("wb"), stderr=subprocess.STDOUT)
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node("manager_probe")
+    try:
+        client = node.create_client(Trigger, "/evolution_manager/evaluate")
+        assert client.wait_for_service(timeout_sec=30.0)
+        future = client.call_async(Trigger.Request())
+        rclpy.spin_until_future_complete(node, future, timeout_sec=90.0)
+        answer = future.result()
+        assert answer is not None and answer.success, (tmp_path / "manager.log").read_text()
+        got = json.loads(answer.message)["fitness"]
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        manager.send_signal(signal.SIGINT)
+        assert manager.wait(timeout=30) == 0
+    task = make_task("bearing", seed=2, n_trials=1, time_limit_s=10.0)
+    expected = make_evaluator("inprocess").evaluate([load_genome(p) for p in paths], task, generation=3)
+    np.testing.assert_array_equal(got, expected)

@@ -3,8 +3,9 @@
 1. Lockstep episode over topics: simulator and genome controller nodes in two processes, one kim
    environment; control steps per second (median of `--repeats`), the real-time factor (10 steps/s = 1x)
    and, as baseline, the same episode in process (`run_episodes`, n = 1).
-2. Distributed evaluation: one manager (RosEvaluationClient) evaluating a population through 1 and then 2
-   sim_worker_node processes; seconds per evaluation (median) and the speed-up 1 -> 2 workers.
+2. Distributed evaluation: one manager (RosEvaluationClient) evaluating a population (every genome on the
+   same trial set) through 1 and then 2 sim_worker_node processes (one numba thread each); seconds per
+   evaluation (median) and the speed-up 1 -> 2 workers.
 Prints one JSON object.
 """
 
@@ -24,10 +25,10 @@ SHARED = Path(__file__).resolve().parents[3].parent / "shared"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--env", type=Path, default=SHARED / "datasets/kim209/envs/rand_env_32.png")
-    parser.add_argument("--genome", type=Path, default=SHARED / "genomes/bearing_neat_gru/g2")
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--population", type=int, default=60, help="genomes per evaluation")
+    parser.add_argument("--env", type=Path, default=SHARED / "datasets/kim209/envs/rand_env_1.png")
+    parser.add_argument("--genome", type=Path, default=SHARED / "genomes/bearing_neat_gru/g1")
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--population", type=int, default=150, help="genomes per evaluation")
     parser.add_argument("--trials", type=int, default=4, help="environments per genome")
     parser.add_argument("--time-limit-s", type=float, default=60.0, help="episode limit of the evaluation")
     parser.add_argument("--skip-workers", action="store_true")
@@ -55,7 +56,8 @@ def _in_process_steps_per_s(env_path: Path, genome_path: Path, repeats: int) -> 
     return statistics.median(rates[1:]), steps
 
 
-def _lockstep_over_topics(env_path: Path, genome_path: Path, repeats: int, domain: int) -> dict[str, Any]:
+def _lockstep_over_topics(env_path: Path, genome_path: Path, repeats: int, domain: int,
+                          sensor_source: str) -> dict[str, Any]:
     import rclpy
 
     from evolution_manager.cli_launch import simulator_params, start_node, stop_node
@@ -64,7 +66,8 @@ def _lockstep_over_topics(env_path: Path, genome_path: Path, repeats: int, domai
     sim = start_node("footbot_sim.nodes.simulator_node",
                      simulator_params(env_path, "evolved_12", True, 1.0, "bot0", True, 3000), domain)
     ctl = start_node("neatgru_controller.nodes.genome_controller_node",
-                     {"genome": str(genome_path), "task_io": "bearing"}, domain)
+                     {"genome": str(genome_path), "task_io": "bearing", "sensor_source": sensor_source},
+                     domain)
     rclpy.init(args=[])
     rates, ticks = [], 0
     try:
@@ -92,13 +95,19 @@ def _evaluation_seconds(workers: int, population: int, trials: int, time_limit_s
     task = make_task("bearing", seed=11, n_trials=trials, time_limit_s=time_limit_s)
     genome = load_genome(genome_path)
     genomes = [genome.copy() for _ in range(population)]
+    # The generation's environments are built once, outside the timing: it measures the dispatch and the
+    # simulation of the population, not the (manager-side, serial) environment generator.
+    trials = task.trials(1)
     seconds = []
     with make_evaluator("ros", workers=workers) as evaluator:
-        evaluator.evaluate(genomes, task, generation=0)   # workers up, kernels compiled
-        for generation in range(1, repeats + 1):
+        evaluator.run(genomes, task, trials)   # workers up, kernels compiled
+        for _ in range(repeats):
             started = time.perf_counter()
-            evaluator.evaluate(genomes, task, generation=generation)
+            evaluator.run(genomes, task, trials)
             seconds.append(time.perf_counter() - started)
+        taken_back = list(getattr(getattr(evaluator, "_client", None), "log", []))
+    if taken_back:   # a re-dispatch would make the timing meaningless: say so
+        print(f"warning: {len(taken_back)} batches re-dispatched: {taken_back[:3]}")
     return seconds
 
 
@@ -108,17 +117,17 @@ def run(args: argparse.Namespace) -> int:
     domain = args.domain_id if args.domain_id is not None else default_domain_id()
     os.environ.update(ros_environment(domain))
     baseline, steps = _in_process_steps_per_s(args.env, args.genome, args.repeats)
-    topics = _lockstep_over_topics(args.env, args.genome, args.repeats, domain)
-    report: dict[str, Any] = {
-        "lockstep_episode": {
-            "env": args.env.name, "genome": str(args.genome), **topics,
+    report: dict[str, Any] = {"cpu_count": os.cpu_count(), "in_process_steps_per_s": round(baseline, 1),
+                              "in_process_ticks": steps}
+    # "scan": LaserScan + status per tick (the default); "status": the status topic alone (exact, 1 message).
+    for source in ("scan", "status"):
+        topics = _lockstep_over_topics(args.env, args.genome, args.repeats, domain, source)
+        report[f"lockstep_episode_{source}"] = {
+            "env": args.env.name, "genome": str(args.genome), "sensor_source": source, **topics,
             "real_time_factor": round(topics["steps_per_s"] / 10.0, 1),
-            "in_process_steps_per_s": round(baseline, 1), "in_process_ticks": steps,
             "ratio_topics_vs_in_process": round(topics["steps_per_s"] / baseline, 4),
             "target": ">= 1000 steps/s (100x real time)",
-        },
-        "cpu_count": os.cpu_count(),
-    }
+        }
     if not args.skip_workers:
         sizes = (args.population, args.trials, args.time_limit_s, args.repeats, args.genome)
         one = _evaluation_seconds(1, *sizes)

@@ -26,7 +26,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from evolution_manager.campaign import make_spec, run_campaign
-    from evolution_manager.runconfig import DEFAULT_GENERATIONS, METHODS
+    from evolution_manager.cli_evolve import run_settings
+    from evolution_manager.runconfig import METHODS
 
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     unknown = [m for m in methods if m not in METHODS]
@@ -34,24 +35,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--methods: unknown method(s) {unknown or methods} (expected {', '.join(METHODS)})")
     if args.runs < 1:
         raise ValueError(f"--runs: must be >= 1, got {args.runs}")
-    test_envs = args.test_envs
-    if test_envs and test_envs.lower() != "none":
-        test_envs = str(Path(test_envs).resolve())
-    spec = make_spec(
-        args.experiment,
-        methods,
-        args.runs,
-        args.first_seed,
-        generations=args.generations or DEFAULT_GENERATIONS[args.experiment],
-        population=args.population,
-        aggregation=args.aggregation,
-        trials=args.trials,
-        time_limit_s=args.time_limit,
-        checkpoint_every=args.checkpoint_every,
-        test_every=args.test_every,
-        test_envs=test_envs,
-        test_limit=args.test_limit,
-    )
+    spec = make_spec(args.experiment, methods, args.runs, args.first_seed, **run_settings(args))
     status = run_campaign(spec, args.out, jobs=args.jobs)
     failed = {d: s for d, s in status.items() if s.startswith("failed")}
     print(f"{args.out}: {len(status) - len(failed)} runs complete, {len(failed)} failed")

@@ -6,6 +6,7 @@ import argparse
 import io
 import sys
 from pathlib import Path
+from typing import Any
 
 EXPERIMENTS = ("bearing", "no-bearing")
 METHODS = ("neat", "neat-gru")
@@ -50,7 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from evolution_manager.run import resume_run, start_run
-    from evolution_manager.runconfig import DEFAULT_GENERATIONS, RunConfig
+    from evolution_manager.runconfig import RunConfig
 
     progress = io.StringIO() if args.quiet else sys.stderr
     if args.resume is not None:
@@ -62,9 +63,6 @@ def run(args: argparse.Namespace) -> int:
     missing = [name for name in ("experiment", "method", "seed", "out") if getattr(args, name) is None]
     if missing:
         raise ValueError(f"missing option(s): {', '.join('--' + m for m in missing)} (or use --resume DIR)")
-    test_envs = args.test_envs
-    if test_envs and test_envs.lower() != "none":
-        test_envs = str(Path(test_envs).resolve())
     neat_config = args.config
     if neat_config and Path(neat_config).exists():
         neat_config = str(Path(neat_config).resolve())
@@ -72,11 +70,25 @@ def run(args: argparse.Namespace) -> int:
         experiment=args.experiment,
         method=args.method,
         seed=args.seed,
-        generations=args.generations or DEFAULT_GENERATIONS[args.experiment],
-        population=args.population,
         neat_config=neat_config,
         backend=args.backend or "inprocess",
         workers=args.workers or 0,
+        **run_settings(args),
+    )
+    print(start_run(config, args.out, progress=progress))
+    return 0
+
+
+def run_settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The RunConfig fields that `evolve` and `campaign` read from the same options."""
+    from evolution_manager.runconfig import DEFAULT_GENERATIONS
+
+    test_envs = args.test_envs
+    if test_envs and test_envs.lower() != "none":
+        test_envs = str(Path(test_envs).resolve())  # the run may be resumed from another directory
+    return dict(
+        generations=args.generations or DEFAULT_GENERATIONS[args.experiment],
+        population=args.population,
         aggregation=args.aggregation,
         trials=args.trials,
         time_limit_s=args.time_limit,
@@ -85,5 +97,3 @@ def run(args: argparse.Namespace) -> int:
         test_envs=test_envs,
         test_limit=args.test_limit,
     )
-    print(start_run(config, args.out, progress=progress))
-    return 0

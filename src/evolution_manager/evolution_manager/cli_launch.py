@@ -18,6 +18,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -25,6 +26,10 @@ from pathlib import Path
 from typing import Any
 
 IBUG = "ibug"
+
+
+class CliError(ValueError):
+    """Printed by the CLI as one line (a ValueError, like every user-facing error)."""
 
 
 @dataclass
@@ -59,6 +64,7 @@ def ros_environment(domain_id: int) -> dict[str, str]:
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")  # see footbot_sim.nodes.common
     env.setdefault("PYTHONUNBUFFERED", "1")
     return env
 
@@ -83,8 +89,12 @@ def start_node(module: str, params: dict[str, Any], domain_id: int, log_path: Pa
         text = str(value).lower() if isinstance(value, bool) else str(value)
         args += ["-p", f"{key}:={text}"]
     output = open(log_path, "wb") if log_path is not None else subprocess.DEVNULL  # noqa: SIM115
-    return subprocess.Popen(args, env=ros_environment(domain_id), stdout=output, stderr=subprocess.STDOUT,
-                            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
+    try:
+        return subprocess.Popen(args, env=ros_environment(domain_id), stdout=output, stderr=subprocess.STDOUT,
+                                preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
+    finally:
+        if log_path is not None:
+            output.close()  # type: ignore[union-attr]  # the child holds its own copy
 
 
 def stop_node(process: subprocess.Popen[bytes], timeout_s: float = 5.0) -> int:
@@ -111,11 +121,11 @@ def simulator_params(env: Path, sensors: str, lockstep: bool, rate: float, robot
     }
 
 
-def controller_node(spec: ControllerSpec, robot: str) -> tuple[str, dict[str, Any]]:
+def controller_node(spec: ControllerSpec, robot: str, source: str = "scan") -> tuple[str, dict[str, Any]]:
     if spec.kind == IBUG:
-        return "ibug_controller.nodes.ibug_node", {"robot_name": robot}
+        return "ibug_controller.nodes.ibug_node", {"robot_name": robot, "sensor_source": source}
     return "neatgru_controller.nodes.genome_controller_node", {
-        "genome": str(spec.genome), "task_io": spec.task_io, "robot_name": robot,
+        "genome": str(spec.genome), "task_io": spec.task_io, "robot_name": robot, "sensor_source": source,
     }
 
 
@@ -128,10 +138,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     pace.add_argument("--lockstep", action="store_true", help="step once per command (as fast as possible)")
     pace.add_argument("--rate", type=float, default=1.0, help="real-time factor (1 = 10 Hz)")
     parser.add_argument("--robot", default="bot0", help="robot name (topic prefix)")
+    parser.add_argument("--sensor-source", choices=("scan", "status"), default="scan",
+                        help="controller reads proximity from the LaserScan (float32) or status (exact)")
     parser.add_argument("--time-limit", type=int, default=3000, help="episode length limit in ticks")
     parser.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: from the pid)")
-    parser.add_argument("--log-dir", type=Path, default=None, help="write each node's output here")
+    parser.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a temp dir)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -140,17 +152,27 @@ def run(args: argparse.Namespace) -> int:
     spec = parse_controller(args.controller)
     domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
     os.environ.update(ros_environment(domain_id))   # this process joins the same domain
-    log_dir: Path | None = args.log_dir
-    if log_dir is not None:
-        log_dir.mkdir(parents=True, exist_ok=True)
+    # Node output always goes to files, so that a node that fails can be explained in one line.
+    log_dir: Path = args.log_dir or Path(tempfile.mkdtemp(prefix="neatnav_launch_"))
+    log_dir.mkdir(parents=True, exist_ok=True)
     sim = start_node("footbot_sim.nodes.simulator_node",
                      simulator_params(args.env, spec.sensors, args.lockstep, args.rate, args.robot,
                                       clamp=spec.kind != IBUG, time_limit_ticks=args.time_limit),
-                     domain_id, log_dir / "simulator.log" if log_dir else None)
-    module, params = controller_node(spec, args.robot)
-    ctl = start_node(module, params, domain_id, log_dir / "controller.log" if log_dir else None)
+                     domain_id, log_dir / "simulator.log")
+    module, params = controller_node(spec, args.robot, args.sensor_source)
+    ctl = start_node(module, params, domain_id, log_dir / "controller.log")
+
+    def check() -> None:
+        for name, process in (("simulator", sim), ("controller", ctl)):
+            if process.poll() is not None:
+                log = log_dir / f"{name}.log"
+                lines = log.read_text(errors="replace").strip().splitlines() if log.is_file() else []
+                last = lines[-1] if lines else "no output"
+                status = process.returncode
+                raise CliError(f"the {name} node exited with status {status}: {last} (log: {log})")
+
     try:
-        outcome = _watch(args, spec, domain_id)
+        outcome = _watch(args, spec, domain_id, check)
     finally:
         codes = {"simulator": stop_node(sim), "controller": stop_node(ctl)}
     report = {
@@ -163,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
     return 1 if outcome.timed_out else 0
 
 
-def _watch(args: argparse.Namespace, spec: ControllerSpec, domain_id: int) -> Any:
+def _watch(args: argparse.Namespace, spec: ControllerSpec, domain_id: int, check: Any) -> Any:
     import rclpy
 
     from evolution_manager.bag import EpisodeRecorder
@@ -178,7 +200,7 @@ def _watch(args: argparse.Namespace, spec: ControllerSpec, domain_id: int) -> An
         })
     rclpy.init(args=[])
     try:
-        return watch_episode(args.robot, recorder, timeout_s=float(args.timeout))
+        return watch_episode(args.robot, recorder, timeout_s=float(args.timeout), check=check)
     finally:
         if recorder is not None:
             recorder.close()

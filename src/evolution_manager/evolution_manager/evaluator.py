@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from evolution_manager.tasks import Outcomes, TrialSet
+from evolution_manager.tasks import Outcomes, SimOptions, TrialSet
 from evolution_manager.work import decode_outcomes, encode_work, run_work_json
 
 BACKENDS = ("inprocess", "processes", "ros")
@@ -58,7 +58,6 @@ class Evaluator(ABC):
         self.last = EvaluationInfo(outcomes, per_trial, time.perf_counter() - started, outcomes.robot_steps)
         return task.aggregate(per_trial)
 
-    @abstractmethod
     def run(
         self,
         genomes: list[Any],
@@ -70,6 +69,16 @@ class Evaluator(ABC):
         record_trajectories: bool = False,
     ) -> Outcomes:
         """Raw outcomes of every (genome, trial) pair."""
+        options: SimOptions = {
+            "success_radius_m": success_radius_m,
+            "time_limit_ticks": time_limit_ticks,
+            "record_trajectories": record_trajectories,
+        }
+        return self._run(genomes, task, trials, options)
+
+    @abstractmethod
+    def _run(self, genomes: list[Any], task: Any, trials: TrialSet, options: SimOptions) -> Outcomes:
+        """What a backend implements: `run` with its keyword options gathered, to pass on unchanged."""
 
     def close(self) -> None:
         """Release workers (nothing to release for the in-process backend)."""
@@ -85,23 +94,8 @@ class Evaluator(ABC):
 class InProcessEvaluator(Evaluator):
     name = "inprocess"
 
-    def run(
-        self,
-        genomes: list[Any],
-        task: Any,
-        trials: TrialSet,
-        *,
-        success_radius_m: float | None = None,
-        time_limit_ticks: int | None = None,
-        record_trajectories: bool = False,
-    ) -> Outcomes:
-        return task.simulate(
-            list(genomes),
-            trials,
-            success_radius_m=success_radius_m,
-            time_limit_ticks=time_limit_ticks,
-            record_trajectories=record_trajectories,
-        )
+    def _run(self, genomes: list[Any], task: Any, trials: TrialSet, options: SimOptions) -> Outcomes:
+        return task.simulate(list(genomes), trials, **options)
 
 
 def split_evenly(n_items: int, n_parts: int) -> list[tuple[int, int]]:
@@ -118,30 +112,11 @@ class _ChunkedEvaluator(Evaluator):
         super().__init__()
         self.workers = max(1, int(workers))
 
-    def run(
-        self,
-        genomes: list[Any],
-        task: Any,
-        trials: TrialSet,
-        *,
-        success_radius_m: float | None = None,
-        time_limit_ticks: int | None = None,
-        record_trajectories: bool = False,
-    ) -> Outcomes:
+    def _run(self, genomes: list[Any], task: Any, trials: TrialSet, options: SimOptions) -> Outcomes:
         slices = split_evenly(len(genomes), self.workers)
         if not slices:
             return InProcessEvaluator().run([], task, trials)
-        requests = [
-            encode_work(
-                task,
-                trials,
-                genomes[a:b],
-                success_radius_m=success_radius_m,
-                time_limit_ticks=time_limit_ticks,
-                record_trajectories=record_trajectories,
-            )
-            for a, b in slices
-        ]
+        requests = [encode_work(task, trials, genomes[a:b], **options) for a, b in slices]
         return Outcomes.concatenate([decode_outcomes(reply) for reply in self._dispatch(requests)])
 
     @abstractmethod

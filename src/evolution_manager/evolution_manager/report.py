@@ -373,39 +373,20 @@ def build_report(
             written += max_so_far_figure(subset, out)
         elif any(r.tests for r in subset):
             written += scatter_figures(subset, ibug, out)
+            test_columns = (
+                "generation",
+                "label",
+                "success_rate",
+                "traj_astar_mean",
+                "traj_astar_median",
+                "genome_file",
+            )
             rows = [
-                [
-                    r.config.method,
-                    r.config.seed,
-                    *(
-                        t[c]
-                        for c in (
-                            "generation",
-                            "label",
-                            "success_rate",
-                            "traj_astar_mean",
-                            "traj_astar_median",
-                            "genome_file",
-                        )
-                    ),
-                ]
+                [r.config.method, r.config.seed, *(t[c] for c in test_columns)]
                 for r in subset
                 for t in r.tests
             ]
-            _write_csv(
-                out / "test_genomes.csv",
-                [
-                    "method",
-                    "seed",
-                    "generation",
-                    "label",
-                    "success_rate",
-                    "traj_astar_mean",
-                    "traj_astar_median",
-                    "genome_file",
-                ],
-                rows,
-            )
+            _write_csv(out / "test_genomes.csv", ["method", "seed", *test_columns], rows)
             written.append(out / "test_genomes.csv")
     header, rows = run_rows(runs, ibug)
     _write_csv(out / "runs.csv", header, rows)

@@ -9,8 +9,9 @@ a re-dispatched batch answers first is kept.
 
 Wire format (std_msgs/String JSON on the `neatnav/` topics):
 - `neatnav/worker_heartbeat`: {"worker", "pid", "busy", "batches_done"} every `heartbeat_s`;
-- `neatnav/work`: {"batch", "worker", "request"} (the request is `work.encode_work` JSON text);
-- `neatnav/work_results`: {"batch", "worker", "ok", "reply" | "error"}.
+- `neatnav/work`: {"batch", "worker", "client", "request"} (the request is `work.encode_work` JSON text;
+  `client` is the manager's token, echoed back so that managers sharing a domain keep their replies apart);
+- `neatnav/work_results`: {"batch", "worker", "client", "ok", "reply" | "error"}.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -26,6 +26,14 @@ BEARING_TICKS = 3000  # 300 s at 10 Hz
 NO_BEARING_TICKS = 800  # 80 s
 NO_BEARING_YAWS = (0.0, math.pi / 2, math.pi, 3 * math.pi / 2, 5 * math.pi / 4)  # facts §4, runs use 5
 NO_BEARING_ARENA_M = 10.0
+
+
+class SimOptions(TypedDict):
+    """The keyword options of `Task.simulate` (None = the task's own radius / time limit)."""
+
+    success_radius_m: float | None
+    time_limit_ticks: int | None
+    record_trajectories: bool
 
 
 @dataclass(frozen=True, eq=False)
@@ -156,15 +164,27 @@ class Task:
         record_trajectories: bool = False,
     ) -> Outcomes:
         """Overrides (radius, limit) serve test-set runs: 1 m and 300 s whatever the training set-up."""
+        return self._simulate_batch(
+            genomes,
+            trials,
+            self.success_radius_m if success_radius_m is None else success_radius_m,
+            self.time_limit_ticks if time_limit_ticks is None else int(time_limit_ticks),
+            record_trajectories,
+        )
+
+    def _simulate_batch(
+        self, genomes: list[Any], trials: TrialSet, radius_m: float, limit_ticks: int, record: bool
+    ) -> Outcomes:
+        """`simulate` with the overrides resolved; the one hook a fake task replaces."""
         return simulate_genomes(
             genomes,
             trials,
             task_io=self.task_io,
             sensor_preset=self.sensor_preset,
-            success_radius_m=self.success_radius_m if success_radius_m is None else success_radius_m,
-            time_limit_ticks=self.time_limit_ticks if time_limit_ticks is None else int(time_limit_ticks),
+            success_radius_m=radius_m,
+            time_limit_ticks=limit_ticks,
             max_wheel_cm_s=self.max_wheel_cm_s,
-            record_trajectories=record_trajectories,
+            record_trajectories=record,
         )
 
     def score(self, outcomes: Outcomes, trials: TrialSet) -> np.ndarray:

@@ -18,7 +18,8 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import MISSING, asdict, dataclass
+from dataclasses import MISSING, dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -55,7 +56,8 @@ def ranges_to_proximity(ranges: Sequence[float], expected: int | None = None) ->
     return values
 
 
-def scan_angles(ray_angles: Sequence[float]) -> tuple[float, float, float]:
+@lru_cache(maxsize=16)
+def scan_angles(ray_angles: tuple[float, ...]) -> tuple[float, float, float]:
     """(angle_min, angle_max, angle_increment) for a beam set; increment 0 when beams are uneven."""
     angles = np.asarray(ray_angles, dtype=np.float64)
     if angles.size == 0:
@@ -72,12 +74,13 @@ def fill_laser_scan(msg: Any, proximity: np.ndarray, ray_angles: Sequence[float]
     """Fill a sensor_msgs/LaserScan with one robot's proximity readings."""
     set_stamp(msg.header, tick)
     msg.header.frame_id = frame_id
-    msg.angle_min, msg.angle_max, msg.angle_increment = scan_angles(ray_angles)
+    msg.angle_min, msg.angle_max, msg.angle_increment = scan_angles(tuple(ray_angles))
     msg.time_increment = 0.0
     msg.scan_time = DT_S
     msg.range_min = 0.0
     msg.range_max = float(ray_length_m)
-    msg.ranges = proximity_to_ranges(proximity).tolist()
+    # Plain floats (float32 when stored): cheaper than numpy for a couple of dozen beams per tick.
+    msg.ranges = [math.inf if value == 0.0 else value for value in proximity.tolist()]
     return msg
 
 
@@ -157,9 +160,13 @@ class EpisodeStatus:
     x: float = 0.0
     y: float = 0.0
     yaw: float = 0.0
+    # The raw proximity readings (metres, 0 = nothing hit, float64): lets a controller run from `status`
+    # alone (sensor_source "status"), exactly, with one message per tick.
+    proximity: list[float] | None = None
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self), sort_keys=True)
+        # vars() instead of asdict(): this runs once per tick in the simulator's hot path.
+        return json.dumps(vars(self), sort_keys=True)
 
     @classmethod
     def from_json(cls, text: str) -> EpisodeStatus:

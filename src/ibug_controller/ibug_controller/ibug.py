@@ -61,7 +61,7 @@ BEARING_WINDOW = 0.05
 HIT_MARGIN_M = 0.1
 LEAVE_MIN_MOVE_M = 0.05
 STRAIGHT_TICKS = 20  # ROTATE_TO_GOAL drives straight this long before arcing around the wall end
-TURN_W = 2.5
+TURN_W = wfm.TURN_W  # the same in-place rotation command as the follower's
 # Twist -> wheel speed of the ARGoS bridge (facts §5), cm/s.
 HALF_AXLE_M = 0.07
 TWIST_PER_CM_S = 0.029112741
@@ -108,8 +108,7 @@ def _wrap(angle: float) -> float:
 
 @njit(cache=True)
 def _reset_row(mem: np.ndarray, i: int) -> None:
-    for k in range(mem.shape[1]):
-        mem[i, k] = 0.0
+    reset_row(mem, i)  # the follower's row reset zeroes any row width
     mem[i, STATE] = ROTATE_TO_GOAL
     mem[i, FIRST_ROTATE] = 1.0
     mem[i, I_H] = NO_RETURN

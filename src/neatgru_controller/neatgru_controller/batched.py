@@ -1,24 +1,25 @@
 """A population of NEAT-GRU networks of different topologies stepped as one compiled call.
 
 `compile_networks(genomes)` flattens the networks into arrays (node order, incoming-link lists, GRU
-parameters and the slot coefficients of the positional quirk); `NetworkBatch.activate` advances R robots,
-each running the network `net_index[r]`, with one numba kernel (prange over robots). The semantics are
-exactly those of `network.Network` (tests compare them to 1e-12 on every shared genome).
+parameters and the slot coefficients of the positional quirk) plus, per network, the settled program that
+runs once the active flags have reached their fixed point (see `batched_kernel`); `NetworkBatch.activate`
+advances R robots, each running the network `net_index[r]`, with one numba kernel (prange over robots).
+The semantics are exactly those of `network.Network` (tests compare them bit for bit on the shared genomes).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
 
+from neatgru_controller.batched_kernel import KIND_GRU, KIND_NEURON, KIND_SENSOR, activate_kernel
+from neatgru_controller.batched_program import SettledProgram, compile_settled
 from neatgru_controller.genome import Genome, GenomeError, NodeKind
-from neatgru_controller.network import MAX_PASSES, STEEPNESS, gru_link_coefficients
+from neatgru_controller.network import gru_link_coefficients
 
-KIND_SENSOR, KIND_NEURON, KIND_GRU = 0, 1, 2
+__all__ = ["KIND_GRU", "KIND_NEURON", "KIND_SENSOR", "NetworkBatch", "NetworkState", "compile_networks"]
 
 
 @dataclass(frozen=True)
@@ -39,6 +40,7 @@ class NetworkBatch:
     input_nodes: np.ndarray  # int32[G, n_inputs]
     output_nodes: np.ndarray  # int32[G, n_outputs]
     genome_ids: tuple[int, ...]
+    settled_program: SettledProgram
 
     @property
     def n_networks(self) -> int:
@@ -58,12 +60,11 @@ class NetworkBatch:
         shape = (index.size, self.max_nodes)
         return NetworkState(
             net_index=index,
-            activation=np.zeros(shape),
-            out=np.zeros(shape),
+            act=np.zeros((index.size, self.max_nodes + 1)),
             count=np.zeros(shape, dtype=np.int32),
             active=np.zeros(shape, dtype=np.bool_),
-            sums=np.zeros(shape),
             passes=np.zeros(index.size, dtype=np.int32),
+            settled=np.zeros(index.size, dtype=np.bool_),
         )
 
     def activate(self, state: NetworkState, inputs: np.ndarray, skip: np.ndarray | None = None) -> np.ndarray:
@@ -83,11 +84,13 @@ class NetworkBatch:
             expected = (state.n_robots, self.n_inputs)
             raise ValueError(f"inputs must have shape {expected}, got {values.shape}")
         outputs = np.empty((state.n_robots, self.n_outputs))
-        _activate_kernel(
+        p = self.settled_program
+        activate_kernel(
             self.node_start, self.n_nodes, self.node_kind, self.node_gru, self.link_start, self.link_source,
-            self.link_coef, self.gru_params, self.input_nodes, self.output_nodes, state.net_index,
-            state.activation, state.out, state.count, state.active, state.sums, state.passes, values,
-            skip_mask, outputs,
+            self.link_coef, self.gru_params, p.input_nodes, self.output_nodes, p.active, p.op_start,
+            p.op_node, p.op_kind, p.op_gru, p.op_link_start, p.op_link_end, p.neuron_source, p.neuron_weight,
+            p.gru_source, p.gru_coef, p.fire_start, p.fire_node, p.fire_is_neuron, p.passes, state.net_index,
+            state.act, state.count, state.active, state.passes, state.settled, values, skip_mask, outputs,
         )  # fmt: skip
         return outputs
 
@@ -97,25 +100,34 @@ class NetworkState:
     """Activation a, activation count c and active flag f of every node, one row per robot."""
 
     net_index: np.ndarray  # int32[R]
-    activation: np.ndarray  # float64[R, max_nodes]
-    out: np.ndarray  # float64[R, max_nodes]: what each node passes on, a if c > 0 else 0
+    act: np.ndarray  # float64[R, max_nodes + 1]: a; the last column stays 0 (what never-active nodes pass on)
     count: np.ndarray  # int32[R, max_nodes]
     active: np.ndarray  # bool[R, max_nodes]
-    sums: np.ndarray  # float64[R, max_nodes], scratch for the neuron sums of a pass
     passes: np.ndarray  # int32[R]: passes the last step needed (19 = gave up)
+    settled: np.ndarray  # bool[R]: the flags reached their fixed point; the settled program runs
 
     @property
     def n_robots(self) -> int:
         return len(self.net_index)
 
+    @property
+    def activation(self) -> np.ndarray:
+        """a of every node (a view, float64[R, max_nodes])."""
+        return self.act[:, :-1]
+
+    @property
+    def out(self) -> np.ndarray:
+        """What each node passes on: a if c > 0 else 0 (a copy)."""
+        return np.where(self.count > 0, self.activation, 0.0)
+
     def flush(self, robots: np.ndarray | None = None) -> None:
         """Zero a, c and f (all robots, or the given indices / boolean mask)."""
         rows = slice(None) if robots is None else robots
-        self.activation[rows] = 0.0
-        self.out[rows] = 0.0
+        self.act[rows] = 0.0
         self.count[rows] = 0
         self.active[rows] = False
         self.passes[rows] = 0
+        self.settled[rows] = False
 
 
 def compile_networks(genomes: Sequence[Genome]) -> NetworkBatch:
@@ -161,112 +173,23 @@ def compile_networks(genomes: Sequence[Genome]) -> NetworkBatch:
                 link_coef += gru_link_coefficients(genome, node.id)  # weights into GRUs are ignored
             link_source += [local[g.in_id] for g in enabled]
             link_start.append(len(link_source))
+    batch_arrays = {
+        "n_nodes": np.array(n_nodes, dtype=np.int32),
+        "node_start": np.array(node_start, dtype=np.int32),
+        "node_kind": np.array(kinds, dtype=np.int8),
+        "node_gru": np.array(node_gru, dtype=np.int32),
+        "link_start": np.array(link_start, dtype=np.int32),
+        "link_source": np.array(link_source, dtype=np.int32),
+        "link_coef": np.array(link_coef, dtype=np.float64).reshape(-1, 3),
+        "input_nodes": np.array(input_nodes, dtype=np.int32).reshape(len(genomes), n_inputs),
+        "output_nodes": np.array(output_nodes, dtype=np.int32).reshape(len(genomes), n_outputs),
+    }
     return NetworkBatch(
         n_inputs=n_inputs,
         n_outputs=n_outputs,
-        n_nodes=np.array(n_nodes, dtype=np.int32),
-        node_start=np.array(node_start, dtype=np.int32),
-        node_kind=np.array(kinds, dtype=np.int8),
         node_ids=np.array(node_ids, dtype=np.int64),
-        node_gru=np.array(node_gru, dtype=np.int32),
-        link_start=np.array(link_start, dtype=np.int32),
-        link_source=np.array(link_source, dtype=np.int32),
-        link_coef=np.array(link_coef, dtype=np.float64).reshape(-1, 3),
         gru_params=np.array(gru_params, dtype=np.float64).reshape(-1, 6),
-        input_nodes=np.array(input_nodes, dtype=np.int32).reshape(len(genomes), n_inputs),
-        output_nodes=np.array(output_nodes, dtype=np.int32).reshape(len(genomes), n_outputs),
         genome_ids=tuple(g.id for g in genomes),
+        settled_program=compile_settled(**batch_arrays, zero_column=max(n_nodes)),
+        **batch_arrays,
     )
-
-
-@njit(cache=True, inline="always")
-def _sigmoid(s: float) -> float:
-    return 1.0 / (1.0 + math.exp(-STEEPNESS * s))
-
-
-@njit(cache=True, parallel=True)
-def _activate_kernel(
-    node_start: np.ndarray, n_nodes: np.ndarray, node_kind: np.ndarray, node_gru: np.ndarray,
-    link_start: np.ndarray, link_source: np.ndarray, link_coef: np.ndarray, gru_params: np.ndarray,
-    input_nodes: np.ndarray, output_nodes: np.ndarray, net_index: np.ndarray, act: np.ndarray,
-    out: np.ndarray, count: np.ndarray, active: np.ndarray, sums: np.ndarray, passes: np.ndarray,
-    inputs: np.ndarray, skip: np.ndarray, outputs: np.ndarray,
-) -> None:  # fmt: skip
-    # out[r, j] caches out(n) = a if c > 0 else 0, so the link loops need no branch. Sensors get f = true
-    # when loaded, which makes "source is a sensor or its f is true" a single test.
-    n_in = input_nodes.shape[1]
-    n_out = output_nodes.shape[1]
-    for r in prange(net_index.shape[0]):
-        if skip[r]:
-            for o in range(n_out):
-                outputs[r, o] = 0.5
-            passes[r] = 0
-            continue
-        g = net_index[r]
-        base = node_start[g]
-        n = n_nodes[g]
-        for k in range(n_in):
-            j = input_nodes[g, k]
-            value = np.float64(np.float32(inputs[r, k]))  # the controller stores inputs as float
-            act[r, j] = value
-            out[r, j] = value
-            active[r, j] = True
-            count[r, j] += 1
-        n_pass = 0
-        while True:
-            if n_pass > 0:
-                if n_pass >= MAX_PASSES:
-                    break
-                outputs_on = True
-                for o in range(n_out):
-                    if count[r, output_nodes[g, o]] == 0:
-                        outputs_on = False
-                if outputs_on:
-                    break
-            n_pass += 1
-            # Phase A: flags and sums; GRUs update at once (later nodes see the new value this pass).
-            for j in range(n):
-                kind = node_kind[base + j]
-                if kind == KIND_SENSOR:
-                    continue
-                l0 = link_start[base + j]
-                l1 = link_start[base + j + 1]
-                flag = False
-                if kind == KIND_NEURON:
-                    total = 0.0
-                    for li in range(l0, l1):
-                        s = link_source[li]
-                        flag = flag or active[r, s]
-                        total += link_coef[li, 0] * out[r, s]
-                    sums[r, j] = total
-                else:
-                    s_u = 0.0
-                    s_r = 0.0
-                    s_z = 0.0
-                    for li in range(l0, l1):
-                        s = link_source[li]
-                        flag = flag or active[r, s]
-                        x = out[r, s]
-                        s_u += link_coef[li, 0] * x
-                        s_r += link_coef[li, 1] * x
-                        s_z += link_coef[li, 2] * x
-                    q = node_gru[base + j]
-                    h = act[r, j]
-                    reset = _sigmoid(s_r + gru_params[q, 4] * h + gru_params[q, 2])
-                    candidate = math.tanh(s_u + gru_params[q, 3] * reset * h + gru_params[q, 0])
-                    update = _sigmoid(s_z + gru_params[q, 5] * h + gru_params[q, 1])
-                    h = (1.0 - update) * candidate + update * h
-                    act[r, j] = h
-                    if count[r, j] > 0:
-                        out[r, j] = h
-                active[r, j] = flag
-            # Phase B: active neurons fire; every active node counts.
-            for j in range(n):
-                if node_kind[base + j] != KIND_SENSOR and active[r, j]:
-                    if node_kind[base + j] == KIND_NEURON:
-                        act[r, j] = _sigmoid(sums[r, j])
-                    out[r, j] = act[r, j]
-                    count[r, j] += 1
-        passes[r] = n_pass
-        for o in range(n_out):
-            outputs[r, o] = act[r, output_nodes[g, o]]

@@ -80,6 +80,22 @@ def _thresholds(
     return gauss, cold
 
 
+def _mutated(
+    values: np.ndarray,
+    rng: np.random.Generator,
+    power: float,
+    rate: float,
+    severe_prob: float,
+    cap: float,
+    *,
+    tail_rule: bool,
+) -> np.ndarray:
+    """One NEAT weight mutation of `values`: the severe coin, the thresholds, then the perturbation."""
+    severe = bool(rng.random() < severe_prob)
+    gauss, cold = _thresholds(rng, values.size, rate, severe, tail_rule=tail_rule)
+    return _perturb(values, rng, power, gauss, cold, cap)
+
+
 def mutate_link_weights(
     genome: Genome, rng: np.random.Generator, power: float, rate: float, *, severe_prob: float = 0.5,
     cap: float = 8.0,
@@ -88,9 +104,8 @@ def mutate_link_weights(
     genes = genome.connections
     if not genes:
         return
-    severe = bool(rng.random() < severe_prob)
-    gauss, cold = _thresholds(rng, len(genes), rate, severe, tail_rule=True)
-    weights = _perturb(np.array([g.weight for g in genes]), rng, power, gauss, cold, cap)
+    values = np.array([g.weight for g in genes])
+    weights = _mutated(values, rng, power, rate, severe_prob, cap, tail_rule=True)
     for gene, weight in zip(genes, weights.tolist(), strict=True):
         gene.weight = weight
         gene.mutation_num = weight
@@ -131,9 +146,7 @@ def mutate_gru_weights(
     assert gru is not None
     m = len(gru.U)
     values = np.array([getattr(gru, name) for name in _GRU_SCALARS] + gru.U + gru.U_u + gru.U_r, dtype=float)
-    severe = bool(rng.random() < severe_prob)
-    gauss, cold = _thresholds(rng, values.size, rate, severe, tail_rule=False)
-    out = _perturb(values, rng, power, gauss, cold, cap).tolist()
+    out = _mutated(values, rng, power, rate, severe_prob, cap, tail_rule=False).tolist()
     for i, name in enumerate(_GRU_SCALARS):
         setattr(gru, name, out[i])
     for k, name in enumerate(_GRU_VECTORS):

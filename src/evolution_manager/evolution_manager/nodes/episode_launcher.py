@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -53,13 +54,13 @@ class EpisodeWatcher(Node):
         self.first_tick_at: float | None = None
         self.last_message_at = time.monotonic()
         self.subs = []
-        # Without a recorder only `status` is heard: every extra listener makes the simulator publish more.
-        topics = ROBOT_TOPICS if recorder is not None else [t for t in ROBOT_TOPICS if t[0] == common.STATUS]
-        for name, msg_type, datatype in topics:
+        # Without a recorder nothing is heard: the status is polled (every listener costs the simulator).
+        for name, msg_type, datatype in ROBOT_TOPICS if recorder is not None else ():
             full = "/" + common.topic(robot, name)
             callback = self._recording(full, datatype, name == common.STATUS)
             self.subs.append(self.create_subscription(msg_type, full, callback, common.SENSOR_QOS, raw=True))
         self.reset_client = self.create_client(Trigger, common.topic(robot, common.RESET_SERVICE))
+        self.status_client = self.create_client(Trigger, common.topic(robot, common.STATUS_SERVICE))
 
     def _recording(self, topic: str, datatype: str, is_status: bool) -> Any:
         def on_message(data: bytes) -> None:
@@ -80,14 +81,28 @@ class EpisodeWatcher(Node):
         # Every simulator topic (the first 7: commands come from the controller) has its publisher matched.
         return all(sub.get_publisher_count() >= 1 for sub in self.subs[:7])
 
+    def poll_status(self) -> None:
+        """Ask the simulator for its latest status (the monitor path when nothing is recorded)."""
+        future = self.status_client.call_async(Trigger.Request())
+        rclpy.spin_until_future_complete(self, future, timeout_sec=2.0)
+        if future.done() and future.result() is not None and future.result().success:
+            self.status = json.loads(future.result().message)
+            self.last_message_at = time.monotonic()
+
 
 def watch_episode(robot: str, recorder: EpisodeRecorder | None, timeout_s: float,
-                  ready_timeout_s: float = 30.0) -> EpisodeOutcome:
-    """Wait for the nodes, reset the episode, spin until its final status; rclpy must be initialised."""
+                  ready_timeout_s: float = 180.0, check: Callable[[], None] | None = None) -> EpisodeOutcome:
+    """Wait for the nodes, reset the episode, spin until its final status; rclpy must be initialised.
+
+    `check()` is called while waiting and may raise (the launcher uses it to report a node that died).
+    The ready timeout is generous: a node's first start compiles its numba kernels into the disk cache.
+    """
     node = EpisodeWatcher(robot, recorder)
+    check = check or (lambda: None)
     try:
         deadline = time.monotonic() + ready_timeout_s
         while not node.ready(recorder is not None):
+            check()
             if time.monotonic() > deadline:
                 raise TimeoutError(f"nodes of robot {robot!r} did not come up within {ready_timeout_s:.0f} s")
             rclpy.spin_once(node, timeout_sec=0.05)
@@ -96,14 +111,20 @@ def watch_episode(robot: str, recorder: EpisodeRecorder | None, timeout_s: float
         started = time.monotonic()
         deadline = started + timeout_s
         timed_out = False
+        node.status = None
         while node.status is None or not node.status.get("done"):
+            check()
             if time.monotonic() > deadline:
                 timed_out = True
                 break
-            rclpy.spin_once(node, timeout_sec=0.1)
+            if recorder is None:
+                time.sleep(0.02)
+                node.poll_status()
+            else:
+                rclpy.spin_once(node, timeout_sec=0.1)
         wall_s = time.monotonic() - started
         # Drain what is still queued (other topics of the last tick) before the nodes are stopped.
-        while time.monotonic() - node.last_message_at < 0.3:
+        while recorder is not None and time.monotonic() - node.last_message_at < 0.3:
             rclpy.spin_once(node, timeout_sec=0.05)
         count = recorder.message_count if recorder is not None else 0
         return EpisodeOutcome(node.status, wall_s, timed_out, count)

@@ -39,6 +39,12 @@ class RosEvaluationClient:
         self.heartbeat_timeout_s = heartbeat_timeout_s
         self.discovery_timeout_s = discovery_timeout_s
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        if not os.environ.get("ROS_DOMAIN_ID"):
+            from evolution_manager.cli_launch import default_domain_id
+
+            os.environ["ROS_DOMAIN_ID"] = str(default_domain_id())   # a domain of our own
+        # Results carry this token back, so two managers on one domain never take each other's replies.
+        self.token = f"{os.uname().nodename}:{os.getpid()}:{id(self)}"
         self.context = Context()
         rclpy.init(context=self.context)
         self.node = Node("evaluation_client", context=self.context)
@@ -79,7 +85,7 @@ class RosEvaluationClient:
         except ValueError as exc:
             self.node.get_logger().warning(str(exc))
             return
-        if self.scheduler is None:
+        if self.scheduler is None or result.get("client", self.token) != self.token:
             return
         if not result["ok"]:
             raise WorkerError(f"batch {result['batch']} on {result['worker']}: {result.get('error')}")
@@ -111,7 +117,8 @@ class RosEvaluationClient:
                     self.log.append(f"batch {batch} taken back from {worker}: {reason}")
                     self.node.get_logger().warning(self.log[-1])
                 for batch, worker in scheduler.assign(now):
-                    payload = {"batch": batch, "worker": worker, "request": requests[batch]}
+                    payload = {"batch": batch, "worker": worker, "client": self.token,
+                               "request": requests[batch]}
                     self.pub_work.publish(String(data=json.dumps(payload)))
                 if not scheduler.alive(now) and not scheduler.assigned and \
                         now - max(self.seen.values(), default=0.0) > self.discovery_timeout_s:

@@ -1,6 +1,6 @@
 """sim_worker_node: runs evaluation batches (JSON work items) with the batched library, returns the outcomes.
 
-Parameters: `worker_name` (default worker_<pid>), `heartbeat_s` (0.5).
+Parameters: `worker_name` (default worker_<pid>), `heartbeat_s` (0.5), `threads` (numba threads, 1).
 Topics: evolution_manager.ros_evaluator.
 A batch runs on a thread of its own so that heartbeats keep flowing while it simulates.
 """
@@ -27,9 +27,11 @@ class SimWorkerNode(Node):
         super().__init__(f"sim_worker_{os.getpid()}")
         self.worker = str(self.declare_parameter("worker_name", f"worker_{os.getpid()}").value)
         heartbeat_s = float(self.declare_parameter("heartbeat_s", 0.5).value)
+        # One core per worker by default: scale out by adding workers (processes or hosts).
+        self.threads = int(self.declare_parameter("threads", 1).value)
         self.busy = False
         self.batches_done = 0
-        self.jobs: queue.Queue[tuple[int, str] | None] = queue.Queue()
+        self.jobs: queue.Queue[tuple[int, str, str] | None] = queue.Queue()
         self.pub_result = self.create_publisher(String, RESULT_TOPIC, WORK_QOS)
         self.pub_heartbeat = self.create_publisher(String, HEARTBEAT_TOPIC, WORK_QOS)
         self.create_subscription(String, WORK_TOPIC, self._on_work, WORK_QOS)
@@ -50,15 +52,18 @@ class SimWorkerNode(Node):
             self.get_logger().warning(f"ignored work message: {exc}")
             return
         if job["worker"] == self.worker:
-            self.jobs.put((int(job["batch"]), str(job["request"])))
+            self.jobs.put((int(job["batch"]), str(job.get("client", "")), str(job["request"])))
 
     def _work_loop(self) -> None:
+        import numba
+
         from evolution_manager.work import run_work_json
 
+        numba.set_num_threads(max(1, min(self.threads, numba.config.NUMBA_NUM_THREADS)))  # per thread
         while (job := self.jobs.get()) is not None:
-            batch, request = job
+            batch, client, request = job
             self.busy = True
-            result: dict[str, object] = {"batch": batch, "worker": self.worker}
+            result: dict[str, object] = {"batch": batch, "worker": self.worker, "client": client}
             try:
                 result.update(ok=True, reply=run_work_json(request))
             except (ValueError, FileNotFoundError, KeyError, TypeError) as exc:

@@ -5,8 +5,10 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -25,6 +27,7 @@ WHEEL_SPEEDS = "wheel_speeds"    # std_msgs/Float64MultiArray [left, right] cm/s
 CMD_VEL = "cmd_vel"              # geometry_msgs/Twist, I-Bug bridge units (subscribed)
 RESET_SERVICE = "reset_episode"  # std_srvs/Trigger
 LOAD_SERVICE = "load_environment"  # std_srvs/Trigger: loads the file named by parameter `environment`
+STATUS_SERVICE = "episode_status"  # std_srvs/Trigger: message = the latest status JSON (for monitors)
 
 SENSOR_PRESETS: dict[str, SensorConfig] = {
     "evolved_12": EVOLVED_12,
@@ -37,6 +40,23 @@ SENSOR_QOS = QoSProfile(
     depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
     durability=DurabilityPolicy.VOLATILE,
 )
+
+
+def quiet_pub() -> PublisherEventCallbacks:
+    """No QoS-event handlers: each one is an entity the executor walks on every wake-up (~2x per tick)."""
+    return PublisherEventCallbacks(use_default_callbacks=False)
+
+
+def quiet_sub() -> SubscriptionEventCallbacks:
+    return SubscriptionEventCallbacks(use_default_callbacks=False)
+
+
+def publisher(node: Node, msg_type: Any, name: str) -> Any:
+    return node.create_publisher(msg_type, name, SENSOR_QOS, event_callbacks=quiet_pub())
+
+
+def subscription(node: Node, msg_type: Any, name: str, callback: Callable[[Any], None]) -> Any:
+    return node.create_subscription(msg_type, name, callback, SENSOR_QOS, event_callbacks=quiet_sub())
 
 
 def sensor_preset(name: str) -> SensorConfig:
@@ -52,8 +72,10 @@ def topic(robot: str, name: str) -> str:
 
 
 def ensure_local_discovery() -> None:
-    """Nodes stay on loopback unless the caller decided otherwise."""
+    """Nodes stay on loopback unless the caller decided otherwise; publish synchronously."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    # Fast DDS hands asynchronous writes to a sender thread: ~2x the lockstep round trip (bench ros).
+    os.environ.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
 
 
 def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None) -> int:

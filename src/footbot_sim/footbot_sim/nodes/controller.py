@@ -1,8 +1,11 @@
 """A controller node: sensor topics in, `wheel_speeds` out, around any footbot_sim BatchedPolicy (n = 1).
 
-Inputs per tick: `proximity` (LaserScan) and `status` (JSON, last of the simulator's tick; it carries the
-tick's exact range, bearing and ground-truth pose, the same values as goal_range, goal_bearing and odom).
-Two subscriptions instead of six keep a lockstep round trip under a millisecond with rclpy's executor.
+Inputs per tick (parameter `sensor_source`):
+- "scan" (default): `proximity` (LaserScan, float32 ranges) and `status` (JSON, last of the simulator's
+  tick; it carries the tick's exact range, bearing and ground-truth pose, the same values as goal_range,
+  goal_bearing and odom). Two subscriptions instead of six keep the lockstep round trip short.
+- "status": `status` alone, whose `proximity` field holds the raw float64 readings: one message per tick
+  (the fastest lockstep loop) and bit-identical to the in-process run.
 
 Synchronisation. The controller acts once per (episode, tick), when that tick's status and a scan stamped
 with that tick have both arrived. In lockstep the simulator waits for the answer, so exactly one tick is in
@@ -35,21 +38,29 @@ class ControllerNode(Node):
     """Subclasses set `self.policy` (a BatchedPolicy) and `self.expected_sensors` (preset name)."""
 
     def __init__(self, node_name: str, policy: Any, expected_sensors: str) -> None:
-        super().__init__(node_name)
+        # No parameter services: fewer entities per executor wake-up (parameters come from --ros-args).
+        super().__init__(node_name, start_parameter_services=False)
         robot = str(self.declare_parameter("robot_name", "bot0").value)
         self.policy = policy
         self.expected_sensors = expected_sensors
+        # One robot: numba's parallel kernels would only add thread wake-ups (and steal the simulator's core).
+        import numba
+
+        numba.set_num_threads(1)
         self.pstate: Any = None
         self.pending: EpisodeStatus | None = None
         self.last_acted: tuple[int, int] | None = None
         self.ticks_acted = 0
         self._warned_sensors = False
-        qos = common.SENSOR_QOS
         self.scan: LaserScan | None = None
-        self.create_subscription(LaserScan, common.topic(robot, common.PROXIMITY), self._on_scan, qos)
-        self.create_subscription(String, common.topic(robot, common.STATUS), self._on_status, qos)
+        self.sensor_source = str(self.declare_parameter("sensor_source", "scan").value)
+        if self.sensor_source not in ("scan", "status"):
+            raise ValueError(f"parameter 'sensor_source': expected scan | status, not {self.sensor_source!r}")
+        if self.sensor_source == "scan":
+            common.subscription(self, LaserScan, common.topic(robot, common.PROXIMITY), self._on_scan)
+        common.subscription(self, String, common.topic(robot, common.STATUS), self._on_status)
         wheels_topic = common.topic(robot, common.WHEEL_SPEEDS)
-        self.pub_wheels = self.create_publisher(Float64MultiArray, wheels_topic, qos)
+        self.pub_wheels = common.publisher(self, Float64MultiArray, wheels_topic)
 
     def _on_scan(self, msg: LaserScan) -> None:
         self.scan = msg
@@ -71,7 +82,9 @@ class ControllerNode(Node):
         self._try_act()
 
     def _ready(self, status: EpisodeStatus) -> bool:
-        return status.tick == 0 or (self.scan is not None and stamp_to_tick(self.scan.header) == status.tick)
+        if status.tick == 0 or self.sensor_source == "status":
+            return True
+        return self.scan is not None and stamp_to_tick(self.scan.header) == status.tick
 
     def _try_act(self) -> None:
         status = self.pending
@@ -96,10 +109,20 @@ class ControllerNode(Node):
         self.ticks_acted += 1
         self._publish(np.asarray(wheels, dtype=np.float64).reshape(-1))
 
-    def observation(self, status: EpisodeStatus) -> Observation:
+    def _proximity(self, status: EpisodeStatus) -> np.ndarray:
+        if self.sensor_source == "status":
+            if status.proximity is None:
+                raise MessageError("status: no 'proximity' field (needed by sensor_source 'status')")
+            values = np.asarray(status.proximity, dtype=np.float64)
+            if not np.isfinite(values).all() or (values < 0).any():
+                raise MessageError("status.proximity: readings must be finite and >= 0")
+            return values
         assert self.scan is not None
+        return ranges_to_proximity(self.scan.ranges)
+
+    def observation(self, status: EpisodeStatus) -> Observation:
         fields = observation_vector(
-            proximity=ranges_to_proximity(self.scan.ranges),
+            proximity=self._proximity(status),
             range_cm=finite_float(status.range_cm, "status.range_cm"),
             bearing=finite_float(status.bearing, "status.bearing"),
             x=finite_float(status.x, "status.x"), y=finite_float(status.y, "status.y"),

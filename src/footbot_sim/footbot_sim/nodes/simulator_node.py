@@ -108,19 +108,19 @@ class SimulatorNode(Node):
 
     # ------------------------------------------------------------------------------------------ set-up
     def _create_interfaces(self) -> None:
-        qos = common.SENSOR_QOS
         name = lambda t: common.topic(self.robot, t)  # noqa: E731
-        self.pub_scan = self.create_publisher(LaserScan, name(common.PROXIMITY), qos)
-        self.pub_range = self.create_publisher(Float64, name(common.GOAL_RANGE), qos)
-        self.pub_bearing = self.create_publisher(Float64, name(common.GOAL_BEARING), qos)
-        self.pub_odom = self.create_publisher(Odometry, name(common.ODOM), qos)
-        self.pub_pose = self.create_publisher(PoseStamped, name(common.POSE), qos)
-        self.pub_collision = self.create_publisher(Bool, name(common.COLLISION), qos)
-        self.pub_status = self.create_publisher(String, name(common.STATUS), qos)
-        self.create_subscription(Float64MultiArray, name(common.WHEEL_SPEEDS), self._on_wheels, qos)
-        self.create_subscription(Twist, name(common.CMD_VEL), self._on_twist, qos)
+        self.pub_scan = common.publisher(self, LaserScan, name(common.PROXIMITY))
+        self.pub_range = common.publisher(self, Float64, name(common.GOAL_RANGE))
+        self.pub_bearing = common.publisher(self, Float64, name(common.GOAL_BEARING))
+        self.pub_odom = common.publisher(self, Odometry, name(common.ODOM))
+        self.pub_pose = common.publisher(self, PoseStamped, name(common.POSE))
+        self.pub_collision = common.publisher(self, Bool, name(common.COLLISION))
+        self.pub_status = common.publisher(self, String, name(common.STATUS))
+        common.subscription(self, Float64MultiArray, name(common.WHEEL_SPEEDS), self._on_wheels)
+        common.subscription(self, Twist, name(common.CMD_VEL), self._on_twist)
         self.create_service(Trigger, name(common.RESET_SERVICE), self._on_reset)
         self.create_service(Trigger, name(common.LOAD_SERVICE), self._on_load)
+        self.create_service(Trigger, name(common.STATUS_SERVICE), self._on_status_query)
 
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
         """Only `environment` may change at run time; it is loaded (and checked) here, used on the service."""
@@ -140,7 +140,7 @@ class SimulatorNode(Node):
         self.episode += 1
         self.state, self.obs = engine.reset(self.worlds, self.sensors, np.zeros(1, dtype=np.int32))
         self.command = np.zeros((1, 2), dtype=np.float64)
-        self.publish_frame()
+        self.publish_frame(refresh=True)  # listeners that joined since the last check hear tick 0
 
     def advance(self) -> None:
         if self.state is None or bool(self.state.done[0]):
@@ -158,6 +158,12 @@ class SimulatorNode(Node):
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.start_episode()
         response.success, response.message = True, f"episode {self.episode} started in {self.env.name}"
+        return response
+
+    def _on_status_query(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        """Polling alternative to the `status` topic: a monitor that is not a listener slows nothing."""
+        response.success = bool(self._frame)
+        response.message = self._frame[-1][1]().data if self._frame else "no episode yet"
         return response
 
     def _on_load(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -213,7 +219,7 @@ class SimulatorNode(Node):
         self.get_logger().warning(f"rejected message ({self.rejected} so far): {exc}")
 
     # ------------------------------------------------------------------------------------------ output
-    def publish_frame(self) -> None:
+    def publish_frame(self, refresh: bool = False) -> None:
         """Publish the tick's topics, status last; only topics someone listens to are built."""
         assert self.state is not None and self.obs is not None
         state, obs = self.state, self.obs
@@ -250,7 +256,7 @@ class SimulatorNode(Node):
                 path_length_m=float(state.path_length[0]),
                 distance_m=float(math.hypot(goal[0] - x, goal[1] - y)), env=self.env.name,
                 sensors=self.sensors_name, range_cm=float(obs.range_cm[0]), bearing=float(obs.bearing[0]),
-                x=x, y=y, yaw=yaw,
+                x=x, y=y, yaw=yaw, proximity=obs.proximity[0].tolist(),
             )
             return String(data=payload.to_json())
 
@@ -263,8 +269,8 @@ class SimulatorNode(Node):
             (self.pub_collision, lambda: Bool(data=bool(state.collided[0]))),
             (self.pub_status, status),
         ]
-        self._built: dict[int, Any] = {}
-        self._republish()
+        self._built = {}
+        self._republish(refresh)
 
     def _republish(self, refresh: bool = False) -> None:
         if refresh or not self._active:

@@ -1,0 +1,209 @@
+"""The numba kernels behind `batched.NetworkBatch.activate` (facts §2, bit for bit equal to `network.py`).
+
+Two paths per robot:
+- general: the original pass loop with the active flags f recomputed in every Phase A. It runs after a
+  flush until one pass changes no flag.
+- settled: f only grows (an OR over flags that only grow), so a pass that changes no flag is a fixed point
+  and every later pass recomputes the same flags. That fixed point depends on the topology alone (never on
+  input values), so `compile_networks` precomputes it with the settled program (`batched_program`). Active
+  nodes then have c > 0 and inactive ones c = 0 for good, so out(n) = a for every source the program reads
+  (links from never-active nodes read the zero column instead).
+
+The state keeps a and c only (out(n) = a if c > 0 else 0 is derived), one row per robot plus a zero
+column, so a tick touches little memory. Sums keep the gene order and the formulas of `network.py`; no
+fastmath (it would reorder and contract them). Program indices are unsigned, which spares numba's
+negative-index test in the link loops.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from neatgru_controller.network import MAX_PASSES, STEEPNESS
+
+KIND_SENSOR, KIND_NEURON, KIND_GRU = 0, 1, 2
+OP_NEURON, OP_GRU = 0, 1
+ROBOTS_PER_CHUNK = 16  # a chunk of robots shares one scratch row; many chunks balance the threads
+
+_JIT = {"cache": True, "error_model": "numpy", "boundscheck": False}
+
+
+@njit(inline="always", **_JIT)
+def _sigmoid(s: float) -> float:
+    # Exact shortcut (1 / (1 + exp(-0)) = 0.5): sums of rays that see nothing are often exactly 0.
+    if s == 0.0:
+        return 0.5
+    return 1.0 / (1.0 + math.exp(-STEEPNESS * s))
+
+
+@njit(inline="always", **_JIT)
+def _gru(h: float, s_u: float, s_r: float, s_z: float, params: np.ndarray, q: int) -> float:
+    """params[q] = b, b_u, b_r, w, w_r, w_u."""
+    reset = _sigmoid(s_r + params[q, 4] * h + params[q, 2])
+    pre = s_u + params[q, 3] * reset * h + params[q, 0]
+    candidate = pre if pre == 0.0 else math.tanh(pre)  # tanh(+-0) = +-0 exactly, and often needed
+    update = _sigmoid(s_z + params[q, 5] * h + params[q, 1])
+    return (1.0 - update) * candidate + update * h
+
+
+@njit(inline="always", **_JIT)
+def _general_tick(
+    g: int, base: int, n: int, node_kind: np.ndarray, node_gru: np.ndarray, link_start: np.ndarray,
+    link_source: np.ndarray, link_coef: np.ndarray, gru_params: np.ndarray, output_nodes: np.ndarray,
+    act: np.ndarray, count: np.ndarray, active: np.ndarray, sums: np.ndarray,
+) -> tuple[int, bool]:  # fmt: skip
+    """The original pass loop on one robot's rows. Returns (passes, whether the last pass changed no f)."""
+    # Sensors have f = true once loaded, which makes "source is a sensor or its f is true" a single test.
+    n_out = output_nodes.shape[1]
+    n_pass = 0
+    changed = True
+    while True:
+        if n_pass > 0:
+            if n_pass >= MAX_PASSES:
+                break
+            outputs_on = True
+            for o in range(n_out):
+                if count[output_nodes[g, o]] == 0:
+                    outputs_on = False
+            if outputs_on:
+                break
+        n_pass += 1
+        changed = False
+        # Phase A: flags and sums; GRUs update at once (later nodes see the new value this pass).
+        for j in range(n):
+            kind = node_kind[base + j]
+            if kind == KIND_SENSOR:
+                continue
+            l0 = link_start[base + j]
+            l1 = link_start[base + j + 1]
+            flag = False
+            if kind == KIND_NEURON:
+                total = 0.0
+                for li in range(l0, l1):
+                    s = link_source[li]
+                    flag = flag or active[s]
+                    total += link_coef[li, 0] * (act[s] if count[s] > 0 else 0.0)
+                sums[j] = total
+            else:
+                s_u = 0.0
+                s_r = 0.0
+                s_z = 0.0
+                for li in range(l0, l1):
+                    s = link_source[li]
+                    flag = flag or active[s]
+                    x = act[s] if count[s] > 0 else 0.0
+                    s_u += link_coef[li, 0] * x
+                    s_r += link_coef[li, 1] * x
+                    s_z += link_coef[li, 2] * x
+                act[j] = _gru(act[j], s_u, s_r, s_z, gru_params, node_gru[base + j])
+            if flag != active[j]:
+                changed = True
+            active[j] = flag
+        # Phase B: active neurons fire; every active node counts.
+        for j in range(n):
+            if node_kind[base + j] != KIND_SENSOR and active[j]:
+                if node_kind[base + j] == KIND_NEURON:
+                    act[j] = _sigmoid(sums[j])
+                count[j] += 1
+    return n_pass, not changed
+
+
+@njit(inline="always", **_JIT)
+def _settled_tick(
+    g: int, op_start: np.ndarray, op_node: np.ndarray, op_kind: np.ndarray, op_gru: np.ndarray,
+    op_link_start: np.ndarray, op_link_end: np.ndarray, neuron_source: np.ndarray, neuron_weight: np.ndarray,
+    gru_source: np.ndarray, gru_coef: np.ndarray, fire_start: np.ndarray, fire_node: np.ndarray,
+    fire_is_neuron: np.ndarray, settled_passes: np.ndarray, gru_params: np.ndarray, act: np.ndarray,
+    count: np.ndarray, sums: np.ndarray,
+) -> int:  # fmt: skip
+    """The passes of one tick of a settled robot (its rows), with its flags fixed (see the module doc)."""
+    n_pass = settled_passes[g]
+    for _ in range(n_pass):
+        # Phase A: neuron sums; GRUs update at once (inactive ones too: their a changes, out stays 0).
+        for p in range(op_start[g], op_start[g + 1]):
+            j = op_node[p]
+            if op_kind[p] == OP_NEURON:
+                total = 0.0
+                for li in range(op_link_start[p], op_link_end[p]):
+                    total += neuron_weight[li] * act[neuron_source[li]]
+                sums[j] = total
+            else:
+                s_u = 0.0
+                s_r = 0.0
+                s_z = 0.0
+                for li in range(op_link_start[p], op_link_end[p]):
+                    x = act[gru_source[li]]
+                    s_u += gru_coef[li, 0] * x
+                    s_r += gru_coef[li, 1] * x
+                    s_z += gru_coef[li, 2] * x
+                act[j] = _gru(act[j], s_u, s_r, s_z, gru_params, op_gru[p])
+        # Phase B: the active neurons fire; every active node counts.
+        for k in range(fire_start[g], fire_start[g + 1]):
+            j = fire_node[k]
+            if fire_is_neuron[k]:
+                act[j] = _sigmoid(sums[j])
+            count[j] += 1
+    return n_pass
+
+
+@njit(parallel=True, **_JIT)
+def activate_kernel(
+    node_start: np.ndarray, n_nodes: np.ndarray, node_kind: np.ndarray, node_gru: np.ndarray,
+    link_start: np.ndarray, link_source: np.ndarray, link_coef: np.ndarray, gru_params: np.ndarray,
+    input_nodes: np.ndarray, output_nodes: np.ndarray, settled_active: np.ndarray, op_start: np.ndarray,
+    op_node: np.ndarray, op_kind: np.ndarray, op_gru: np.ndarray, op_link_start: np.ndarray,
+    op_link_end: np.ndarray, neuron_source: np.ndarray, neuron_weight: np.ndarray, gru_source: np.ndarray,
+    gru_coef: np.ndarray, fire_start: np.ndarray, fire_node: np.ndarray, fire_is_neuron: np.ndarray,
+    settled_passes: np.ndarray, net_index: np.ndarray, act: np.ndarray, count: np.ndarray,
+    active: np.ndarray, passes: np.ndarray, settled: np.ndarray, inputs: np.ndarray, skip: np.ndarray,
+    outputs: np.ndarray,
+) -> None:  # fmt: skip
+    n_robots = net_index.shape[0]
+    n_in = input_nodes.shape[1]
+    n_out = output_nodes.shape[1]
+    n_chunks = (n_robots + ROBOTS_PER_CHUNK - 1) // ROBOTS_PER_CHUNK
+    for chunk in prange(n_chunks):
+        sums = np.empty(count.shape[1])  # neuron sums of a pass: scratch, shared by the chunk's robots
+        for r in range(chunk * ROBOTS_PER_CHUNK, min(n_robots, (chunk + 1) * ROBOTS_PER_CHUNK)):
+            if skip[r]:
+                for o in range(n_out):
+                    outputs[r, o] = 0.5
+                passes[r] = 0
+                continue
+            g = net_index[r]
+            act_r = act[r]
+            count_r = count[r]
+            active_r = active[r]
+            inputs_r = inputs[r]
+            input_nodes_g = input_nodes[g]
+            for k in range(n_in):
+                j = input_nodes_g[k]
+                act_r[j] = np.float64(np.float32(inputs_r[k]))  # the controller stores inputs as float
+                count_r[j] += 1
+            if settled[r]:
+                passes[r] = _settled_tick(
+                    g, op_start, op_node, op_kind, op_gru, op_link_start, op_link_end, neuron_source,
+                    neuron_weight, gru_source, gru_coef, fire_start, fire_node, fire_is_neuron,
+                    settled_passes, gru_params, act_r, count_r, sums,
+                )  # fmt: skip
+            else:
+                for k in range(n_in):
+                    active_r[input_nodes[g, k]] = True
+                base = node_start[g]
+                n = n_nodes[g]
+                n_pass, fixed = _general_tick(
+                    g, base, n, node_kind, node_gru, link_start, link_source, link_coef, gru_params,
+                    output_nodes, act_r, count_r, active_r, sums,
+                )  # fmt: skip
+                passes[r] = n_pass
+                if fixed:  # the flags reached their fixed point; check it is the precomputed one
+                    same = True
+                    for j in range(n):
+                        if active_r[j] != settled_active[base + j]:
+                            same = False
+                    settled[r] = same
+            for o in range(n_out):
+                outputs[r, o] = act_r[output_nodes[g, o]]
