@@ -9,7 +9,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 57
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 
-.PHONY: all venv demo test test-fast lint bench bench-sim ibug209 clean
+.PHONY: all venv demo test test-fast lint bench bench-sim bench-network bench-evolve bench-ros ibug209 clean
 
 all: test
 
@@ -38,10 +38,10 @@ test-fast: venv
 lint: venv
 	$(VENV)/bin/ruff check src tests scripts benchmarks
 
-bench: bench-sim
+bench: bench-sim bench-network bench-evolve bench-ros
 
-bench-sim: venv
-	$(VENV)/bin/neatnav bench sim
+bench-sim bench-network bench-evolve bench-ros: bench-%: venv
+	$(VENV)/bin/neatnav bench $*
 
 clean:
 	rm -rf $(VENV) demo_out .pytest_cache

@@ -20,12 +20,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", type=Path, default=Path("demo_out"), help="output directory (default demo_out)"
     )
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--generations", type=int, default=16)
-    parser.add_argument("--population", type=int, default=40)
-    parser.add_argument("--trials", type=int, default=4, help="training environments per generation")
-    parser.add_argument("--time-limit", type=float, default=120.0, help="training episode limit (s)")
+    parser.add_argument("--generations", type=int, default=30)
+    parser.add_argument("--population", type=int, default=60)
+    parser.add_argument("--trials", type=int, default=6, help="training environments per generation")
+    parser.add_argument("--time-limit", type=float, default=200.0, help="training episode limit (s)")
     parser.add_argument("--test-envs", type=Path, help="test environments (default kim209 from ../shared)")
-    parser.add_argument("--n-test", type=int, default=24, help="test environments used")
+    parser.add_argument("--n-test", type=int, default=48, help="test environments used")
     parser.add_argument("--backend", choices=("inprocess", "processes"), default="processes")
 
 

@@ -340,6 +340,24 @@ def _step_all(
         sense_robot(k, geometry, poses, sensing, readings)
 
 
+def _advance_all(geometry: Geometry, poses: Poses, status: Status, wheels: np.ndarray, motion: Motion,
+                 sensing: Sensing, readings: Readings) -> int:  # fmt: skip
+    """One tick for every robot, in place, keeping readings between ticks; returns the robots done.
+
+    A robot done before the tick stays put, so its readings of the last tick (kept in `readings`) are
+    what sensing would give again: only robots still running are sensed.
+    """
+    done = status[1]
+    n_done = 0
+    for k in prange(poses[1].shape[0]):
+        if not done[k]:
+            move_robot(k, geometry, poses, status, wheels, motion)
+            sense_robot(k, geometry, poses, sensing, readings)
+        if done[k]:
+            n_done += 1
+    return n_done
+
+
 def _compile(body: Callable[..., None], name: str, *, parallel: bool) -> Any:
     """`body` compiled under its own name: prange threads over robots with parallel=True, runs as range
     without. A renamed copy of the function, because numba keys its disk cache by the function's name
@@ -358,3 +376,5 @@ sense_batch = _compile(_sense_all, "sense_batch", parallel=True)
 sense_serial = _compile(_sense_all, "sense_serial", parallel=False)
 step_batch = _compile(_step_all, "step_batch", parallel=True)
 step_serial = _compile(_step_all, "step_serial", parallel=False)
+advance_batch = _compile(_advance_all, "advance_batch", parallel=True)
+advance_serial = _compile(_advance_all, "advance_serial", parallel=False)

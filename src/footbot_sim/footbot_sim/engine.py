@@ -24,7 +24,8 @@ the rotation; a disc's rotation does not push walls).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+import functools
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -86,7 +87,10 @@ class RobotState:
         return int(self.x.shape[0])
 
     def copy(self) -> RobotState:
-        return RobotState(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
+        return RobotState(
+            self.world.copy(), self.x.copy(), self.y.copy(), self.yaw.copy(), self.collided.copy(),
+            self.done.copy(), self.success.copy(), self.steps.copy(), self.path_length.copy(),
+        )  # fmt: skip
 
 
 class Observation(NamedTuple):
@@ -217,11 +221,22 @@ def _motion(params: EpisodeParams) -> tuple[float | int, ...]:
 
 
 def _sensing(sensors: SensorConfig) -> tuple[Any, ...]:
+    try:
+        return _cached_sensing(sensors)
+    except TypeError:  # unhashable: ray_angles given as a list
+        return _sensing_tables(sensors)
+
+
+def _sensing_tables(sensors: SensorConfig) -> tuple[Any, ...]:
     ray_cos, ray_sin = _ray_tables(sensors)
     return (
         ray_cos, ray_sin, float(sensors.ray_origin_radius_m), float(sensors.ray_length_m),
         bool(sensors.range), bool(sensors.bearing),
     )  # fmt: skip
+
+
+# SensorConfig is frozen and the kernels only read the ray tables: built once per configuration.
+_cached_sensing = functools.lru_cache(maxsize=32)(_sensing_tables)
 
 
 def _readings(obs: Observation) -> tuple[np.ndarray, ...]:
@@ -261,6 +276,50 @@ def step(
     geometry, sensing = _geometry(worlds), _sensing(sensors)
     advance(geometry, _poses(nxt), _status(nxt), wheels, _motion(params), sensing, _readings(obs))
     return nxt, obs
+
+
+class EpisodeStepper:
+    """`run_episodes`' engine: one state advanced in place, every piece of the kernel call built once.
+
+    What `step` costs per tick beyond the robots' own work (validating and copying the state, fresh output
+    buffers, rebuilding the argument tuples) is paid here once per episode batch. The readings persist
+    between ticks, so robots already done are not sensed again; `observation()` hands out copies, so a
+    policy may keep the observations it was shown. Results are those of `step`, bit for bit. The stepper
+    owns `state` (the kernels trust the world indices checked here).
+    """
+
+    def __init__(
+        self, worlds: WorldBatch, sensors: SensorConfig, params: EpisodeParams, state: RobotState
+    ) -> None:
+        _check_state(worlds, state)
+        if state.done.any():
+            raise ValueError("EpisodeStepper: the state must start with no robot done")
+        self.state = state
+        self.n_done = 0
+        # Every robot is sensed on the first tick (none is done), so the buffers start empty.
+        self._readings = _readings(_empty_observation(state, sensors.n_rays))
+        kernels = _kernels()
+        self._advance = kernels.advance_batch if _threaded(state.n) else kernels.advance_serial
+        self._fixed = (_geometry(worlds), _poses(state), _status(state))
+        self._motion = _motion(params)
+        self._sensing = _sensing(sensors)
+
+    def step(self, wheel_cm_s: Any) -> int:
+        """One tick with the wheel commands (checked as in `step`); returns how many robots are done."""
+        wheels = check_wheels(wheel_cm_s, self.state.n)  # the kernel does not bounds-check
+        geometry, poses, status = self._fixed
+        self.n_done = int(self._advance(geometry, poses, status, wheels, self._motion, self._sensing,
+                                        self._readings))  # fmt: skip
+        return self.n_done
+
+    def observation(self) -> Observation:
+        """The readings after the last tick and the state, as fresh arrays."""
+        proximity, range_cm, bearing = self._readings
+        s = self.state
+        return Observation(
+            proximity.copy(), range_cm.copy(), bearing.copy(), s.x.copy(), s.y.copy(), s.yaw.copy(),
+            s.collided.copy(), s.done.copy(),
+        )  # fmt: skip
 
 
 class Engine:

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from footbot_sim.engine import EpisodeParams, check_wheels, reset, step
+from footbot_sim.engine import EpisodeParams, EpisodeStepper, check_wheels, new_state
 from footbot_sim.policy import BatchedPolicy
 from footbot_sim.sensors import SensorConfig
 from footbot_sim.world import WorldBatch
@@ -49,25 +49,28 @@ def run_episodes(
     record_trajectories: bool = False,
     progress: ProgressCallback | None = None,
 ) -> EpisodeResults:
-    state, obs = reset(worlds, sensors, world_index, start)
+    state = new_state(worlds, world_index, start)
     n = state.n
+    # The loop of `reset` / `step`, with the state advanced in place (`EpisodeStepper`).
+    stepper = EpisodeStepper(worlds, sensors, params, state)
     pstate = policy.reset(n)
     command = np.zeros((n, 2), dtype=np.float64)
     # Per tick we keep the whole batch's positions; robots are cut to their own length at the end.
     xs: list[np.ndarray] = [state.x.copy()] if record_trajectories else []
     ys: list[np.ndarray] = [state.y.copy()] if record_trajectories else []
     tick = 0
-    while not state.done.all():
-        state, obs = step(worlds, sensors, params, state, command)
+    n_done = 0
+    while n_done < n:
+        n_done = stepper.step(command)
         tick += 1
         if record_trajectories:
             xs.append(state.x.copy())
             ys.append(state.y.copy())
         if progress is not None:
-            progress(tick, int(state.done.sum()), n)
-        if state.done.all():
+            progress(tick, n_done, n)
+        if n_done == n:
             break
-        pstate, command = policy.act(pstate, obs)
+        pstate, command = policy.act(pstate, stepper.observation())
         command = check_wheels(command, n)
     trajectories = None
     if record_trajectories:

@@ -26,7 +26,7 @@ from neatgru_controller.network import MAX_PASSES, STEEPNESS
 
 KIND_SENSOR, KIND_NEURON, KIND_GRU = 0, 1, 2
 OP_NEURON, OP_GRU = 0, 1
-ROBOTS_PER_CHUNK = 16  # a chunk of robots shares one scratch row; many chunks balance the threads
+ROBOTS_PER_CHUNK = 16  # robots per prange iteration: they share one scratch row (no allocation per robot)
 
 _JIT = {"cache": True, "error_model": "numpy", "boundscheck": False}
 

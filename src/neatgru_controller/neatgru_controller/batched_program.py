@@ -43,17 +43,18 @@ class SettledProgram:
     passes: np.ndarray  # int32[G]: passes per settled tick: 1, or 19 when some output is never active
 
 
-def settled_flags(kinds: np.ndarray, starts: np.ndarray, sources: np.ndarray) -> np.ndarray:
-    """Fixed point of the Phase A flag map of one network (local arrays; starts has n + 1 entries)."""
-    active = kinds == KIND_SENSOR
+def settled_flags(kinds: list[int], incoming: list[list[int]]) -> list[bool]:
+    """Fixed point of the Phase A flag map of one network (node kinds, sources of each node's links)."""
+    active = [kind == KIND_SENSOR for kind in kinds]
     changed = True
     while changed:
         changed = False
-        for j in np.flatnonzero(kinds != KIND_SENSOR):
-            flag = bool(active[sources[starts[j] : starts[j + 1]]].any())
-            if flag != active[j]:
-                active[j] = flag
-                changed = True
+        for j, kind in enumerate(kinds):
+            if kind != KIND_SENSOR:
+                flag = any(active[s] for s in incoming[j])
+                if flag != active[j]:
+                    active[j] = flag
+                    changed = True
     return active
 
 
@@ -63,39 +64,41 @@ def compile_settled(
     output_nodes: np.ndarray, zero_column: int,
 ) -> SettledProgram:  # fmt: skip
     """The settled program of every network of a flattened batch (arrays as in `NetworkBatch`)."""
-    active_parts: list[np.ndarray] = []
+    all_kinds, all_gru, starts, sources = (a.tolist() for a in (node_kind, node_gru, link_start, link_source))
+    active_all: list[bool] = []
     op_start, op_node, op_kind, op_gru, op_link_start, op_link_end = [0], [], [], [], [], []
     neuron_links: list[int] = []
     gru_links: list[int] = []
-    source = link_source.copy()  # the zero column replaces never-active sources
+    live_source = list(sources)  # the zero column replaces never-active sources
     fire_start, fire_node, fire_is_neuron, passes = [0], [], [], []
     for g, (base, n) in enumerate(zip(node_start.tolist(), n_nodes.tolist(), strict=True)):
-        kinds = node_kind[base : base + n]
-        starts = link_start[base : base + n + 1]
-        active = settled_flags(kinds, starts, link_source)
-        active_parts.append(active)
-        links_g = slice(int(starts[0]), int(starts[-1]))
-        source[links_g] = np.where(active[link_source[links_g]], link_source[links_g], zero_column)
-        for j in range(n):
-            kind = int(kinds[j])
+        kinds = all_kinds[base : base + n]
+        links_of = [range(starts[base + j], starts[base + j + 1]) for j in range(n)]
+        active = settled_flags(kinds, [[sources[li] for li in links] for links in links_of])
+        active_all += active
+        for li in range(starts[base], starts[base + n]):
+            if not active[sources[li]]:
+                live_source[li] = zero_column
+        for j, kind in enumerate(kinds):
             if kind == KIND_SENSOR or (kind == KIND_NEURON and not active[j]):
                 continue
             links = neuron_links if kind == KIND_NEURON else gru_links
             op_node.append(j)
             op_link_start.append(len(links))
-            links += range(int(starts[j]), int(starts[j + 1]))
+            links += links_of[j]
             op_link_end.append(len(links))
             op_kind.append(OP_NEURON if kind == KIND_NEURON else OP_GRU)
-            op_gru.append(0 if kind == KIND_NEURON else int(node_gru[base + j]))
+            op_gru.append(0 if kind == KIND_NEURON else all_gru[base + j])
             if active[j]:
                 fire_node.append(j)
                 fire_is_neuron.append(kind != KIND_GRU)
         op_start.append(len(op_node))
         fire_start.append(len(fire_node))
-        passes.append(1 if active[output_nodes[g]].all() else MAX_PASSES)
+        passes.append(1 if all(active[o] for o in output_nodes[g].tolist()) else MAX_PASSES)
+    source = np.array(live_source, dtype=np.uint32)
     unsigned = {"dtype": np.uint32}
     return SettledProgram(
-        active=np.concatenate(active_parts),
+        active=np.array(active_all, dtype=np.bool_),
         input_nodes=input_nodes.astype(np.uint32),
         op_start=np.array(op_start, **unsigned),
         op_node=np.array(op_node, **unsigned),
@@ -103,9 +106,9 @@ def compile_settled(
         op_gru=np.array(op_gru, **unsigned),
         op_link_start=np.array(op_link_start, **unsigned),
         op_link_end=np.array(op_link_end, **unsigned),
-        neuron_source=source[neuron_links].astype(np.uint32),
+        neuron_source=source[neuron_links],
         neuron_weight=np.ascontiguousarray(link_coef[neuron_links, 0]),
-        gru_source=source[gru_links].astype(np.uint32),
+        gru_source=source[gru_links],
         gru_coef=np.ascontiguousarray(link_coef[gru_links]).reshape(-1, 3),
         fire_start=np.array(fire_start, **unsigned),
         fire_node=np.array(fire_node, **unsigned),

@@ -9,13 +9,11 @@ import numpy as np
 
 from neatgru_controller.batched import NetworkBatch, NetworkState, compile_networks
 from neatgru_controller.genome import Genome
+from neatgru_controller.policy_kernel import N_BEARING_INPUTS, PROXIMITY_RANGE_M, RANGE_SCALE_CM, fill_inputs
 
 TASK_IOS = ("bearing", "no-bearing")
-RANGE_SCALE_CM = 1350.0  # v1 = R / 1350, saturating at 1 beyond 13.5 m
-PROXIMITY_RANGE_M = 0.1  # length of the evolved controller's proximity rays
 WHEEL_OFFSET_CM_S = -34.35  # wheel = -34.35 + 68.7 * o, o in (0, 1)
 WHEEL_GAIN_CM_S = 68.7
-N_BEARING_INPUTS = 4  # bias, range, right, left; the proximity rays follow
 
 
 def range_input(range_cm: np.ndarray) -> np.ndarray:
@@ -37,19 +35,39 @@ def proximity_inputs(proximity_m: np.ndarray) -> np.ndarray:
     return np.where(proximity_m == 0.0, 0.0, 1.0 - proximity_m / PROXIMITY_RANGE_M)
 
 
+def _check_rays(proximity: np.ndarray, n_inputs: int) -> None:
+    n_rays = n_inputs - N_BEARING_INPUTS
+    if proximity.ndim != 2 or proximity.shape[1] != n_rays:
+        raise ValueError(
+            f"bearing task networks take {n_rays} proximity rays; observation shape is {proximity.shape}"
+        )
+
+
 def network_inputs(obs: object, task_io: str, n_inputs: int) -> np.ndarray:
-    """float64[N, n_inputs] network inputs from a footbot_sim Observation."""
+    """float64[N, n_inputs] network inputs from a footbot_sim Observation (one compiled pass)."""
+    range_cm = np.ascontiguousarray(obs.range_cm, dtype=np.float64)  # type: ignore[attr-defined]
+    values = np.empty((range_cm.shape[0], n_inputs))
+    use_bearing = task_io == "bearing"
+    if use_bearing:
+        proximity = np.ascontiguousarray(obs.proximity, dtype=np.float64)  # type: ignore[attr-defined]
+        _check_rays(proximity, n_inputs)
+        bearing = np.ascontiguousarray(obs.bearing, dtype=np.float64)  # type: ignore[attr-defined]
+    else:
+        proximity = np.zeros((0, 0))
+        bearing = range_cm
+    fill_inputs(range_cm, bearing, proximity, use_bearing, values)
+    return values
+
+
+def network_inputs_reference(obs: object, task_io: str, n_inputs: int) -> np.ndarray:
+    """`network_inputs` in numpy, the readable definition the kernel is tested against."""
     range_cm = np.asarray(obs.range_cm, dtype=np.float64)  # type: ignore[attr-defined]
     values = np.zeros((range_cm.shape[0], n_inputs))
     values[:, 0] = 1.0
     values[:, 1] = range_input(range_cm)
     if task_io == "bearing":
         proximity = np.asarray(obs.proximity, dtype=np.float64)  # type: ignore[attr-defined]
-        n_rays = n_inputs - N_BEARING_INPUTS
-        if proximity.ndim != 2 or proximity.shape[1] != n_rays:
-            raise ValueError(
-                f"bearing task networks take {n_rays} proximity rays; observation shape is {proximity.shape}"
-            )
+        _check_rays(proximity, n_inputs)
         right, left = bearing_inputs(np.asarray(obs.bearing, dtype=np.float64))  # type: ignore[attr-defined]
         values[:, 2] = right
         values[:, 3] = left
