@@ -4,8 +4,10 @@
    environment; control steps per second (median of `--repeats`), the real-time factor (10 steps/s = 1x)
    and, as baseline, the same episode in process (`run_episodes`, n = 1).
 2. Distributed evaluation: one manager (RosEvaluationClient) evaluating a population (every genome on the
-   same trial set) through 1 and then 2 sim_worker_node processes (one numba thread each); seconds per
-   evaluation (median) and the speed-up 1 -> 2 workers.
+   same trial set) through 1 and then 2 sim_worker_node processes with one numba thread each (the same
+   thread budget per worker, so the ratio measures the distribution), and, for reference, 1 worker with
+   all the cores' threads (what `workers=1` gets by default); seconds per evaluation (median) and the
+   speed-ups of 2 workers against each.
 Prints one JSON object.
 """
 
@@ -85,11 +87,11 @@ def _lockstep_over_topics(env_path: Path, genome_path: Path, repeats: int, domai
             "steps_per_s": round(statistics.median(rates), 1)}
 
 
-def _evaluation_seconds(workers: int, population: int, trials: int, time_limit_s: float,
+def _evaluation_seconds(workers: int, threads: int, population: int, trials: int, time_limit_s: float,
                         repeats: int, genome_path: Path) -> list[float]:
     from neatgru_controller.formats import load_genome
 
-    from evolution_manager.evaluator import make_evaluator
+    from evolution_manager.evaluator import RosEvaluator
     from evolution_manager.tasks import make_task
 
     task = make_task("bearing", seed=11, n_trials=trials, time_limit_s=time_limit_s)
@@ -99,7 +101,7 @@ def _evaluation_seconds(workers: int, population: int, trials: int, time_limit_s
     # simulation of the population, not the (manager-side, serial) environment generator.
     trials = task.trials(1)
     seconds = []
-    with make_evaluator("ros", workers=workers) as evaluator:
+    with RosEvaluator(workers, threads=threads) as evaluator:
         evaluator.run(genomes, task, trials)   # workers up, kernels compiled
         for _ in range(repeats):
             started = time.perf_counter()
@@ -130,15 +132,22 @@ def run(args: argparse.Namespace) -> int:
         }
     if not args.skip_workers:
         sizes = (args.population, args.trials, args.time_limit_s, args.repeats, args.genome)
-        one = _evaluation_seconds(1, *sizes)
-        two = _evaluation_seconds(2, *sizes)
+        cores = os.cpu_count() or 1
+        one = _evaluation_seconds(1, 1, *sizes)
+        two = _evaluation_seconds(2, 1, *sizes)
+        one_all = _evaluation_seconds(1, cores, *sizes)
+        median_two = statistics.median(two)
         report["workers"] = {
             "population": args.population, "trials": args.trials, "time_limit_s": args.time_limit_s,
             "seconds_1_worker": [round(s, 3) for s in one], "seconds_2_workers": [round(s, 3) for s in two],
+            f"seconds_1_worker_{cores}_threads": [round(s, 3) for s in one_all],
             "median_1_worker_s": round(statistics.median(one), 3),
-            "median_2_workers_s": round(statistics.median(two), 3),
-            "speedup_2_vs_1": round(statistics.median(one) / statistics.median(two), 3),
-            "target": ">= 1.7x",
+            "median_2_workers_s": round(median_two, 3),
+            f"median_1_worker_{cores}_threads_s": round(statistics.median(one_all), 3),
+            "speedup_2_vs_1": round(statistics.median(one) / median_two, 3),
+            f"speedup_2_vs_1_worker_{cores}_threads": round(statistics.median(one_all) / median_two, 3),
+            "threads_per_worker": 1,
+            "target": ">= 1.7x (speedup_2_vs_1: the same thread budget per worker)",
         }
     print(json.dumps(report, indent=2))
     return 0

@@ -148,13 +148,15 @@ class ProcessEvaluator(_ChunkedEvaluator):
 class RosEvaluator(_ChunkedEvaluator):
     name = "ros"
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(self, workers: int | None = None, threads: int | None = None) -> None:
         super().__init__(workers or os.cpu_count() or 2)
         try:
             from evolution_manager.nodes.evaluation_client import RosEvaluationClient
         except ImportError as exc:
             raise ValueError(f"backend 'ros': the ROS 2 evaluation client is not available ({exc})") from None
-        self._client = RosEvaluationClient(workers=self.workers)
+        # threads: numba threads per spawned worker (None: the cores shared out among the workers).
+        extra = {} if threads is None else {"threads": threads}
+        self._client = RosEvaluationClient(workers=self.workers, **extra)
 
     def _dispatch(self, requests: list[str]) -> list[str]:
         return list(self._client.run(requests))

@@ -101,14 +101,15 @@ class Task:
         return self.experiment
 
     def encode_genome(self, genome: Any) -> dict[str, Any]:
-        from evolution_manager.genome_codec import genome_to_dict
+        # Genes as columns: a fraction of the row form's size and decoding time (a population per message).
+        from evolution_manager.genome_columns import genome_to_columns
 
-        return genome_to_dict(genome)
+        return genome_to_columns(genome)
 
     def decode_genome(self, data: dict[str, Any]) -> Any:
-        from evolution_manager.genome_codec import genome_from_dict
+        from evolution_manager.genome_columns import genome_from_columns
 
-        return genome_from_dict(data, source="work item genome")
+        return genome_from_columns(data, source="work item genome")
 
     @property
     def sensor_preset(self) -> str:

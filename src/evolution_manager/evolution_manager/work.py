@@ -1,8 +1,9 @@
 """Evaluation work as JSON text: what the multi-process and ROS 2 backends send to their workers.
 
-A request holds the task, the trial set (environments in neatnav's environment JSON) and a slice of
-genomes (genome_codec dicts); the reply holds the outcome arrays. JSON floats round-trip exactly, so a
-worker's results are bit-identical to an in-process evaluation. A ROS worker node only has to call
+A request holds the task, the trial set (environments in neatnav's environment JSON, encoded once per
+trial set) and a slice of genomes (`task.encode_genome`: the column form of `genome_columns` for NEAT);
+the reply holds the outcome arrays. JSON floats round-trip exactly, so a worker's results are
+bit-identical to an in-process evaluation. A ROS worker node only has to call
 `run_work_json(request) -> reply` on the text it receives.
 """
 
@@ -29,18 +30,31 @@ def encode_work(
     time_limit_ticks: int | None = None,
     record_trajectories: bool = False,
 ) -> str:
-    return json.dumps(
+    head = json.dumps(
         {
             "format": WORK_FORMAT,
             "task_class": f"{type(task).__module__}:{type(task).__qualname__}",
             "task": asdict(task),
-            "trials": encode_trials(trials),
             "genomes": [task.encode_genome(g) for g in genomes],
             "success_radius_m": success_radius_m,
             "time_limit_ticks": time_limit_ticks,
             "record_trajectories": bool(record_trajectories),
         }
     )
+    return f'{head[:-1]}, "trials": {_trials_json(trials)}}}'  # head is an object: splice one more field in
+
+
+# The trial set's JSON, kept for the last trial set seen: a generation sends the same trials in every work
+# item (one per worker), and environments are the dear part to encode.
+_last_trials: list[tuple[TrialSet, str]] = []
+
+
+def _trials_json(trials: TrialSet) -> str:
+    if _last_trials and _last_trials[0][0] is trials:
+        return _last_trials[0][1]
+    text = json.dumps(encode_trials(trials))
+    _last_trials[:] = [(trials, text)]
+    return text
 
 
 def encode_trials(trials: TrialSet) -> dict[str, Any]:

@@ -244,7 +244,10 @@ def _readings(obs: Observation) -> tuple[np.ndarray, ...]:
 
 
 def _threaded(n_robots: int) -> bool:
-    return n_robots >= PARALLEL_MIN_ROBOTS
+    import numba  # already loaded by the kernels; imported here so that CLI start-up stays fast
+
+    # With one numba thread (a worker process owning one core) the threaded build only adds the wake-up cost.
+    return n_robots >= PARALLEL_MIN_ROBOTS and numba.get_num_threads() > 1
 
 
 def observe(worlds: WorldBatch, sensors: SensorConfig, state: RobotState) -> Observation:

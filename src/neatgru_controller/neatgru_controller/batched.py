@@ -3,7 +3,8 @@
 `compile_networks(genomes)` flattens the networks into arrays (node order, incoming-link lists, GRU
 parameters and the slot coefficients of the positional quirk) plus, per network, the settled program that
 runs once the active flags have reached their fixed point (see `batched_kernel`); `NetworkBatch.activate`
-advances R robots, each running the network `net_index[r]`, with one numba kernel (prange over robots).
+advances R robots, each running the network `net_index[r]`, with one numba kernel (prange over robots,
+or serial for small batches / one thread).
 The semantics are exactly those of `network.Network` (tests compare them bit for bit on the shared genomes).
 """
 
@@ -12,14 +13,29 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from neatgru_controller.batched_kernel import KIND_GRU, KIND_NEURON, KIND_SENSOR, activate_kernel
+from neatgru_controller.batched_kernel import (
+    KIND_GRU,
+    KIND_NEURON,
+    KIND_SENSOR,
+    activate_serial,
+    activate_threaded,
+)
 from neatgru_controller.batched_program import SettledProgram, compile_settled
 from neatgru_controller.genome import Genome, GenomeError, NodeKind
 from neatgru_controller.network import gru_link_coefficients
 
 __all__ = ["KIND_GRU", "KIND_NEURON", "KIND_SENSOR", "NetworkBatch", "NetworkState", "compile_networks"]
+
+# Below this many robots (or with one numba thread) the serial kernel wins: waking the thread pool costs
+# more than the work it would share (the same threshold as the simulator's kernels).
+PARALLEL_MIN_ROBOTS = 128
+
+
+def _threaded(n_robots: int) -> bool:
+    return n_robots >= PARALLEL_MIN_ROBOTS and numba.get_num_threads() > 1
 
 
 @dataclass(frozen=True)
@@ -85,7 +101,8 @@ class NetworkBatch:
             raise ValueError(f"inputs must have shape {expected}, got {values.shape}")
         outputs = np.empty((state.n_robots, self.n_outputs))
         p = self.settled_program
-        activate_kernel(
+        kernel = activate_threaded if _threaded(state.n_robots) else activate_serial
+        kernel(
             self.node_start, self.n_nodes, self.node_kind, self.node_gru, self.link_start, self.link_source,
             self.link_coef, self.gru_params, p.input_nodes, self.output_nodes, p.active, p.op_start,
             p.op_node, p.op_kind, p.op_gru, p.op_link_start, p.op_link_end, p.neuron_source, p.neuron_weight,
@@ -155,8 +172,10 @@ def compile_networks(genomes: Sequence[Genome]) -> NetworkBatch:
         n_nodes.append(len(genome.nodes))
         input_nodes.append([local[i] for i in genome.input_ids])
         output_nodes.append([local[i] for i in genome.output_ids])
+        incoming = genome.incoming_map()  # one pass over the genes, not one per node
         for node in genome.nodes:
-            enabled = [g for g in genome.incoming(node.id) if g.enabled]
+            genes = incoming[node.id]
+            enabled = [g for g in genes if g.enabled]
             node_ids.append(node.id)
             if node.kind in (NodeKind.BIAS, NodeKind.INPUT):
                 kinds.append(KIND_SENSOR)
@@ -170,7 +189,7 @@ def compile_networks(genomes: Sequence[Genome]) -> NetworkBatch:
                 node_gru.append(len(gru_params))
                 p = node.gru
                 gru_params.append((p.b, p.b_u, p.b_r, p.w, p.w_r, p.w_u))
-                link_coef += gru_link_coefficients(genome, node.id)  # weights into GRUs are ignored
+                link_coef += gru_link_coefficients(genome, node.id, genes, p)  # weights into GRUs are ignored
             link_source += [local[g.in_id] for g in enabled]
             link_start.append(len(link_source))
     batch_arrays = {

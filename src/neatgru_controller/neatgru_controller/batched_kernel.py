@@ -13,11 +13,18 @@ The state keeps a and c only (out(n) = a if c > 0 else 0 is derived), one row pe
 column, so a tick touches little memory. Sums keep the gene order and the formulas of `network.py`; no
 fastmath (it would reorder and contract them). Program indices are unsigned, which spares numba's
 negative-index test in the link loops.
+
+The kernel body is compiled twice: `activate_threaded` (prange threads over chunks of robots) and
+`activate_serial` (the same body on the calling thread: no thread-pool wake-up, ~80 us a tick, and no
+competition with other single-threaded worker processes). One body, so both are bit-identical.
 """
 
 from __future__ import annotations
 
 import math
+import types
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numba import njit, prange
@@ -149,8 +156,7 @@ def _settled_tick(
     return n_pass
 
 
-@njit(parallel=True, **_JIT)
-def activate_kernel(
+def _activate_all(
     node_start: np.ndarray, n_nodes: np.ndarray, node_kind: np.ndarray, node_gru: np.ndarray,
     link_start: np.ndarray, link_source: np.ndarray, link_coef: np.ndarray, gru_params: np.ndarray,
     input_nodes: np.ndarray, output_nodes: np.ndarray, settled_active: np.ndarray, op_start: np.ndarray,
@@ -207,3 +213,16 @@ def activate_kernel(
                     settled[r] = same
             for o in range(n_out):
                 outputs[r, o] = act_r[output_nodes[g, o]]
+
+
+def _compiled(body: Callable[..., None], name: str, *, parallel: bool) -> Any:
+    """`body` compiled under its own name: numba keys its disk cache by the function's name and bytecode,
+    not by the compile flags, so two dispatchers of one function would load each other's code."""
+    func = types.FunctionType(body.__code__, body.__globals__, name)
+    func.__qualname__ = name
+    return njit(parallel=parallel, **_JIT)(func)
+
+
+activate_threaded = _compiled(_activate_all, "activate_threaded", parallel=True)
+activate_serial = _compiled(_activate_all, "activate_serial", parallel=False)
+activate_kernel = activate_threaded  # the historical name (always threaded)

@@ -105,6 +105,13 @@ class Genome:
         """Genes into `node_id`, enabled or not, in gene order (= GRU slot order)."""
         return [c for c in self.connections if c.out_id == node_id]
 
+    def incoming_map(self) -> dict[int, list[ConnectionGene]]:
+        """`incoming(n)` of every node at once (one pass over the genes instead of one per node)."""
+        genes: dict[int, list[ConnectionGene]] = {n.id: [] for n in self.nodes}
+        for c in self.connections:
+            genes.setdefault(c.out_id, []).append(c)
+        return genes
+
     def sort(self) -> None:
         """Restore the canonical order after edits (nodes by id, genes by innovation)."""
         self.nodes.sort(key=lambda n: n.id)
@@ -115,18 +122,19 @@ class Genome:
         ids = [n.id for n in self.nodes]
         if len(set(ids)) != len(ids):
             raise GenomeError(f"{source}: duplicate node id")
-        known = set(ids)
+        by_id = {n.id: n for n in self.nodes}  # dict lookups: validation stays linear in the genome size
         for c in self.connections:
             for end in (c.in_id, c.out_id):
-                if end not in known:
+                if end not in by_id:
                     raise GenomeError(f"{source}: gene {c.innovation} refers to missing node {end}")
-            if self.node(c.out_id).is_sensor:
+            if by_id[c.out_id].is_sensor:
                 raise GenomeError(f"{source}: gene {c.innovation} points into sensor node {c.out_id}")
+        incoming = self.incoming_map()
         for n in self.nodes:
             if (n.kind is NodeKind.GRU) != (n.gru is not None):
                 raise GenomeError(f"{source}: node {n.id} GRU parameters do not match its kind")
             if n.gru is not None:
-                m = len(self.incoming(n.id))
+                m = len(incoming[n.id])
                 for name in ("U", "U_r", "U_u"):
                     if len(getattr(n.gru, name)) != m:
                         raise GenomeError(

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from neatgru_controller.genome import Genome, GenomeError, GruParams, NodeKind
+from neatgru_controller.genome import ConnectionGene, Genome, GenomeError, GruParams, NodeKind
 
 STEEPNESS = 4.924273  # the original steepened sigmoid, no shift
 MAX_PASSES = 19  # the original gives up silently after 19 passes without every output active
@@ -45,15 +45,18 @@ class _Node:
     gru: GruParams | None
 
 
-def gru_link_coefficients(genome: Genome, node_id: int) -> list[tuple[float, float, float]]:
+def gru_link_coefficients(
+    genome: Genome, node_id: int, genes: list[ConnectionGene] | None = None, gru: GruParams | None = None
+) -> list[tuple[float, float, float]]:
     """(U, U_r, U_u) coefficient for each *enabled* link into GRU `node_id`, in gene order.
 
     The i-th enabled input reads slot i, and is dropped when gene i (counting all genes into the node)
-    is disabled: coefficient = enabled(gene i) · V[i].
+    is disabled: coefficient = enabled(gene i) · V[i]. `genes` (= genome.incoming(node_id)) and `gru`
+    (the node's parameters) may be passed by callers that already have them (saves two linear scans).
     """
-    gru = genome.node(node_id).gru
+    gru = gru if gru is not None else genome.node(node_id).gru
     assert gru is not None
-    genes = genome.incoming(node_id)
+    genes = genes if genes is not None else genome.incoming(node_id)
     if not len(gru.U) == len(gru.U_r) == len(gru.U_u) == len(genes):
         raise GenomeError(f"genome {genome.id}: GRU {node_id} vectors do not match its {len(genes)} genes")
     n_enabled = sum(g.enabled for g in genes)

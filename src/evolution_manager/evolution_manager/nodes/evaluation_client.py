@@ -33,8 +33,11 @@ from evolution_manager.ros_evaluator import (
 
 class RosEvaluationClient:
     def __init__(self, workers: int = 2, *, spawn: bool | None = None, batch_timeout_s: float = 300.0,
-                 heartbeat_timeout_s: float = 3.0, discovery_timeout_s: float = 60.0) -> None:
+                 heartbeat_timeout_s: float = 3.0, discovery_timeout_s: float = 60.0,
+                 threads: int | None = None) -> None:
         self.workers = max(1, int(workers))
+        # numba threads per spawned worker: by default the cores shared out, so workers never oversubscribe.
+        self.threads = max(1, int(threads)) if threads else max(1, (os.cpu_count() or 1) // self.workers)
         self.batch_timeout_s = batch_timeout_s
         self.heartbeat_timeout_s = heartbeat_timeout_s
         self.discovery_timeout_s = discovery_timeout_s
@@ -67,7 +70,8 @@ class RosEvaluationClient:
         for k in range(self.workers):
             name = f"worker_{os.getpid()}_{k}"
             self.processes.append(
-                start_node("evolution_manager.nodes.sim_worker_node", {"worker_name": name}, domain))
+                start_node("evolution_manager.nodes.sim_worker_node",
+                           {"worker_name": name, "threads": self.threads}, domain))
 
     def _on_heartbeat(self, msg: String) -> None:
         try:

@@ -1,0 +1,130 @@
+"""A compact genome form for work items: the genome JSON with its genes stored column by column.
+
+Worker messages carry a whole population, and the row form (`genome_codec`) repeats eight key names per
+gene, which makes encoding, sending and decoding each genome several times dearer. Columns hold the same
+Python values (floats keep their exact repr), so a worker rebuilds a bit-identical genome. Decoding checks
+the types column by column and then runs `Genome.validate`; errors name the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import Any
+
+import neatgru_controller.genome as model
+from neatgru_controller.formats import N_TRAIT_PARAMS, genome_to_dict
+from neatgru_controller.genome import Genome, GenomeError
+
+COLUMNS_FORMAT = "neatnav-genome-columns"
+# (column, ConnectionGene field, value check): the row form's keys in the row form's order.
+_GENE_COLUMNS: tuple[tuple[str, str, str], ...] = (
+    ("innovation", "innovation", "int"), ("in", "in_id", "int"), ("out", "out_id", "int"),
+    ("weight", "weight", "float"), ("enabled", "enabled", "bool"), ("recurrent", "recurrent", "bool"),
+    ("trait_id", "trait_id", "int"), ("mutation_num", "mutation_num", "float"),
+)  # fmt: skip
+_GRU_FIELDS = [f.name for f in dataclasses.fields(model.GruParams)]
+_GRU_SCALARS, _GRU_VECTORS = _GRU_FIELDS[:6], _GRU_FIELDS[6:]  # b, b_u, b_r, w, w_r, w_u; U, U_r, U_u
+
+
+def genome_to_columns(genome: Genome) -> dict[str, Any]:
+    genes = genome.connections
+    data = genome_to_dict(dataclasses.replace(genome, connections=[]))  # the genes are added as columns
+    data["format"] = COLUMNS_FORMAT
+    data["connections"] = {col: [getattr(c, attr) for c in genes] for col, attr, _ in _GENE_COLUMNS}
+    return data
+
+
+def _is_int(v: Any) -> bool:
+    return type(v) is int  # JSON integers decode as int exactly (never bool)
+
+
+def _is_bool(v: Any) -> bool:
+    return type(v) is bool
+
+
+def _is_float(v: Any) -> bool:
+    return (type(v) is float or type(v) is int) and math.isfinite(v)
+
+
+_CHECKS: dict[str, tuple[Callable[[Any], bool], str]] = {
+    "int": (_is_int, "an integer"),
+    "bool": (_is_bool, "true or false"),
+    "float": (_is_float, "a finite number"),
+}
+
+
+def _field(obj: Any, key: str, source: str, path: str) -> Any:
+    if not isinstance(obj, dict) or key not in obj:
+        raise GenomeError(f"{source}: field {path}{key}: missing")
+    return obj[key]
+
+
+def _values(obj: Any, key: str, check: str, source: str, path: str) -> list[Any]:
+    """A list field whose items all pass `check` (floats come back as float, ints stay int)."""
+    values = _field(obj, key, source, path)
+    test, what = _CHECKS[check]
+    if not isinstance(values, list):
+        raise GenomeError(f"{source}: field {path}{key}: must be a list")
+    if not all(map(test, values)):  # the fast path; look for the culprit only on failure
+        i, v = next((i, v) for i, v in enumerate(values) if not test(v))
+        raise GenomeError(f"{source}: field {path}{key}[{i}]: must be {what}, got {v!r}")
+    return list(map(float, values)) if check == "float" else values
+
+
+def _scalar(obj: Any, key: str, check: str, source: str, path: str) -> Any:
+    value = _field(obj, key, source, path)
+    test, what = _CHECKS[check]
+    if not test(value):
+        raise GenomeError(f"{source}: field {path}{key}: must be {what}, got {value!r}")
+    return float(value) if check == "float" else value
+
+
+def _node(entry: Any, source: str, path: str) -> model.NodeGene:
+    try:
+        kind = model.NodeKind(_field(entry, "kind", source, path))
+    except ValueError:
+        raise GenomeError(f"{source}: field {path}kind: unknown node kind {entry['kind']!r}") from None
+    gru = None
+    if kind is model.NodeKind.GRU:
+        g = _field(entry, "gru", source, path)
+        gp = f"{path}gru."
+        gru = model.GruParams(**{k: _scalar(g, k, "float", source, gp) for k in _GRU_SCALARS},
+                        **{k: _values(g, k, "float", source, gp) for k in _GRU_VECTORS})
+    elif "gru" in entry:
+        raise GenomeError(f"{source}: field {path}gru: only GRU nodes carry GRU parameters")
+    return model.NodeGene(id=_scalar(entry, "id", "int", source, path), kind=kind,
+                    trait_id=_scalar(entry, "trait_id", "int", source, path), gru=gru)
+
+
+def genome_from_columns(data: Any, source: str = "genome") -> Genome:
+    if _field(data, "format", source, "") != COLUMNS_FORMAT:
+        raise GenomeError(f"{source}: field format: must be {COLUMNS_FORMAT!r}, got {data['format']!r}")
+    meta = _field(data, "meta", source, "")
+    if not isinstance(meta, dict):
+        raise GenomeError(f"{source}: field meta: must be an object")
+    traits_data = _field(data, "traits", source, "")
+    if not isinstance(traits_data, list):
+        raise GenomeError(f"{source}: field traits: must be a list")
+    traits = []
+    for i, t in enumerate(traits_data):
+        params = _values(t, "params", "float", source, f"traits[{i}].")
+        if len(params) != N_TRAIT_PARAMS:
+            raise GenomeError(f"{source}: field traits[{i}].params: must have {N_TRAIT_PARAMS} values")
+        traits.append(model.Trait(id=_scalar(t, "id", "int", source, f"traits[{i}]."), params=params))
+    nodes_data = _field(data, "nodes", source, "")
+    if not isinstance(nodes_data, list):
+        raise GenomeError(f"{source}: field nodes: must be a list")
+    nodes = [_node(n, source, f"nodes[{i}].") for i, n in enumerate(nodes_data)]
+    columns = _field(data, "connections", source, "")
+    values = [_values(columns, col, check, source, "connections.") for col, _, check in _GENE_COLUMNS]
+    if len({len(v) for v in values}) > 1:
+        raise GenomeError(f"{source}: field connections: columns of different lengths")
+    genes = [model.ConnectionGene(*row) for row in zip(*values, strict=True)]
+    genome = Genome(id=_scalar(data, "id", "int", source, ""), nodes=nodes, connections=genes, traits=traits,
+                    meta=dict(meta))
+    genome.validate(source)
+    if [n.id for n in nodes] != sorted(n.id for n in nodes):
+        raise GenomeError(f"{source}: field nodes: not sorted by id")
+    return genome
