@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import base64
 import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from evolution_manager.genome_columns import genome_from_columns, genome_to_columns
 from neatgru_controller.formats import genome_from_dict, genome_to_dict, read_original
@@ -28,8 +30,7 @@ def test_columns_round_trip_exactly_through_json(genomes_dir: Path, name: str) -
 def test_bad_columns_name_the_field(genomes_dir: Path) -> None:
     data = genome_to_columns(read_original(genomes_dir / "bearing_neat_gru/g1"))
     cases = [
-        (("connections", "weight", 3), "x", r"connections\.weight\[3\]: must be a finite number"),
-        (("connections", "weight", 0), math.inf, r"connections\.weight\[0\]: must be a finite number"),
+        (("connections", "innovation", 3), 1.5, r"connections\.innovation\[3\]: must be an integer"),
         (("connections", "enabled", 1), 1, r"connections\.enabled\[1\]: must be true or false"),
         (("connections", "out", 2), 9999, "missing node 9999"),
         (("nodes", 0, "kind"), "cortex", r"nodes\[0\]\.kind: unknown node kind"),
@@ -43,5 +44,13 @@ def test_bad_columns_name_the_field(genomes_dir: Path) -> None:
     short["connections"]["innovation"].pop()
     with pytest.raises(GenomeError, match="columns of different lengths"):
         genome_from_columns(short, "work item genome")
+    blocks = [
+        ("not base64!", "must be base64 text"),
+        (base64.b64encode(np.array([0.5, math.inf]).tobytes()).decode(), r"floats\[1\]: must be finite"),
+        (base64.b64encode(np.zeros(3).tobytes()).decode(), "holds 3 values"),
+    ]
+    for block, message in blocks:
+        with pytest.raises(GenomeError, match=message):
+            genome_from_columns({**data, "floats": block}, "work item genome")
     with pytest.raises(GenomeError, match="field format"):
         genome_from_columns({**data, "format": "neatnav-genome"}, "work item genome")

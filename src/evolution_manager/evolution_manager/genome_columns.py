@@ -1,19 +1,26 @@
 """A compact genome form for work items: the genome JSON with its genes stored column by column.
 
 Worker messages carry a whole population, and the row form (`genome_codec`) repeats eight key names per
-gene, which makes encoding, sending and decoding each genome several times dearer. Columns hold the same
-Python values (floats keep their exact repr), so a worker rebuilds a bit-identical genome. Decoding checks
-the types column by column and then runs `Genome.validate`; errors name the field.
+gene and prints every float in decimal, which makes encoding, sending and decoding each genome several
+times dearer. Here the integer and flag columns are JSON lists and the bulk floats (gene weights and
+mutation numbers, the GRU vectors U, U_r, U_u of each GRU node in node order) one base64 block of
+little-endian float64: exact by construction, and encoded and decoded by numpy. A worker rebuilds a
+bit-identical genome. Decoding checks the types column by column and then runs `Genome.validate`;
+errors name the field.
 """
 
 from __future__ import annotations
 
+import base64
+import binascii
 import dataclasses
 import math
+from collections import Counter
 from collections.abc import Callable
 from typing import Any
 
 import neatgru_controller.genome as model
+import numpy as np
 from neatgru_controller.formats import N_TRAIT_PARAMS, genome_to_dict
 from neatgru_controller.genome import Genome, GenomeError
 
@@ -21,8 +28,8 @@ COLUMNS_FORMAT = "neatnav-genome-columns"
 # (column, ConnectionGene field, value check): the row form's keys in the row form's order.
 _GENE_COLUMNS: tuple[tuple[str, str, str], ...] = (
     ("innovation", "innovation", "int"), ("in", "in_id", "int"), ("out", "out_id", "int"),
-    ("weight", "weight", "float"), ("enabled", "enabled", "bool"), ("recurrent", "recurrent", "bool"),
-    ("trait_id", "trait_id", "int"), ("mutation_num", "mutation_num", "float"),
+    ("weight", "weight", "block"), ("enabled", "enabled", "bool"), ("recurrent", "recurrent", "bool"),
+    ("trait_id", "trait_id", "int"), ("mutation_num", "mutation_num", "block"),
 )  # fmt: skip
 _GRU_FIELDS = [f.name for f in dataclasses.fields(model.GruParams)]
 _GRU_SCALARS, _GRU_VECTORS = _GRU_FIELDS[:6], _GRU_FIELDS[6:]  # b, b_u, b_r, w, w_r, w_u; U, U_r, U_u
@@ -31,9 +38,32 @@ _GRU_SCALARS, _GRU_VECTORS = _GRU_FIELDS[:6], _GRU_FIELDS[6:]  # b, b_u, b_r, w,
 def genome_to_columns(genome: Genome) -> dict[str, Any]:
     genes = genome.connections
     data = genome_to_dict(dataclasses.replace(genome, connections=[]))  # the genes are added as columns
+    floats = [c.weight for c in genes] + [c.mutation_num for c in genes]
+    for node in data["nodes"]:
+        if "gru" in node:
+            node["gru"] = dict(node["gru"])  # (the row dict shares the genome's lists)
+            for name in _GRU_VECTORS:
+                floats += node["gru"].pop(name)
     data["format"] = COLUMNS_FORMAT
-    data["connections"] = {col: [getattr(c, attr) for c in genes] for col, attr, _ in _GENE_COLUMNS}
+    data["connections"] = {col: [getattr(c, attr) for c in genes]
+                           for col, attr, check in _GENE_COLUMNS if check != "block"}
+    data["floats"] = base64.b64encode(np.array(floats, dtype="<f8").tobytes()).decode("ascii")
     return data
+
+
+def _float_block(data: Any, source: str) -> list[float]:
+    text = _field(data, "floats", source, "")
+    try:
+        raw = base64.b64decode(text, validate=True) if isinstance(text, str) else b"?"
+    except binascii.Error:
+        raw = b"?"
+    if len(raw) % 8:
+        raise GenomeError(f"{source}: field floats: must be base64 text of little-endian float64 values")
+    block = np.frombuffer(raw, dtype="<f8")
+    bad = np.flatnonzero(~np.isfinite(block))
+    if bad.size:
+        raise GenomeError(f"{source}: field floats[{bad[0]}]: must be finite, got {block[bad[0]]!r}")
+    return block.tolist()  # Python floats, bit for bit the encoded ones
 
 
 def _is_int(v: Any) -> bool:
@@ -90,8 +120,8 @@ def _node(entry: Any, source: str, path: str) -> model.NodeGene:
     if kind is model.NodeKind.GRU:
         g = _field(entry, "gru", source, path)
         gp = f"{path}gru."
-        gru = model.GruParams(**{k: _scalar(g, k, "float", source, gp) for k in _GRU_SCALARS},
-                        **{k: _values(g, k, "float", source, gp) for k in _GRU_VECTORS})
+        # The vectors come from the float block (see genome_from_columns).
+        gru = model.GruParams(**{k: _scalar(g, k, "float", source, gp) for k in _GRU_SCALARS})
     elif "gru" in entry:
         raise GenomeError(f"{source}: field {path}gru: only GRU nodes carry GRU parameters")
     return model.NodeGene(id=_scalar(entry, "id", "int", source, path), kind=kind,
@@ -118,9 +148,26 @@ def genome_from_columns(data: Any, source: str = "genome") -> Genome:
         raise GenomeError(f"{source}: field nodes: must be a list")
     nodes = [_node(n, source, f"nodes[{i}].") for i, n in enumerate(nodes_data)]
     columns = _field(data, "connections", source, "")
-    values = [_values(columns, col, check, source, "connections.") for col, _, check in _GENE_COLUMNS]
-    if len({len(v) for v in values}) > 1:
+    listed = {col: _values(columns, col, check, source, "connections.")
+              for col, _, check in _GENE_COLUMNS if check != "block"}
+    if len({len(v) for v in listed.values()}) > 1:
         raise GenomeError(f"{source}: field connections: columns of different lengths")
+    n_genes = len(listed["innovation"])
+    floats = _float_block(data, source)
+    genes_into = Counter(listed["out"])
+    gru_nodes = [n for n in nodes if n.gru is not None]
+    expected = 2 * n_genes + 3 * sum(genes_into[n.id] for n in gru_nodes)
+    if len(floats) != expected:
+        raise GenomeError(f"{source}: field floats: holds {len(floats)} values, the genes and GRU nodes "
+                          f"need {expected}")
+    listed["weight"], listed["mutation_num"] = floats[:n_genes], floats[n_genes : 2 * n_genes]
+    at = 2 * n_genes
+    for node in gru_nodes:
+        m = genes_into[node.id]  # one slot per gene into the node, in gene order
+        node.gru.U, node.gru.U_r, node.gru.U_u = floats[at : at + m], floats[at + m : at + 2 * m], \
+            floats[at + 2 * m : at + 3 * m]  # type: ignore[union-attr]
+        at += 3 * m
+    values = [listed[col] for col, _, _ in _GENE_COLUMNS]
     genes = [model.ConnectionGene(*row) for row in zip(*values, strict=True)]
     genome = Genome(id=_scalar(data, "id", "int", source, ""), nodes=nodes, connections=genes, traits=traits,
                     meta=dict(meta))
