@@ -59,11 +59,11 @@ def main(argv: list[str] | None = None) -> int:
 
     from footbot_sim.engine import EpisodeParams
     from footbot_sim.environment import load_environment
+    from footbot_sim.envset import environment_files
     from footbot_sim.episode import run_episodes
     from footbot_sim.experiment import run_experiment
     from footbot_sim.sensors import IBUG_24
     from footbot_sim.world import WorldBatch
-    from ibug_controller.cli import environment_files
     from ibug_controller.fidelity import compare, format_report, read_ratios
     from ibug_controller.ibug import IBugPolicy
 

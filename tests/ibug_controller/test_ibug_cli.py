@@ -8,8 +8,8 @@ import sys
 import time
 
 from evolution_manager.cli import main
+from footbot_sim.envset import environment_files
 from footbot_sim.experiment import read_per_env_csv
-from ibug_controller.cli import environment_files
 
 
 def test_directories_expand_in_natural_order(kim209_dir) -> None:

@@ -308,16 +308,15 @@ def _env_number(path: Path) -> int | None:
 
 
 def load_test_set(directory: Path, limit: int | None = None) -> TrialSet:
-    """Test environments (PNG or JSON) sorted by number; A* from `../astar_lengths.txt` when present."""
+    """Test environments (PNG or JSON) in natural order; A* from `../astar_lengths.txt` when present."""
     from footbot_sim.environment import load_environment
+    from footbot_sim.envset import environment_files
 
     directory = Path(directory)
     if not directory.is_dir():
         raise FileNotFoundError(f"test environments: directory {directory} does not exist")
-    paths = [p for p in directory.iterdir() if p.suffix.lower() in (".png", ".json")]
-    if not paths:
-        raise ValueError(f"test environments: no .png or .json files in {directory}")
-    paths.sort(key=lambda p: (_env_number(p) is None, _env_number(p) or 0, p.name))
+    # The same listing and natural order as `neatnav ibug` / `neatnav evaluate` (rand_env_2 before _10).
+    paths = environment_files([directory])
     if limit is not None:
         paths = paths[: int(limit)]
     envs = [load_environment(p) for p in paths]

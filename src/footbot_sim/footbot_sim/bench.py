@@ -43,13 +43,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _load_envs(directory: Path) -> list[Any]:
     from footbot_sim.environment import load_environment
+    from footbot_sim.envset import environment_files
 
     if not directory.is_dir():
         raise FileNotFoundError(f"bench sim: environment directory {directory} does not exist")
-    paths = sorted(p for p in directory.iterdir() if p.suffix.lower() in (".png", ".json"))
-    if not paths:
-        raise ValueError(f"bench sim: no .png or .json environments in {directory}")
-    return [load_environment(p) for p in paths]
+    return [load_environment(p) for p in environment_files([directory])]
 
 
 def wheel_commands(seed: int, ticks: int, robots: int, hold_ticks: int = 20) -> np.ndarray:

@@ -15,10 +15,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-# environment_files and read_astar_file are re-exported: tests and benchmarks import them from here.
-from footbot_sim.envset import environment_files, load_environment_set, read_astar_file
+from footbot_sim.envset import load_environment_set, read_astar_file
 
-__all__ = ["add_arguments", "environment_files", "read_astar_file", "run", "with_wall_box"]
+__all__ = ["add_arguments", "run", "with_wall_box"]
 
 TICKS_PER_S = 10
 
