@@ -17,9 +17,15 @@ $(PY):
 	$(PYTHON) -m venv $(VENV) 2>/dev/null || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check --upgrade pip
 
-$(VENV)/.installed: $(PY) requirements.lock $(foreach p,$(PACKAGES),src/$(p)/setup.cfg)
+# ROS interface packages without a wheel (tf2_msgs/TFMessage, neatnav_interfaces), generated + compiled.
+INTERFACE_SOURCES := $(wildcard src/neatnav_interfaces/*.txt src/neatnav_interfaces/*.xml \
+	src/neatnav_interfaces/msg/* src/neatnav_interfaces/srv/* scripts/interfaces/*/* scripts/interfaces/*/msg/*)
+
+$(VENV)/.installed: $(PY) requirements.lock $(foreach p,$(PACKAGES),src/$(p)/setup.cfg) \
+		scripts/build_interfaces.py $(INTERFACE_SOURCES)
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.lock
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps $(foreach p,$(PACKAGES),-e src/$(p))
+	$(PY) scripts/build_interfaces.py $(VENV)
 	$(PY) scripts/ament_overlay.py $(VENV) $(PACKAGES)
 	touch $@
 
@@ -28,20 +34,25 @@ venv: $(VENV)/.installed
 demo: venv
 	$(VENV)/bin/neatnav demo --out demo_out
 
-test: venv
-	$(VENV)/bin/ruff check src tests scripts benchmarks
+test: lint
 	$(PY) -m pytest -q tests
 
 test-fast: venv
 	$(PY) -m pytest -q -x tests -m "not slow"
 
+# ruff, then the architecture contracts of pyproject.toml [tool.importlinter] (layers, rclpy, no cycles).
 lint: venv
 	$(VENV)/bin/ruff check src tests scripts benchmarks
+	$(VENV)/bin/lint-imports
 
 bench: bench-sim bench-network bench-evolve bench-ros
 
 bench-sim bench-network bench-evolve bench-ros: bench-%: venv
 	$(VENV)/bin/neatnav bench $*
+
+# The paper's I-Bug 2 experiment on the 209 test mazes of ../shared (about 10 s).
+ibug209: venv
+	$(VENV)/bin/neatnav ibug --envs ../shared/datasets/kim209/envs --out runs/ibug209
 
 clean:
 	rm -rf $(VENV) demo_out .pytest_cache

@@ -2,7 +2,8 @@
 
     .venv/bin/python benchmarks/episode_overhead.py [--robots 10 150 750 1500] [--envs 10] [--ticks 300]
 
-What an evaluator worker runs for a batch (`evolution_manager.tasks.simulate_genomes`): N/envs genomes
+What an evaluator worker runs for a batch
+(`evolution_manager.experiment.tasks.simulate_genomes`): N/envs genomes
 (cycling over the shared bearing NEAT-GRU genomes g1..g5 and the bearing start genome) × `--envs` kim209
 environments, at most `--ticks` ticks. For every N we time the episode loop (`run_episodes`) and, as the
 baseline in the same run, the same loop written with the public per-tick API (`engine.step` returning a
@@ -85,7 +86,7 @@ def _timed_loops(genomes: list[Any], trials: Any, ticks: int) -> dict[str, float
 
 
 def _measure(robots: list[int], n_envs: int, ticks: int, repeats: int) -> dict[int, dict[str, Any]]:
-    from evolution_manager.tasks import load_test_set
+    from evolution_manager.experiment.tasks import load_test_set
 
     trials = load_test_set(SHARED / "datasets/kim209/envs", limit=n_envs)
     rows = {}

@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/network_kernel.py [--robots 1500] [--ticks 100] [--repeats 5]
 
-The same measurement as `neatnav bench network` (neatgru_controller.bench): medians, with the engine step
+The same measurement as `neatnav bench network` (neatnav.bench.network): medians, with the engine step
 measured in the same run as the baseline.
 """
 

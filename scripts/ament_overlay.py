@@ -33,8 +33,9 @@ def main(prefix: str, packages: list[str]) -> None:
         share = prefix_path / "share" / pkg
         share.mkdir(parents=True, exist_ok=True)
         shutil.copy2(src / "package.xml", share / "package.xml")
-        if (src / "launch").is_dir():
-            shutil.copytree(src / "launch", share / "launch", dirs_exist_ok=True)
+        for data in ("launch", "config"):   # what setup.cfg's data_files install under share/<pkg>
+            if (src / data).is_dir():
+                shutil.copytree(src / data, share / data, dirs_exist_ok=True)
         libdir = prefix_path / "lib" / pkg
         libdir.mkdir(parents=True, exist_ok=True)
         for exe in console_scripts(src / "setup.cfg"):

@@ -7,8 +7,8 @@ import shutil
 from pathlib import Path
 
 import pytest
-from evolution_manager.campaign import make_spec, run_campaign
-from evolution_manager.csvlog import read_rows
+from evolution_manager.run.campaign import make_spec, run_campaign
+from evolution_manager.run.csvlog import read_rows
 
 
 def _spec(runs: int = 2):
@@ -55,7 +55,7 @@ def test_campaign_runs_resumes_and_refuses_another(tmp_path: Path) -> None:
 
 
 def test_campaign_cli_rejects_unknown_method(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from evolution_manager.cli import main
+    from neatnav.cli import main
 
     assert (
         main(["campaign", "--experiment", "bearing", "--methods", "neat,hyperneat", "--out", str(tmp_path)])

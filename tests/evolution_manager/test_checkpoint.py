@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from evolution_manager.checkpoint import (
+from evolution_manager.run.checkpoint import (
     CheckpointError,
     list_checkpoints,
     load_latest_checkpoint,

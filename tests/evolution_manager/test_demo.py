@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from evolution_manager.cli import main
+from neatnav.cli import main
 
 
 def test_demo_without_kim_generates_envs_and_reports(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from evolution_manager.evaluator import ProcessEvaluator, make_evaluator, split_evenly
-from evolution_manager.work import decode_outcomes, encode_work, run_work_json
+from evolution_manager.evaluation.evaluator import ProcessEvaluator, make_evaluator, split_evenly
+from evolution_manager.evaluation.work import decode_outcomes, encode_work, run_work_json
 from toy_components import ToyPopulation, ToyTask
 
 
@@ -66,9 +66,9 @@ def test_ros_backend_plugs_into_the_client_contract(monkeypatch: pytest.MonkeyPa
         def close(self) -> None:
             calls.append(-1)
 
-    module = types.ModuleType("evolution_manager.nodes.evaluation_client")
+    module = types.ModuleType("evolution_manager.ros.evaluation_client")
     module.RosEvaluationClient = FakeClient  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "evolution_manager.nodes.evaluation_client", module)
+    monkeypatch.setitem(sys.modules, "evolution_manager.ros.evaluation_client", module)
     task, genomes = _task(), ToyPopulation(7, 3).ask()
     with make_evaluator("ros", workers=3) as ros:
         got = ros.evaluate(genomes, task, generation=2)

@@ -10,9 +10,9 @@ import time
 from pathlib import Path
 
 import pytest
-from evolution_manager.cli import main
-from evolution_manager.csvlog import read_rows
-from evolution_manager.run import FITNESS_COLUMNS
+from evolution_manager.run.csvlog import read_rows
+from evolution_manager.run.loop import FITNESS_COLUMNS
+from neatnav.cli import main
 
 TINY = [
     "--experiment",
@@ -41,7 +41,7 @@ def _neatnav(*args: str) -> list[str]:
     return [
         sys.executable,
         "-c",
-        "import sys; from evolution_manager.cli import main; sys.exit(main())",
+        "import sys; from neatnav.cli import main; sys.exit(main())",
         *args,
     ]
 

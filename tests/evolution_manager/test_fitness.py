@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from evolution_manager.fitness import (
+from evolution_manager.experiment.fitness import (
     NO_BEARING_L_M,
     aggregate_trials,
     bearing_fitness,

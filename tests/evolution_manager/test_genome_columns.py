@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from evolution_manager.genome_columns import genome_from_columns, genome_to_columns
+from evolution_manager.evaluation.genome_columns import genome_from_columns, genome_to_columns
 from neatgru_controller.formats import genome_from_dict, genome_to_dict, read_original
 from neatgru_controller.genome import GenomeError
 

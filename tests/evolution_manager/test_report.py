@@ -9,9 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from evolution_manager.csvlog import read_rows
-from evolution_manager.report import PAPER_IBUG, beats, build_report, curves, find_runs, load_ibug
-from evolution_manager.run import TEST_COLUMNS, start_run
+from evolution_manager.report.build import build_report
+from evolution_manager.report.discovery import PAPER_IBUG, find_runs, load_ibug
+from evolution_manager.report.figures import curves
+from evolution_manager.report.tables import beats
+from evolution_manager.run.csvlog import read_rows
+from evolution_manager.run.loop import TEST_COLUMNS, start_run
 from toy_components import toy_config, toy_hooks
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

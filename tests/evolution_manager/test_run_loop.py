@@ -11,10 +11,10 @@ import time
 from pathlib import Path
 
 import pytest
-from evolution_manager.csvlog import read_rows
-from evolution_manager.run import FITNESS_COLUMNS, RunDirError, resume_run, start_run
-from evolution_manager.runconfig import RunConfig
-from evolution_manager.runlog import read_topic
+from evolution_manager.run.config import RunConfig
+from evolution_manager.run.csvlog import read_rows
+from evolution_manager.run.loop import FITNESS_COLUMNS, RunDirError, resume_run, start_run
+from evolution_manager.run.runlog import read_topic
 from toy_components import toy_config, toy_hooks
 
 HERE = Path(__file__).resolve().parent
@@ -89,7 +89,7 @@ _CHILD = """
 import sys
 sys.path.insert(0, {here!r})
 from toy_components import toy_config, toy_hooks
-from evolution_manager.run import resume_run, start_run
+from evolution_manager.run.loop import resume_run, start_run
 if sys.argv[1] == "start":
     start_run(toy_config(generations=40, checkpoint_every=3), sys.argv[2], hooks=toy_hooks(0.02))
 else:
@@ -123,7 +123,7 @@ def test_sigkill_then_resume_matches_uninterrupted(tmp_path: Path) -> None:
 
 
 def test_test_picks_follow_the_paper(tmp_path: Path) -> None:
-    from evolution_manager.run import Evolution, LoopState
+    from evolution_manager.run.loop import Evolution, LoopState
 
     evolution = Evolution(toy_config(), tmp_path, toy_hooks(), QUIET)
     tops = [[[gen, rank, 1.0 / rank, {"g": gen, "r": rank}] for rank in (1, 2, 3)] for gen in (23, 24, 25)]

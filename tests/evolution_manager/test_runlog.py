@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from evolution_manager.runlog import RunLog, read_topic
+from evolution_manager.run.runlog import RunLog, read_topic
 from mcap.reader import make_reader
 
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 
-from evolution_manager.work import encode_trials, encode_work
+from evolution_manager.evaluation.genome_columns import genome_to_columns
+from evolution_manager.evaluation.work import encode_trials, encode_work
 from toy_components import ToyPopulation, ToyTask
 
 
@@ -17,5 +18,5 @@ def test_trials_are_encoded_once_per_trial_set_and_spliced_in_exactly() -> None:
     c = json.loads(encode_work(task, second, genomes[:2]))
     assert a["trials"] == b["trials"] == json.loads(json.dumps(encode_trials(first)))
     assert c["trials"] == json.loads(json.dumps(encode_trials(second))) != a["trials"]
-    assert a["genomes"] == [task.encode_genome(g) for g in genomes[:2]]
-    assert b["genomes"] == [task.encode_genome(g) for g in genomes[2:]]
+    assert a["genomes"] == [genome_to_columns(g) for g in genomes[:2]]
+    assert b["genomes"] == [genome_to_columns(g) for g in genomes[2:]]

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from evolution_manager.genome_codec import genome_from_dict, genome_to_dict
-from evolution_manager.run import Hooks
-from evolution_manager.runconfig import RunConfig
-from evolution_manager.tasks import Outcomes, Task, TrialSet
+from evolution_manager.experiment.tasks import Outcomes, Task, TrialSet
+from evolution_manager.run.config import RunConfig
+from evolution_manager.run.genome_codec import genome_from_dict, genome_to_dict
+from evolution_manager.run.loop import Hooks
 from neatgru_controller.genome import ConnectionGene, Genome, NodeGene, NodeKind
 
 

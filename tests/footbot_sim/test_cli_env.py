@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from evolution_manager.cli import main
 from footbot_sim.environment import load_environment
 from footbot_sim.generator import generate_environment
 from footbot_sim.trajectory import read_trajectory_csv, write_trajectory_csv
+from neatnav.cli import main
 from PIL import Image
 
 
@@ -72,7 +72,7 @@ def test_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str])
 
 
 def test_astar_subprocess(kim209_dir: Path) -> None:
-    cmd = [sys.executable, "-m", "evolution_manager.cli", "env", "astar", str(kim209_dir / "rand_env_2.png")]
+    cmd = [sys.executable, "-m", "neatnav.cli", "env", "astar", str(kim209_dir / "rand_env_2.png")]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=True)
     row = json.loads(done.stdout)
     assert row["astar_original_m"] == pytest.approx(13.548, abs=1e-3)

@@ -7,12 +7,12 @@ import math
 
 import numpy as np
 import pytest
-from evolution_manager.cli import main as neatnav
 from footbot_sim.constants import BODY_RADIUS_M, DT_S, MAX_WHEEL_CM_S, WHEEL_BASE_M
 from footbot_sim.engine import PARALLEL_MIN_ROBOTS, Engine, EpisodeParams
 from footbot_sim.environment import Environment
 from footbot_sim.sensors import EVOLVED_12, RANGE_ONLY
 from footbot_sim.world import WorldBatch
+from neatnav.cli import main as neatnav
 
 R = BODY_RADIUS_M
 

@@ -7,9 +7,9 @@ import subprocess
 import sys
 import time
 
-from evolution_manager.cli import main
 from footbot_sim.envset import environment_files
 from footbot_sim.experiment import read_per_env_csv
+from neatnav.cli import main
 
 
 def test_directories_expand_in_natural_order(kim209_dir) -> None:
@@ -47,14 +47,14 @@ def test_bad_input_is_one_line_error(tmp_path, capsys) -> None:
 def test_help_answers_fast_without_importing_numba() -> None:
     probe = (
         "import argparse, sys\n"
-        "import ibug_controller.cli as cli\n"
+        "import neatnav.commands.ibug as cli\n"
         "cli.add_arguments(argparse.ArgumentParser())\n"
         "print(sorted(m for m in ('numba', 'matplotlib', 'rclpy') if m in sys.modules))"
     )
     started = time.perf_counter()
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
-    helped = subprocess.run([sys.executable, "-m", "evolution_manager.cli", "ibug", "--help"],
+    helped = subprocess.run([sys.executable, "-m", "neatnav.cli", "ibug", "--help"],
                             capture_output=True, text=True, check=True)
     assert "--envs" in helped.stdout and "--generate" in helped.stdout
     assert time.perf_counter() - started < 10.0  # two interpreter starts; about 0.2 s when idle

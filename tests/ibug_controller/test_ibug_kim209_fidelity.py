@@ -7,7 +7,6 @@ from __future__ import annotations
 import json
 
 import pytest
-from evolution_manager.cli import main
 from footbot_sim.experiment import read_per_env_csv
 from ibug_controller.fidelity import (
     PAPER_SUCCESS_RATE,
@@ -16,6 +15,7 @@ from ibug_controller.fidelity import (
     compare,
     read_ratios,
 )
+from neatnav.cli import main
 
 
 @pytest.mark.slow

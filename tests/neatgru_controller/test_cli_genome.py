@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from evolution_manager.cli import main
-from neatgru_controller.cli_evaluate import genome_names, no_bearing_fitness
 from neatgru_controller.formats import read_json, read_original
+from neatnav.cli import main
+from neatnav.commands.evaluate import genome_names, no_bearing_fitness
 
 
 def test_show_prints_the_structure(genomes_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -60,7 +60,7 @@ def test_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str])
 
 def test_genome_show_does_not_import_numba_or_matplotlib(genomes_dir: Path) -> None:
     code = (
-        "import sys; from evolution_manager.cli import main; "
+        "import sys; from neatnav.cli import main; "
         f"main(['genome', 'show', {str(genomes_dir / 'no_bearing/g4')!r}]); "
         "print('heavy:', sorted(m for m in ('numba', 'matplotlib') if m in sys.modules))"
     )

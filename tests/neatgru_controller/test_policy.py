@@ -53,7 +53,7 @@ def test_network_inputs_no_bearing_task_and_shape_errors() -> None:
 
 def test_policy_outputs_map_to_wheels_and_reset_flushes(genomes_dir: Path) -> None:
     genomes = [read_original(genomes_dir / f"bearing_neat_gru/g{i}") for i in (1, 2)]
-    policy = GenomePolicy(compile_networks(genomes), [0, 1, 0], task_io="bearing")
+    policy = GenomePolicy(compile_networks(genomes), [0, 1, 0], experiment="bearing")
     rng = np.random.default_rng(7)
     observations = []
     for _ in range(30):
@@ -89,7 +89,7 @@ def test_policy_rejects_mismatched_tasks(genomes_dir: Path) -> None:
         GenomePolicy(bearing, [0], "no-bearing")
     with pytest.raises(ValueError, match="bearing networks need more than 4 inputs"):
         GenomePolicy(no_bearing, [0], "bearing")
-    with pytest.raises(ValueError, match="task_io must be one of"):
+    with pytest.raises(ValueError, match="experiment: unknown value"):
         GenomePolicy(bearing, [0], "maze")
     with pytest.raises(ValueError, match="built for 1 robots"):
         GenomePolicy(bearing, [0], "bearing").reset(2)

@@ -27,13 +27,13 @@ def ros_env(domain: int) -> dict[str, str]:
 
 
 def neatnav(*args: str, domain: int, timeout: float = 300.0) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "evolution_manager.cli", *args], env=ros_env(domain),
+    return subprocess.run([sys.executable, "-m", "neatnav.cli", *args], env=ros_env(domain),
                           capture_output=True, text=True, timeout=timeout, cwd=REPO)
 
 
 def bag_trajectory(path: Path) -> np.ndarray:
     """(x, y) per tick from the recorded `pose` topic; a frame resent to a late listener counts once."""
-    from evolution_manager.bag import read_bag
+    from evolution_manager.ros.bag import read_bag
 
     by_tick: dict[int, tuple[float, float]] = {}
     for m in read_bag(path).topic("pose"):

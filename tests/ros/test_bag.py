@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
-from evolution_manager.bag import EpisodeRecorder, message_definition, read_bag
+from evolution_manager.ros.bag import EpisodeRecorder, message_definition, read_bag
 from mcap.reader import make_reader
 from mcap_ros2.reader import read_ros2_messages
 from nav_msgs.msg import Odometry
@@ -62,7 +62,7 @@ def test_a_recording_killed_mid_episode_stays_readable(tmp_path: Path, kim209_di
     """SIGKILL `neatnav launch --record` (real nodes, real-time pace) and read what it left."""
     bag_path = tmp_path / "killed.mcap"
     launch = subprocess.Popen(
-        [sys.executable, "-m", "evolution_manager.cli", "launch", "--env", str(kim209_dir / "rand_env_3.png"),
+        [sys.executable, "-m", "neatnav.cli", "launch", "--env", str(kim209_dir / "rand_env_3.png"),
          "--controller", "ibug", "--rate", "5", "--record", str(bag_path)],
         env=ros_env(domain_id()), cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
@@ -79,7 +79,7 @@ def test_a_recording_killed_mid_episode_stays_readable(tmp_path: Path, kim209_di
     assert statuses and not statuses[-1]["done"]                 # killed mid-episode
     ticks = [s["tick"] for s in statuses]
     assert ticks == sorted(ticks) and ticks[-1] >= 10
-    from evolution_manager.cli_replay import render
+    from evolution_manager.ros.replay import render
 
     out = render(bag_path, tmp_path / "killed.png")
     assert out.stat().st_size > 10_000
@@ -94,7 +94,7 @@ def test_replay_publishes_the_recorded_topics(tmp_path: Path) -> None:
     path = tmp_path / "ep.mcap"
     _write(path, 20)   # log times 0..19 ns apart: played back at once
     domain = domain_id()
-    command = [sys.executable, "-m", "evolution_manager.cli", "replay", str(path), "--publish",
+    command = [sys.executable, "-m", "neatnav.cli", "replay", str(path), "--publish",
                "--domain-id", str(domain)]
     player = subprocess.Popen(command, env=ros_env(domain), cwd=REPO, stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT)

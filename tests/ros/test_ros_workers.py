@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from evolution_manager.ros_evaluator import BatchScheduler
+from evolution_manager.ros.protocol import BatchScheduler
 from rosutil import domain_id, ros_env
 
 
@@ -35,8 +35,8 @@ def test_scheduler_times_out_and_redispatches_to_a_live_worker() -> None:
 
 
 def _requests(genomes_dir: Path, n_batches: int) -> list[str]:
-    from evolution_manager.tasks import make_task
-    from evolution_manager.work import encode_work
+    from evolution_manager.evaluation.work import encode_work
+    from evolution_manager.experiment.tasks import make_task
     from neatgru_controller.formats import load_genome
 
     task = make_task("bearing", seed=3, n_trials=2, time_limit_s=15.0)
@@ -56,8 +56,8 @@ def _start_worker(name: str, domain: int) -> subprocess.Popen[bytes]:
 def test_manager_detects_a_dead_worker_and_redispatches(
     genomes_dir: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from evolution_manager.nodes.evaluation_client import RosEvaluationClient
-    from evolution_manager.work import run_work_json
+    from evolution_manager.evaluation.work import run_work_json
+    from evolution_manager.ros.evaluation_client import RosEvaluationClient
 
     domain = domain_id()
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
@@ -80,8 +80,8 @@ def test_manager_detects_a_dead_worker_and_redispatches(
 
 @pytest.mark.ros
 def test_ros_backend_evaluates_like_in_process(genomes_dir: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from evolution_manager.evaluator import make_evaluator
-    from evolution_manager.tasks import make_task
+    from evolution_manager.evaluation.evaluator import make_evaluator
+    from evolution_manager.experiment.tasks import make_task
     from neatgru_controller.formats import load_genome
 
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain_id()))
@@ -97,8 +97,8 @@ def test_manager_node_evaluate_service(genomes_dir: Path, tmp_path: Path) -> Non
     import json
 
     import rclpy
-    from evolution_manager.evaluator import make_evaluator
-    from evolution_manager.tasks import make_task
+    from evolution_manager.evaluation.evaluator import make_evaluator
+    from evolution_manager.experiment.tasks import make_task
     from neatgru_controller.formats import load_genome
     from std_srvs.srv import Trigger
 

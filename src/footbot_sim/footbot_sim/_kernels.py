@@ -1,11 +1,15 @@
-"""numba kernels of the batched engine: grid ray casting (Amanatides–Woo DDA), disc-vs-cell contact, step.
+"""numba kernels of the batched engine: the ARGoS drive, disc-vs-cell contact, box-by-box rays, step.
 
 Imported lazily by `footbot_sim.engine` (numba is slow to import). Kernels are compiled once and cached
 on disk (`cache=True`); fastmath stays off so results are deterministic and match the pymunk reference.
 Parallel loops run over robots, which are independent, so the thread count never changes results.
 Two exact shortcuts keep robots away from walls cheap: no contact queries when no solid cell lies within
-reach of the swept disc, and no ray traversal when no solid cell lies within the rays' reach; both read
-the Chebyshev clearance grid of the `WorldBatch`.
+reach of the disc over the whole tick, and no ray traversal when no solid cell lies within the rays'
+reach; both read the Chebyshev clearance grid of the `WorldBatch`.
+
+Two motion models share the kernel (`engine.EpisodeParams.physics`): ARGOS, the default (the closed form
+of ARGoS dynamics2d, argos-dynamics-facts §2-§3: 10 substeps, force-limited velocity joint, Coulomb wall
+friction, no push-out), and KINEMATIC (the unicycle model with frictionless projection out of walls).
 """
 
 from __future__ import annotations
@@ -23,6 +27,18 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import numpy as np  # noqa: E402
 from numba import njit, prange  # noqa: E402
 
+from footbot_sim.constants import (  # noqa: E402
+    ARGOS_CM_TO_M,
+    ARGOS_HALF,
+    ARGOS_MAX_DV_M_S,
+    ARGOS_SUBSTEP_S,
+    ARGOS_SUBSTEPS,
+    ARGOS_WALL_MU,
+    ARGOS_WHEEL_BASE_M,
+    DT_S,
+    WHEEL_BASE_M,
+)
+
 TWO_PI = 2.0 * math.pi
 CONTACT_EPS_M = 1e-9  # a disc this close to a wall counts as touching it (crash flag)
 MAX_CONTACT_ITERATIONS = 6
@@ -31,17 +47,22 @@ MIN_PUSH_M = 1e-13  # pushes below this are rounding noise; stop iterating
 # wall cells (whose shared face coordinates can differ by an ulp) must not act as a corner whose slanted
 # normal would drift a robot pressed against a flat wall sideways.
 SEAM_SNAP_M = 1e-12
+MAX_SUBSTEP_M = 0.02  # kinematic model: longest unresolved move, well under the radius and the 0.1 m wall
+PHYSICS_ARGOS = 0
+PHYSICS_KINEMATIC = 1
 
 # The kernels' argument groups, passed as tuples so that each signature names a group once (numba
 # unpacks them for free). Arrays hold one entry per robot unless noted; outputs are written in place.
-# geometry: the WorldBatch's solid, clearance, lower_left [W, 2], goal [W, 2] and cell_m
-Geometry = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]
+# geometry: the WorldBatch's solid, clearance, boxes, box_cells [W], lower_left [W, 2], goal [W, 2], cell_m
+Geometry = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]
 # poses: world index, x, y, yaw
 Poses = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+# drive: world-frame velocity vx, vy (m/s) and angular speed omega (rad/s), carried between ticks
+Drive = tuple[np.ndarray, np.ndarray, np.ndarray]
 # status: collided, done, success, steps, path_length
 Status = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-# motion: max_wheel (cm/s), dt, wheel_base, radius, max_substep_m, success_radius, time_limit (ticks)
-Motion = tuple[float, float, float, float, float, float, int]
+# motion: physics (PHYSICS_*), max_wheel (cm/s), radius (m), success_radius (m), time_limit (ticks)
+Motion = tuple[int, float, float, float, int]
 # sensing: ray_cos, ray_sin (per ray), ray_origin, ray_length, use_range, use_bearing
 Sensing = tuple[np.ndarray, np.ndarray, float, float, bool, bool]
 # readings (outputs): proximity [N, rays], range_cm, bearing
@@ -90,12 +111,12 @@ def cast_ray(
     """Distance from (ox, oy) along the unit direction (dx, dy) to the first solid cell; -1 if none ≤ length.
 
     Amanatides–Woo traversal with incremental crossing distances; the returned hit distance is recomputed
-    from the exact face coordinate, so it agrees with an exact box query to ~1e-15 m.
+    from the exact face coordinate, so it agrees with an exact box query to ~1e-15 m. The start must lie
+    in a free cell (`cast_ray_boxes` handles starts inside walls): then no wall square contains it, and the
+    first solid cell entered is the nearest entry into any square.
     """
     i = int(math.floor((ox - left_x) / cell))
     j = int(math.floor((oy - low_y) / cell))
-    if is_solid(solid, world, i, j):
-        return 0.0
     step_i = 1 if dx > 0.0 else (-1 if dx < 0.0 else 0)
     step_j = 1 if dy > 0.0 else (-1 if dy < 0.0 else 0)
     t_x = math.inf
@@ -124,6 +145,264 @@ def cast_ray(
             if is_solid(solid, world, i, j):
                 return (low_y + (j if step_j > 0 else j + 1) * cell - oy) / dy
             t_y += delta_y
+
+
+@njit(cache=True)
+def box_entry(
+    x0: float, x1: float, y0: float, y1: float, ox: float, oy: float, dx: float, dy: float
+) -> float:
+    """Distance along the ray at which it enters the box [x0, x1] × [y0, y1] from outside; -1 if it misses.
+
+    A box that strictly contains the start is ignored (-1), as Chipmunk 6 ignores it (argos-dynamics-facts
+    §4); a start on the boundary reads 0, as in Chipmunk.
+    """
+    if x0 < ox < x1 and y0 < oy < y1:
+        return -1.0
+    near = -math.inf
+    far = math.inf
+    if dx != 0.0:
+        ta = (x0 - ox) / dx
+        tb = (x1 - ox) / dx
+        near = max(near, min(ta, tb))
+        far = min(far, max(ta, tb))
+    elif not (x0 <= ox <= x1):
+        return -1.0
+    if dy != 0.0:
+        ta = (y0 - oy) / dy
+        tb = (y1 - oy) / dy
+        near = max(near, min(ta, tb))
+        far = min(far, max(ta, tb))
+    elif not (y0 <= oy <= y1):
+        return -1.0
+    if near > far or far < 0.0:
+        return -1.0
+    return max(near, 0.0)
+
+
+@njit(cache=True)
+def cast_ray_boxes(
+    solid: np.ndarray,
+    boxes: np.ndarray,
+    world: int,
+    box_cells: int,
+    left_x: float,
+    low_y: float,
+    cell: float,
+    ox: float,
+    oy: float,
+    dx: float,
+    dy: float,
+    length: float,
+) -> float:
+    """`cast_ray` for a start inside the walls: the nearest entry into a wall square not containing the start.
+
+    Only a robot touching a wall gets here (its retained overlap puts ray starts inside squares). Wall
+    squares of neighbouring pixels overlap, so the union says nothing about their faces: the traversal
+    walks the cells along the ray and tests the individual squares covering each solid one, in order of
+    distance, until a hit nearer than the next cell. Solid cells that no square covers (outside the grid,
+    batch padding) are entered at their boundary. -1 if nothing is hit within `length`.
+    """
+    rows = solid.shape[1]
+    cols = solid.shape[2]
+    i = int(math.floor((ox - left_x) / cell))
+    j = int(math.floor((oy - low_y) / cell))
+    step_i = 1 if dx > 0.0 else (-1 if dx < 0.0 else 0)
+    step_j = 1 if dy > 0.0 else (-1 if dy < 0.0 else 0)
+    t_x = math.inf
+    t_y = math.inf
+    delta_x = math.inf
+    delta_y = math.inf
+    if step_i != 0:
+        t_x = (left_x + (i + (1 if step_i > 0 else 0)) * cell - ox) / dx
+        delta_x = cell / abs(dx)
+    if step_j != 0:
+        t_y = (low_y + (j + (1 if step_j > 0 else 0)) * cell - oy) / dy
+        delta_y = cell / abs(dy)
+    best = math.inf
+    t_cell = 0.0  # where the ray enters cell (i, j)
+    while t_cell <= length and t_cell <= best:
+        if i < 0 or j < 0 or i >= rows or j >= cols:
+            if t_cell > 0.0:
+                best = min(best, t_cell)
+                break
+        elif solid[world, i, j] != 0:
+            covered = False
+            for k in range(box_cells):
+                bi = i - k
+                if bi < 0:
+                    break
+                for m in range(box_cells):
+                    bj = j - m
+                    if bj < 0:
+                        break
+                    if boxes[world, bi, bj] == 0:
+                        continue
+                    covered = True
+                    hit = box_entry(
+                        left_x + bi * cell, left_x + (bi + box_cells) * cell,
+                        low_y + bj * cell, low_y + (bj + box_cells) * cell, ox, oy, dx, dy,
+                    )  # fmt: skip
+                    if hit >= 0.0 and hit < best:
+                        best = hit
+            if not covered and t_cell > 0.0:
+                best = min(best, t_cell)
+        if t_x <= t_y:
+            t_cell = t_x
+            i += step_i
+            t_x += delta_x
+        else:
+            t_cell = t_y
+            j += step_j
+            t_y += delta_y
+    return best if best <= length else -1.0
+
+
+@njit(cache=True)
+def slide_on_walls(
+    solid: np.ndarray,
+    world: int,
+    left_x: float,
+    low_y: float,
+    cell: float,
+    x: float,
+    y: float,
+    vx: float,
+    vy: float,
+    radius: float,
+    mu: float,
+) -> tuple[float, float, bool]:
+    """The ARGoS contact rule at one substep: returns the new velocity and whether the disc touches a wall.
+
+    For each wall contact with outward normal n and V·n < 0 (argos-dynamics-facts §3): the inward part
+    j = −V·n is removed, then the tangential part shrinks by min(|V_t|, μ·j). Nothing pushes the disc
+    out (Chipmunk's 0.1 m slop), so an overlap made by the substep that hit is kept and the robot only
+    stops approaching. Contacts are with the union of the cells: a face, or a corner of the union; a
+    cell corner on the face of a solid neighbour is no corner of the union (it would tilt the normal of a
+    flat wall at every seam), so it is left to that neighbour.
+    """
+    touching = False
+    reach = radius + CONTACT_EPS_M
+    i0 = int(math.floor((x - reach - left_x) / cell))
+    i1 = int(math.floor((x + reach - left_x) / cell))
+    j0 = int(math.floor((y - reach - low_y) / cell))
+    j1 = int(math.floor((y + reach - low_y) / cell))
+    for i in range(i0, i1 + 1):
+        x0 = left_x + i * cell
+        x1 = x0 + cell
+        cx = min(max(x, x0), x1)
+        for j in range(j0, j1 + 1):
+            if not is_solid(solid, world, i, j):
+                continue
+            y0 = low_y + j * cell
+            y1 = y0 + cell
+            cy = min(max(y, y0), y1)
+            ddx = x - cx
+            ddy = y - cy
+            d2 = ddx * ddx + ddy * ddy
+            if d2 > reach * reach:
+                continue
+            # A nearest point at this cell's corner is a corner of the union only if both neighbours facing
+            # the centre are free.
+            if (cx != x and cy != y) and (
+                is_solid(solid, world, i - 1 if cx == x0 else i + 1, j)
+                or is_solid(solid, world, i, j - 1 if cy == y0 else j + 1)
+            ):
+                continue
+            touching = True
+            if d2 >= radius * radius:
+                continue
+            if d2 > 0.0:
+                dist = math.sqrt(d2)
+                nx = ddx / dist
+                ny = ddy / dist
+            else:
+                # Centre inside the cell (only beyond the model: an impact faster than radius per substep):
+                # the nearest face's normal.
+                nx, ny = -1.0, 0.0
+                best = x - x0
+                if x1 - x < best:
+                    best, nx, ny = x1 - x, 1.0, 0.0
+                if y - y0 < best:
+                    best, nx, ny = y - y0, 0.0, -1.0
+                if y1 - y < best:
+                    nx, ny = 0.0, 1.0
+            vn = vx * nx + vy * ny
+            if vn < 0.0:
+                impulse = -vn  # per unit mass, m/s
+                vx += impulse * nx
+                vy += impulse * ny
+                tx = -ny
+                ty = nx
+                vt = vx * tx + vy * ty
+                cut = min(abs(vt), mu * impulse)
+                new_vt = vt - cut if vt > 0.0 else vt + cut
+                vx += (new_vt - vt) * tx
+                vy += (new_vt - vt) * ty
+    return vx, vy, touching
+
+
+@njit(cache=True)
+def drive_argos(
+    solid: np.ndarray,
+    clearance: np.ndarray,
+    world: int,
+    left_x: float,
+    low_y: float,
+    cell: float,
+    x: float,
+    y: float,
+    yaw: float,
+    vx: float,
+    vy: float,
+    omega: float,
+    left: float,
+    right: float,
+    radius: float,
+) -> tuple[float, float, float, float, float, float, bool]:
+    """One tick of the ARGoS dynamics2d drive: (x, y, yaw, vx, vy, omega, touched) after it.
+
+    Closed form of argos-dynamics-facts §2: the target velocity V* is ½(v_l + v_r) along the heading at
+    the start of the tick and ω* = (v_r − v_l)/0.14f (wheels in cm/s times 0.01f); both wheels at 0 mean
+    rest. Each of the 10 substeps of 0.01 s first advances the pose with the current velocity, then moves
+    V toward V* by at most the 15 N joint's 0.0892857 m/s, applies the wall contacts, and sets ω = ω*.
+    """
+    if left == 0.0 and right == 0.0:
+        target_vx = 0.0
+        target_vy = 0.0
+        target_omega = 0.0
+    else:
+        v_left = left * ARGOS_CM_TO_M
+        v_right = right * ARGOS_CM_TO_M
+        speed = (v_left + v_right) * ARGOS_HALF
+        target_vx = speed * math.cos(yaw)
+        target_vy = speed * math.sin(yaw)
+        target_omega = (v_right - v_left) / ARGOS_WHEEL_BASE_M
+    # |V| never exceeds max(|V|, |V*|) during the tick (each substep moves V toward V*, contacts only
+    # shrink it): farther walls cannot be reached, so the contact queries are skipped.
+    reach = DT_S * max(math.sqrt(vx * vx + vy * vy), math.sqrt(target_vx * target_vx + target_vy * target_vy))
+    margin = wall_margin(clearance, world, left_x, low_y, cell, x, y)
+    near_wall = margin <= radius + 2.0 * CONTACT_EPS_M + reach
+    touched = False
+    cap2 = ARGOS_MAX_DV_M_S * ARGOS_MAX_DV_M_S
+    for _ in range(ARGOS_SUBSTEPS):
+        x += vx * ARGOS_SUBSTEP_S
+        y += vy * ARGOS_SUBSTEP_S
+        yaw += omega * ARGOS_SUBSTEP_S
+        dvx = target_vx - vx
+        dvy = target_vy - vy
+        dv2 = dvx * dvx + dvy * dvy
+        if dv2 > cap2:
+            scale = ARGOS_MAX_DV_M_S / math.sqrt(dv2)
+            dvx *= scale
+            dvy *= scale
+        vx += dvx
+        vy += dvy
+        if near_wall:
+            vx, vy, touching = slide_on_walls(solid, world, left_x, low_y, cell, x, y, vx, vy, radius,
+                                              ARGOS_WALL_MU)  # fmt: skip
+            touched = touched or touching
+        omega = target_omega
+    return x, y, yaw, vx, vy, omega, touched
 
 
 @njit(cache=True)
@@ -201,6 +480,8 @@ def resolve_contact(
 def sense_one(
     solid: np.ndarray,
     clearance: np.ndarray,
+    boxes: np.ndarray,
+    box_cells: int,
     world: int,
     left_x: float,
     low_y: float,
@@ -232,9 +513,16 @@ def sense_one(
         # cos/sin(yaw + a) by rotation: same angle to ~1e-16 rad, far cheaper than 2 trig calls.
         dx = cos_yaw * ray_cos[r] - sin_yaw * ray_sin[r]
         dy = sin_yaw * ray_cos[r] + cos_yaw * ray_sin[r]
-        hit = cast_ray(
-            solid, world, left_x, low_y, cell, x + ray_origin * dx, y + ray_origin * dy, dx, dy, ray_length
-        )
+        ox = x + ray_origin * dx
+        oy = y + ray_origin * dy
+        i = int(math.floor((ox - left_x) / cell))
+        j = int(math.floor((oy - low_y) / cell))
+        if is_solid(solid, world, i, j):
+            # The start lies in a wall (a robot touching it): box by box, skipping the boxes around it.
+            hit = cast_ray_boxes(solid, boxes, world, box_cells, left_x, low_y, cell, ox, oy, dx, dy,
+                                 ray_length)  # fmt: skip
+        else:
+            hit = cast_ray(solid, world, left_x, low_y, cell, ox, oy, dx, dy, ray_length)
         proximity_row[r] = hit if hit > 0.0 else 0.0
     off_x = gx - x
     off_y = gy - y
@@ -248,27 +536,71 @@ def sense_one(
 @njit(cache=True)
 def sense_robot(k: int, geometry: Geometry, poses: Poses, sensing: Sensing, readings: Readings) -> None:
     """Fill robot k's row of the readings."""
-    solid, clearance, lower_left, goal, cell = geometry
+    solid, clearance, boxes, box_cells, lower_left, goal, cell = geometry
     world, x, y, yaw = poses
     ray_cos, ray_sin, ray_origin, ray_length, use_range, use_bearing = sensing
     proximity, range_cm, bearing = readings
     w = world[k]
     range_cm[k], bearing[k] = sense_one(
-        solid, clearance, w, lower_left[w, 0], lower_left[w, 1], cell, x[k], y[k], yaw[k],
-        goal[w, 0], goal[w, 1], ray_cos, ray_sin, ray_origin, ray_length, use_range, use_bearing,
+        solid, clearance, boxes, box_cells[w], w, lower_left[w, 0], lower_left[w, 1], cell, x[k], y[k],
+        yaw[k], goal[w, 0], goal[w, 1], ray_cos, ray_sin, ray_origin, ray_length, use_range, use_bearing,
         proximity[k],
     )  # fmt: skip
 
 
 @njit(cache=True)
+def drive_kinematic(
+    solid: np.ndarray,
+    clearance: np.ndarray,
+    world: int,
+    left_x: float,
+    low_y: float,
+    cell: float,
+    x: float,
+    y: float,
+    yaw: float,
+    left: float,
+    right: float,
+    radius: float,
+) -> tuple[float, float, float, float, float, float, bool]:
+    """One tick of the kinematic model: (x, y, yaw, vx, vy, omega, touched) after it.
+
+    The unicycle moves exactly at the commanded speeds, v·(cos ψ, sin ψ)·dt with ψ the heading at the start
+    of the tick, then ψ += ω·dt; the move is split into substeps of at most `MAX_SUBSTEP_M`, each followed
+    by a frictionless projection out of the walls (`resolve_contact`). No state carries over.
+    """
+    speed = (left + right) / 2.0 / 100.0
+    omega = (right - left) / (100.0 * WHEEL_BASE_M)
+    move_x = speed * math.cos(yaw) * DT_S
+    move_y = speed * math.sin(yaw) * DT_S
+    n_sub = max(1, int(math.ceil(math.sqrt(move_x * move_x + move_y * move_y) / MAX_SUBSTEP_M)))
+    sub_x = move_x / n_sub
+    sub_y = move_y / n_sub
+    px = x
+    py = y
+    touched = False
+    # Walls farther than the move plus the radius: the same substeps without contact queries.
+    margin = wall_margin(clearance, world, left_x, low_y, cell, px, py)
+    near_wall = margin <= radius + 2.0 * CONTACT_EPS_M + math.sqrt(move_x * move_x + move_y * move_y)
+    for _ in range(n_sub):
+        px += sub_x
+        py += sub_y
+        if near_wall:
+            px, py, touching = resolve_contact(solid, world, left_x, low_y, cell, px, py, radius)
+            touched = touched or touching
+    return px, py, yaw + omega * DT_S, speed * math.cos(yaw), speed * math.sin(yaw), omega, touched
+
+
+@njit(cache=True)
 def move_robot(
-    k: int, geometry: Geometry, poses: Poses, status: Status, wheels: np.ndarray, motion: Motion
+    k: int, geometry: Geometry, poses: Poses, drive: Drive, status: Status, wheels: np.ndarray, motion: Motion
 ) -> None:
     """One tick of robot k, in place: drive, contact, crash flag, termination. Done robots stay put."""
-    solid, clearance, lower_left, goal, cell = geometry
+    solid, clearance, boxes, box_cells, lower_left, goal, cell = geometry
     world, x, y, yaw = poses
+    vx, vy, omega = drive
     collided, done, success, steps, path_length = status
-    max_wheel, dt, wheel_base, radius, max_substep_m, success_radius, time_limit = motion
+    physics, max_wheel, radius, success_radius, time_limit = motion
     if done[k]:
         return
     w = world[k]
@@ -281,32 +613,20 @@ def move_robot(
         right = 0.0
     left = min(max(left, -max_wheel), max_wheel)
     right = min(max(right, -max_wheel), max_wheel)
-    speed = (left + right) / 2.0 / 100.0
-    omega = (right - left) / (100.0 * wheel_base)
-    # Chipmunk's update: position with the velocity held over the step, angle with ω.
-    move_x = speed * math.cos(yaw[k]) * dt
-    move_y = speed * math.sin(yaw[k]) * dt
-    n_sub = max(1, int(math.ceil(math.sqrt(move_x * move_x + move_y * move_y) / max_substep_m)))
-    sub_x = move_x / n_sub
-    sub_y = move_y / n_sub
-    px = x[k]
-    py = y[k]
-    touched = False
-    # Walls farther than the move plus the radius: the same substeps without contact queries.
-    margin = wall_margin(clearance, w, lower_left[w, 0], lower_left[w, 1], cell, px, py)
-    near_wall = margin <= radius + 2.0 * CONTACT_EPS_M + math.sqrt(move_x * move_x + move_y * move_y)
-    for _ in range(n_sub):
-        px += sub_x
-        py += sub_y
-        if near_wall:
-            px, py, touching = resolve_contact(
-                solid, w, lower_left[w, 0], lower_left[w, 1], cell, px, py, radius
-            )
-            touched = touched or touching
+    if physics == PHYSICS_KINEMATIC:
+        px, py, new_yaw, vx[k], vy[k], omega[k], touched = drive_kinematic(
+            solid, clearance, w, lower_left[w, 0], lower_left[w, 1], cell, x[k], y[k], yaw[k], left, right,
+            radius,
+        )  # fmt: skip
+    else:
+        px, py, new_yaw, vx[k], vy[k], omega[k], touched = drive_argos(
+            solid, clearance, w, lower_left[w, 0], lower_left[w, 1], cell, x[k], y[k], yaw[k], vx[k],
+            vy[k], omega[k], left, right, radius,
+        )  # fmt: skip
     path_length[k] += math.sqrt((px - x[k]) ** 2 + (py - y[k]) ** 2)
     x[k] = px
     y[k] = py
-    yaw[k] = wrap_angle(yaw[k] + omega * dt)
+    yaw[k] = wrap_angle(new_yaw)
     if touched:
         collided[k] = True
     steps[k] += 1
@@ -328,6 +648,7 @@ def _sense_all(geometry: Geometry, poses: Poses, sensing: Sensing, readings: Rea
 def _step_all(
     geometry: Geometry,
     poses: Poses,
+    drive: Drive,
     status: Status,
     wheels: np.ndarray,
     motion: Motion,
@@ -336,12 +657,12 @@ def _step_all(
 ) -> None:
     """One tick for every robot, in place: move, then sense."""
     for k in prange(poses[1].shape[0]):
-        move_robot(k, geometry, poses, status, wheels, motion)
+        move_robot(k, geometry, poses, drive, status, wheels, motion)
         sense_robot(k, geometry, poses, sensing, readings)
 
 
-def _advance_all(geometry: Geometry, poses: Poses, status: Status, wheels: np.ndarray, motion: Motion,
-                 sensing: Sensing, readings: Readings) -> int:  # fmt: skip
+def _advance_all(geometry: Geometry, poses: Poses, drive: Drive, status: Status, wheels: np.ndarray,
+                 motion: Motion, sensing: Sensing, readings: Readings) -> int:  # fmt: skip
     """One tick for every robot, in place, keeping readings between ticks; returns the robots done.
 
     A robot done before the tick stays put, so its readings of the last tick (kept in `readings`) are
@@ -351,7 +672,7 @@ def _advance_all(geometry: Geometry, poses: Poses, status: Status, wheels: np.nd
     n_done = 0
     for k in prange(poses[1].shape[0]):
         if not done[k]:
-            move_robot(k, geometry, poses, status, wheels, motion)
+            move_robot(k, geometry, poses, drive, status, wheels, motion)
             sense_robot(k, geometry, poses, sensing, readings)
         if done[k]:
             n_done += 1

@@ -1,7 +1,10 @@
 """A* path lengths on the wall-pixel grid (facts §6).
 
-Two lengths, on the same grid, cells and 8 moves (cost 1 straight, sqrt(2) diagonal, walls not inflated,
-no corner-cutting rule):
+Two lengths, on the same grid, cells and 8 moves (cost 1 straight, sqrt(2) diagonal, walls not inflated).
+One rule beyond the original: a diagonal move between two wall pixels that touch at their corners is
+refused, since it would pass through a solid diagonal wall. Grazing one wall corner stays allowed (the
+original allows it, and the kim lengths depend on it); the original never crossed a diagonal wall on the
+209 kim mazes, so their lengths are unchanged:
 
 - `astar_original_m`: the original C++ A* reproduced step by step, *including its flaws*: a Manhattan
   heuristic (inadmissible on an 8-connected grid), open-list ties to the larger g then to the earlier
@@ -118,6 +121,8 @@ def _astar_kernel(
             nc = c + dc[k]
             if nr < 0 or nr >= h_rows or nc < 0 or nc >= w_cols or blocked[nr, nc]:
                 continue
+            if dr[k] != 0 and dc[k] != 0 and blocked[nr, c] and blocked[r, nc]:
+                continue  # between two wall pixels touching at their corners: through a solid wall
             nxt = nr * w_cols + nc
             new_g = cur_g + (sqrt2 if dr[k] != 0 and dc[k] != 0 else 1.0)
             if new_g >= g_best[nxt]:
@@ -167,7 +172,8 @@ def _search(env: Environment, heuristic: int) -> tuple[float, np.ndarray]:
     g_cells, parent = _astar_kernel(blocked, sr, sc, gr, gc, heuristic, _NEIGHBOUR_DR, _NEIGHBOUR_DC)
     if not math.isfinite(g_cells):
         raise ValueError(
-            f"{env.name or '<environment>'}: goal unreachable: no 8-connected free path from A* cell "
+            f"{env.name or '<environment>'}: goal unreachable: no 8-connected free path (no diagonal-wall "
+            f"crossing) from A* cell "
             f"{list(env.astar_start_px)} to {list(env.astar_goal_px)}"
         )
     return g_cells, parent

@@ -21,7 +21,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     generate = sub.add_parser("generate", help="generate environment(s) with the original generator")
     generate.add_argument("--seed", type=int, required=True, help="RNG seed (first seed with --count)")
-    generate.add_argument("--size", type=float, default=14.0, help="side in metres, a multiple of 2 (14)")
+    generate.add_argument(
+        "--size", type=float, default=14.0, help="side in metres, a multiple of 2, at most 60 (14)"
+    )
     generate.add_argument("--count", type=int, default=1, help="number of environments, seeds S..S+K-1")
     generate.add_argument(
         "--out", type=Path, required=True, help="output .json (or original-format .png); a directory if K > 1"
@@ -40,8 +42,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _generate(args: argparse.Namespace) -> int:
     from footbot_sim.environment import save_environment
-    from footbot_sim.generator import generate_environment
+    from footbot_sim.generator import MAX_SIZE_M, generate_environment
 
+    if not 0 < args.size <= MAX_SIZE_M:
+        raise ValueError(f"--size must lie in (0, {MAX_SIZE_M:g}] m, got {args.size:g}")
     if args.count < 1:
         raise ValueError(f"--count must be >= 1, got {args.count}")
     if args.seed < 0:
@@ -53,7 +57,13 @@ def _generate(args: argparse.Namespace) -> int:
         seeds = range(args.seed, args.seed + args.count)
         targets = [(s, args.out / f"gen_{args.size:g}m_s{s}.json") for s in seeds]
     for seed, path in targets:
-        env = generate_environment(seed, size_m=args.size)
+        # Progress on stderr: stdout stays the list of written files.
+        print(f"generating seed {seed} ({args.size:g} m)", file=sys.stderr, flush=True)
+
+        def progress(attempts: int, seed: int = seed) -> None:
+            print(f"  seed {seed}: {attempts} walk attempts so far", file=sys.stderr, flush=True)
+
+        env = generate_environment(seed, size_m=args.size, progress=progress)
         save_environment(env, path)
         print(path)
     return 0

@@ -4,22 +4,34 @@ One tick, in ARGoS order (facts §4): apply the commanded (left, right) wheel sp
 with contact against walls, set the sticky crash flag, end on `distance < success_radius` or on the time
 limit, then sense.
 
-Motion model. Differential drive: v = (l + r)/2/100 m/s, ω = (r − l)/(100 · 0.14) rad/s, each wheel clamped
-to ±`max_wheel_cm_s` (None = no clamp), NaN/±inf wheel commands read as 0. Integration is Chipmunk's (the
-pymunk reference): the position moves with the velocity held constant over the tick, v·(cos ψ, sin ψ)·dt
-with ψ the heading at the start of the tick, and the heading advances by ω·dt. In free space the two
-engines therefore agree to ~1e-12 m.
+Motion model (`EpisodeParams.physics = "argos"`, the default): the closed form of ARGoS dynamics2d
+(argos-dynamics-facts §2), which reproduces the per-tick ARGoS logs to their print precision. The robot is
+dragged by a force-limited velocity joint towards a target: V* = ½(v_l + v_r) along the heading at the
+start of the tick and ω* = (v_r − v_l)/0.14f, with v = wheel cm/s × 0.01f (ARGoS's float constants, exactly);
+both wheels at 0 mean rest. The world-frame velocity (vx, vy) and the angular speed ω are state, carried
+from tick to tick (`RobotState.vx/vy/omega`, 0 at reset). Each of 10 substeps of 0.01 s advances the pose
+with the current velocity, then moves the velocity toward V* by at most 0.0892857 m/s (15 N on 1.68 kg),
+then applies the wall contacts, then sets ω = ω*. So the first substep of a tick still moves with the
+previous tick's velocity, and a start from rest takes 4 substeps. Each wheel is clamped to
+±`max_wheel_cm_s` first (None = no clamp); NaN/±inf wheel commands read as 0.
 
-Contact model. The body is a disc of radius 0.085036758 m; walls are the solid cells of the `WorldBatch`
-(exactly the union of the wall squares). The tick's displacement is split into substeps of at most
-`MAX_SUBSTEP_M` (2 at full speed, more for unclamped fast commands, so nothing tunnels through a wall);
-after each substep the disc is projected out of every penetrated cell along the contact normal (closest
-point of the square to the centre), a few iterations for corners. The normal part of the motion is
-removed and the tangential part kept: the robot stops at walls it drives into and slides along walls it
-hits at an angle, without friction; it never penetrates (up to 1e-13 m). The crash flag is set whenever
-the disc is within 1e-9 m of a wall cell during the tick or a push was needed. Robots do not collide with
-each other (every robot runs its own episode). The heading is not affected by contact (the wheels drive
-the rotation; a disc's rotation does not push walls).
+Contact model (ARGoS): walls are the solid cells of the `WorldBatch` (exactly the union of the wall
+squares); the body is a disc of radius 0.085036758f. Coulomb friction μ = 0.07 between robot and wall
+(0.7 × 0.1), no bounce and no push-out: per substep and contact with outward normal n, a velocity with
+V·n < 0 loses its inward part j = −V·n and its tangential part shrinks by min(|V_t|, 0.07·j). The overlap
+made by the substep that hit (up to |V|·0.01 s, 3.4 mm at full speed) is kept, below Chipmunk's 0.1 m
+slop; the robot only stops approaching. Pushing into a wall at angle θ from its inward normal, the robot
+slides at v·(sin θ − 0.07·cos θ) and sticks below θ ≈ 4°. The heading is never changed by contact. The
+crash flag is set whenever the disc is within 1e-9 m of (or overlaps) a wall at a substep. Robots do not
+collide with each other (every robot runs its own episode).
+
+`physics = "kinematic"` keeps the former model: the robot moves exactly at its commanded unicycle speeds
+(v = (l + r)/200 m/s, ω = (r − l)/14 rad/s, position with the heading at the start of the tick), split
+into ≤ 2 cm substeps, each followed by a frictionless projection out of the walls (no penetration).
+
+Sensing: rays are cast box by box against the wall squares, and a square containing the ray's start is
+skipped (Chipmunk 6 registers a box only where a segment enters it from outside): a ray that starts
+inside a wall, which only happens while touching it, reads the next face it enters from outside.
 """
 
 from __future__ import annotations
@@ -30,11 +42,12 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from footbot_sim.constants import BODY_RADIUS_M, DT_S, MAX_WHEEL_CM_S, WHEEL_BASE_M
+from footbot_sim.constants import BODY_RADIUS_M, MAX_WHEEL_CM_S
+from footbot_sim.constants import DT_S as DT_S  # re-exported: the nodes pace ticks with engine.DT_S
 from footbot_sim.sensors import SensorConfig
 from footbot_sim.world import WorldBatch
 
-MAX_SUBSTEP_M = 0.02  # longest unresolved move; well under the radius and the 0.1 m thinnest wall
+PHYSICS_MODELS = ("argos", "kinematic")  # index = the kernels' PHYSICS_ARGOS / PHYSICS_KINEMATIC
 # Below this many robots a tick is cheaper on the calling thread than waking the thread pool
 # (~0.6 µs per robot-step against tens of µs to start a parallel region).
 PARALLEL_MIN_ROBOTS = 128
@@ -47,6 +60,8 @@ class EpisodeParams:
     # Clamp of each wheel; None = no clamp (I-Bug's ROS bridge does not saturate: its 0.8 m arcs need
     # 37.3 cm/s on the outer wheel).
     max_wheel_cm_s: float | None = MAX_WHEEL_CM_S
+    # "argos": the ARGoS dynamics2d drive and contact (the default); "kinematic": the unicycle model.
+    physics: str = "argos"
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.success_radius_m) and self.success_radius_m >= 0):
@@ -61,6 +76,11 @@ class EpisodeParams:
         if self.max_wheel_cm_s is not None and not (self.max_wheel_cm_s >= 0):
             raise ValueError(
                 f"EpisodeParams: field 'max_wheel_cm_s' must be >= 0 or None, got {self.max_wheel_cm_s}"
+            )
+        if self.physics not in PHYSICS_MODELS:
+            raise ValueError(
+                f"EpisodeParams: field 'physics' must be one of {', '.join(PHYSICS_MODELS)}, "
+                f"got {self.physics!r}"
             )
 
     @property
@@ -81,6 +101,16 @@ class RobotState:
     success: np.ndarray  # bool [N]
     steps: np.ndarray  # int32 [N], ticks simulated
     path_length: np.ndarray  # float64 [N], metres travelled by the centre
+    # The drive's state, carried between ticks (0 at reset): world-frame velocity (m/s), angular speed
+    # (rad/s). None in the constructor means 0.
+    vx: np.ndarray = None  # type: ignore[assignment]
+    vy: np.ndarray = None  # type: ignore[assignment]
+    omega: np.ndarray = None  # type: ignore[assignment]
+
+    def __post_init__(self) -> None:
+        for name in ("vx", "vy", "omega"):
+            if getattr(self, name) is None:
+                setattr(self, name, np.zeros(self.x.shape[0], dtype=np.float64))
 
     @property
     def n(self) -> int:
@@ -90,6 +120,7 @@ class RobotState:
         return RobotState(
             self.world.copy(), self.x.copy(), self.y.copy(), self.yaw.copy(), self.collided.copy(),
             self.done.copy(), self.success.copy(), self.steps.copy(), self.path_length.copy(),
+            self.vx.copy(), self.vy.copy(), self.omega.copy(),
         )  # fmt: skip
 
 
@@ -151,11 +182,16 @@ def check_wheels(wheel_cm_s: Any, n: int) -> np.ndarray:
     return np.ascontiguousarray(wheels)
 
 
+# Every per-robot array of a RobotState, in constructor order.
+STATE_ARRAYS = ("world", "x", "y", "yaw", "collided", "done", "success", "steps", "path_length", "vx", "vy",
+                "omega")  # fmt: skip
+
+
 def _check_state(worlds: WorldBatch, state: RobotState) -> None:
     # The kernels do not bounds-check: a foreign or hand-made state must not index past the worlds.
     if state.n == 0 or int(state.world.min()) < 0 or int(state.world.max()) >= worlds.n:
         raise ValueError(f"state.world: values must be in [0, {worlds.n}) for this WorldBatch")
-    for name in ("y", "yaw", "collided", "done", "success", "steps", "path_length"):
+    for name in STATE_ARRAYS[2:]:
         if getattr(state, name).shape != (state.n,):
             raise ValueError(f"state.{name}: expected shape ({state.n},), got {getattr(state, name).shape}")
 
@@ -202,11 +238,16 @@ def _empty_observation(state: RobotState, n_rays: int) -> Observation:
 
 
 def _geometry(worlds: WorldBatch) -> tuple[Any, ...]:
-    return worlds.solid, worlds.clearance, worlds.lower_left, worlds.goal, worlds.cell_m
+    return (worlds.solid, worlds.clearance, worlds.boxes, worlds.box_cells, worlds.lower_left, worlds.goal,
+            worlds.cell_m)  # fmt: skip
 
 
 def _poses(state: RobotState) -> tuple[np.ndarray, ...]:
     return state.world, state.x, state.y, state.yaw
+
+
+def _drive(state: RobotState) -> tuple[np.ndarray, ...]:
+    return state.vx, state.vy, state.omega
 
 
 def _status(state: RobotState) -> tuple[np.ndarray, ...]:
@@ -215,8 +256,8 @@ def _status(state: RobotState) -> tuple[np.ndarray, ...]:
 
 def _motion(params: EpisodeParams) -> tuple[float | int, ...]:
     return (
-        params.wheel_clamp, DT_S, WHEEL_BASE_M, BODY_RADIUS_M, MAX_SUBSTEP_M, float(params.success_radius_m),
-        int(params.time_limit_ticks),
+        PHYSICS_MODELS.index(params.physics), params.wheel_clamp, BODY_RADIUS_M,
+        float(params.success_radius_m), int(params.time_limit_ticks),
     )  # fmt: skip
 
 
@@ -277,7 +318,8 @@ def step(
     kernels = _kernels()
     advance = kernels.step_batch if _threaded(state.n) else kernels.step_serial
     geometry, sensing = _geometry(worlds), _sensing(sensors)
-    advance(geometry, _poses(nxt), _status(nxt), wheels, _motion(params), sensing, _readings(obs))
+    advance(geometry, _poses(nxt), _drive(nxt), _status(nxt), wheels, _motion(params), sensing,
+            _readings(obs))  # fmt: skip
     return nxt, obs
 
 
@@ -303,15 +345,15 @@ class EpisodeStepper:
         self._readings = _readings(_empty_observation(state, sensors.n_rays))
         kernels = _kernels()
         self._advance = kernels.advance_batch if _threaded(state.n) else kernels.advance_serial
-        self._fixed = (_geometry(worlds), _poses(state), _status(state))
+        self._fixed = (_geometry(worlds), _poses(state), _drive(state), _status(state))
         self._motion = _motion(params)
         self._sensing = _sensing(sensors)
 
     def step(self, wheel_cm_s: Any) -> int:
         """One tick with the wheel commands (checked as in `step`); returns how many robots are done."""
         wheels = check_wheels(wheel_cm_s, self.state.n)  # the kernel does not bounds-check
-        geometry, poses, status = self._fixed
-        self.n_done = int(self._advance(geometry, poses, status, wheels, self._motion, self._sensing,
+        geometry, poses, drive, status = self._fixed
+        self.n_done = int(self._advance(geometry, poses, drive, status, wheels, self._motion, self._sensing,
                                         self._readings))  # fmt: skip
         return self.n_done
 

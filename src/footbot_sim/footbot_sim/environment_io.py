@@ -22,6 +22,11 @@ neatnav JSON (``"format": "neatnav-environment", "version": 1``), keys::
 a free run (which is 0 when the row starts with a wall); each list sums to W. It keeps files small and
 readable in a diff, unlike a base64 PNG.
 
+Limits: a PNG over `MAX_PNG_BYTES`, or whose header declares a size other than 140x140, is refused before
+any pixel is decoded; a JSON file over `MAX_JSON_BYTES`, or one whose `size_px` exceeds the grid limits of
+`footbot_sim.environment_model` (4096 px a side, 2048 x 2048 px in all), is refused before the grid is
+allocated.
+
 Import these names from `footbot_sim.environment`.
 """
 
@@ -42,11 +47,16 @@ from footbot_sim.environment_model import (
     KIM_WALL_BOX_PX,
     Environment,
     EnvironmentFormatError,
+    check_geometry,
+    check_grid_size,
     validate_environment,
 )
 
 FORMAT_NAME = "neatnav-environment"
 FORMAT_VERSION = 1
+MAX_PNG_BYTES = 1 << 20  # an original 140x140 PNG is a few kB
+MAX_JSON_BYTES = 64 << 20  # a 2048 x 2048 grid of single-pixel runs is about 17 MB
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def _existing_file(path: str | Path) -> Path:
@@ -60,23 +70,54 @@ def _existing_file(path: str | Path) -> Path:
 # original PNG
 
 
+def _check_file_size(path: Path, limit: int, what: str) -> None:
+    size = path.stat().st_size
+    if size > limit:
+        raise EnvironmentFormatError(f"{path}: {size} bytes, larger than the {limit}-byte limit for {what}")
+
+
+def _png_header_size(path: Path) -> tuple[int, int] | None:
+    """(width, height) from the IHDR chunk of a PNG, or None when the file does not start like a PNG."""
+    with path.open("rb") as handle:
+        head = handle.read(24)
+    if len(head) < 24 or not head.startswith(_PNG_SIGNATURE) or head[12:16] != b"IHDR":
+        return None
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
 def load_png(path: str | Path, *, validate: bool = True) -> Environment:
-    """Read an original 140x140 grey PNG (0 free / 255 wall) with the kim poses."""
-    from PIL import Image, UnidentifiedImageError  # Pillow only when a PNG is read
+    """Read an original 140x140 grey PNG (0 free / 255 wall) with the kim poses.
+
+    The file size and the declared image size are checked before Pillow decodes anything.
+    """
+    from PIL import Image  # Pillow only when a PNG is read
 
     path = _existing_file(path)
+    _check_file_size(path, MAX_PNG_BYTES, "an original PNG")
+    declared = _png_header_size(path)
+    if declared is not None and declared != (KIM_SIZE_PX, KIM_SIZE_PX):
+        raise EnvironmentFormatError(
+            f"{path}: image is {declared[0]}x{declared[1]} px, the original format is "
+            f"{KIM_SIZE_PX}x{KIM_SIZE_PX}"
+        )
     try:
         with Image.open(path) as image:
             mode, size = image.mode, image.size
+            if size != (KIM_SIZE_PX, KIM_SIZE_PX):
+                raise EnvironmentFormatError(
+                    f"{path}: image is {size[0]}x{size[1]} px, the original format is "
+                    f"{KIM_SIZE_PX}x{KIM_SIZE_PX}"
+                )
             data = np.array(image)
-    except (UnidentifiedImageError, OSError) as exc:
-        raise EnvironmentFormatError(f"{path}: not a readable image ({exc})") from None
+    except EnvironmentFormatError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a damaged file makes Pillow raise many types; name it
+        problem = " ".join(str(exc).split()) or type(exc).__name__
+        raise EnvironmentFormatError(f"{path}: not a readable image ({problem})") from None
     if mode != "L":
         raise EnvironmentFormatError(f"{path}: image mode {mode!r}, expected 8-bit grey ('L')")
-    if size != (KIM_SIZE_PX, KIM_SIZE_PX):
-        raise EnvironmentFormatError(
-            f"{path}: image is {size[0]}x{size[1]} px, the original format is {KIM_SIZE_PX}x{KIM_SIZE_PX}"
-        )
+    if data.shape != (KIM_SIZE_PX, KIM_SIZE_PX):
+        raise EnvironmentFormatError(f"{path}: decoded pixel array has shape {data.shape}, expected 2-D grey")
     bad = (data != 0) & (data != 255)
     if bad.any():
         r, c = (int(v) for v in np.argwhere(bad)[0])
@@ -105,13 +146,23 @@ def _rle_row(row: np.ndarray) -> list[int]:
     return runs
 
 
-def decode_rle_rows(rows: Any, width: int, source: str) -> np.ndarray:
+def decode_rle_rows(rows: Any, width: int, source: str, height: int | None = None) -> np.ndarray:
+    """The uint8 [H, width] grid of `rle-rows` lists; `height` (when given) is checked before allocating."""
     if not isinstance(rows, list):
         raise EnvironmentFormatError(f"{source}: field 'grid.rows' must be a list of run-length lists")
+    if height is not None and len(rows) != height:
+        raise EnvironmentFormatError(
+            f"{source}: field 'grid.rows' has {len(rows)} rows, 'size_px' says {height}"
+        )
+    check_grid_size(max(len(rows), 3), width, source)
     out = np.zeros((len(rows), width), dtype=np.uint8)
     for i, runs in enumerate(rows):
         if not isinstance(runs, list) or not all(_integer(n) for n in runs):
             raise EnvironmentFormatError(f"{source}: field 'grid.rows[{i}]' must be a list of integers")
+        if len(runs) > width + 1:
+            raise EnvironmentFormatError(
+                f"{source}: field 'grid.rows[{i}]' has {len(runs)} runs, more than a {width}-pixel row holds"
+            )
         if any(n < 0 for n in runs):
             raise EnvironmentFormatError(f"{source}: field 'grid.rows[{i}]' has a negative run length")
         if sum(runs) != width:
@@ -159,9 +210,15 @@ def _list_field(
     value = data.get(key)
     if not isinstance(value, list) or len(value) != count or not all(is_item(v) for v in value):
         raise EnvironmentFormatError(
-            f"{source}: field '{key}' must be a list of {count} {items}, got {value!r}"
+            f"{source}: field '{key}' must be a list of {count} {items}, got {_short(value)}"
         )
     return value
+
+
+def _short(value: Any, limit: int = 60) -> str:
+    """repr() cut to one short line, for error messages about arbitrary JSON values."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _numbers(data: dict[str, Any], key: str, count: int, source: str) -> list[float]:
@@ -178,27 +235,30 @@ def environment_from_dict(data: Any, source: str = "<json>", *, validate: bool =
         raise EnvironmentFormatError(f"{source}: top level must be a JSON object")
     if data.get("format") != FORMAT_NAME:
         raise EnvironmentFormatError(
-            f"{source}: field 'format' must be {FORMAT_NAME!r}, got {data.get('format')!r}"
+            f"{source}: field 'format' must be {FORMAT_NAME!r}, got {_short(data.get('format'))}"
         )
     if data.get("version") != FORMAT_VERSION:
         raise EnvironmentFormatError(
-            f"{source}: field 'version' is {data.get('version')!r}, this reader supports {FORMAT_VERSION}"
+            f"{source}: field 'version' is {_short(data.get('version'))}, this reader supports "
+            f"{FORMAT_VERSION}"
         )
     name = data.get("name", "")
     if not isinstance(name, str):
         raise EnvironmentFormatError(f"{source}: field 'name' must be a string")
     h, w = _ints(data, "size_px", 2, source)
-    if h < 3 or w < 3:
-        raise EnvironmentFormatError(f"{source}: field 'size_px' must be at least [3, 3], got {[h, w]}")
+    check_grid_size(h, w, f"{source}: field 'size_px'")
     resolution = data.get("resolution_m")
     if not _number(resolution) or resolution <= 0:
         raise EnvironmentFormatError(
-            f"{source}: field 'resolution_m' must be a positive number, got {resolution!r}"
+            f"{source}: field 'resolution_m' must be a positive number, got {_short(resolution)}"
         )
     origin = _numbers(data, "origin_m", 2, source)
     box = data.get("wall_box_px")
     if not isinstance(box, int) or isinstance(box, bool) or box < 1:
-        raise EnvironmentFormatError(f"{source}: field 'wall_box_px' must be an integer >= 1, got {box!r}")
+        raise EnvironmentFormatError(
+            f"{source}: field 'wall_box_px' must be an integer >= 1, got {_short(box)}"
+        )
+    check_geometry(float(resolution), origin, box, source)
     start = _numbers(data, "start", 3, source)
     goal = _numbers(data, "goal", 2, source)
     astar_start = _ints(data, "astar_start_px", 2, source)
@@ -208,11 +268,7 @@ def environment_from_dict(data: Any, source: str = "<json>", *, validate: bool =
         raise EnvironmentFormatError(
             f'{source}: field \'grid\' must be an object with "encoding": "rle-rows"'
         )
-    pixels = decode_rle_rows(grid.get("rows"), w, source)
-    if pixels.shape[0] != h:
-        raise EnvironmentFormatError(
-            f"{source}: field 'grid.rows' has {pixels.shape[0]} rows, 'size_px' says {h}"
-        )
+    pixels = decode_rle_rows(grid.get("rows"), w, source, height=h)
     meta = data.get("meta", {})
     if not isinstance(meta, dict):
         raise EnvironmentFormatError(f"{source}: field 'meta' must be an object")
@@ -272,14 +328,19 @@ def save_environment(env: Environment, path: str | Path) -> Path:
 
 def load_json(path: str | Path, *, validate: bool = True) -> Environment:
     path = _existing_file(path)
+    _check_file_size(path, MAX_JSON_BYTES, "an environment JSON file")
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(encoding="utf-8"))
     except UnicodeDecodeError:
-        raise EnvironmentFormatError(f"{path}: not a text JSON file") from None
+        raise EnvironmentFormatError(f"{path}: not a UTF-8 text JSON file") from None
     except json.JSONDecodeError as exc:
         raise EnvironmentFormatError(
             f"{path}: invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}"
         ) from None
+    except RecursionError:
+        raise EnvironmentFormatError(f"{path}: invalid JSON: nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer literal longer than Python converts
+        raise EnvironmentFormatError(f"{path}: invalid JSON: {exc}") from None
     return environment_from_dict(data, str(path), validate=validate)
 
 

@@ -4,6 +4,11 @@ Geometry (facts §5): pixel (row r, column c) is the square of side `wall_box_px
 world X = origin_x + r * resolution_m, Y = origin_y + c * resolution_m. Rows map to X (a transpose, no flip).
 Everything outside the pixel grid counts as solid. The defaults are the original (kim) geometry.
 Import these names from `footbot_sim.environment`; the file formats live in `footbot_sim.environment_io`.
+
+Limits (checked by `validate_environment` and by the readers before they allocate anything): each side
+of the pixel grid at most `MAX_GRID_SIDE_PX`, at most `MAX_GRID_CELLS` pixels in all, `wall_box_px` at
+most `MAX_WALL_BOX_PX`, `resolution_m` within `RESOLUTION_RANGE_M`, origin, start and goal within
+`MAX_COORD_M` of zero. Validation runs in time linear in the number of pixels (`footbot_sim.reachability`).
 """
 
 from __future__ import annotations
@@ -24,6 +29,15 @@ KIM_START = (-5.5, -5.5, 0.0)
 KIM_GOAL = (4.0, 4.0)
 KIM_ASTAR_START_PX = (20, 20)
 KIM_ASTAR_GOAL_PX = (110, 110)
+
+
+# Size limits (see the module docstring): a 2048 x 2048 grid validates in about a second and a few hundred
+# MB; far past anything the generator (`MAX_SIZE_M` in `footbot_sim.generator`) or the original writes.
+MAX_GRID_SIDE_PX = 4096
+MAX_GRID_CELLS = 2048 * 2048
+MAX_WALL_BOX_PX = 8
+RESOLUTION_RANGE_M = (1e-3, 10.0)
+MAX_COORD_M = 1e6
 
 
 class EnvironmentFormatError(ValueError):
@@ -123,30 +137,62 @@ def dilate_3x3(mask: np.ndarray, iterations: int = 1) -> np.ndarray:
 
 
 def reachable(pixels: np.ndarray, start_px: tuple[int, int], goal_px: tuple[int, int]) -> bool:
-    """Whether free pixels connect start and goal 8-connectedly (the A* move set)."""
-    free = pixels == 0
+    """Whether free pixels connect start and goal with the A* move set (8 moves, no diagonal-wall
+    crossing); linear time."""
+    from footbot_sim.reachability import pixels_connected  # numba: only when validating
+
+    free = np.asarray(pixels) == 0
     if not (free[start_px] and free[goal_px]):
         return False
-    reach = np.zeros_like(free)
-    reach[start_px] = True
-    # Constrained dilation until the front stops growing: ~ path-length iterations of cheap array ops.
-    while not reach[goal_px]:
-        grown = dilate_3x3(reach) & free
-        if np.array_equal(grown, reach):
-            return False
-        reach = grown
-    return True
+    return pixels_connected(pixels, start_px, goal_px)
+
+
+def check_grid_size(height: int, width: int, source: str) -> None:
+    """Refuse a grid shape beyond the documented limits (before anything of that size is allocated)."""
+    if height < 3 or width < 3:
+        raise EnvironmentFormatError(f"{source}: pixel grid must be at least 3x3, got {height}x{width}")
+    if height > MAX_GRID_SIDE_PX or width > MAX_GRID_SIDE_PX or height * width > MAX_GRID_CELLS:
+        raise EnvironmentFormatError(
+            f"{source}: pixel grid {height}x{width} is too large (at most {MAX_GRID_SIDE_PX} px a side "
+            f"and {MAX_GRID_CELLS} px in all)"
+        )
+
+
+def check_geometry(resolution_m: float, origin_m: Any, wall_box_px: int, source: str) -> None:
+    """Refuse a pixel pitch, origin or wall-square size outside the documented limits."""
+    low, high = RESOLUTION_RANGE_M
+    if not (math.isfinite(resolution_m) and low <= resolution_m <= high):
+        raise EnvironmentFormatError(
+            f"{source}: resolution_m must lie in [{low:g}, {high:g}] m, got {resolution_m!r}"
+        )
+    if not all(math.isfinite(v) and abs(v) <= MAX_COORD_M for v in origin_m):
+        raise EnvironmentFormatError(
+            f"{source}: origin_m must be finite and within {MAX_COORD_M:g} m of 0, got {list(origin_m)}"
+        )
+    if not 1 <= wall_box_px <= MAX_WALL_BOX_PX:
+        raise EnvironmentFormatError(
+            f"{source}: wall_box_px must lie in [1, {MAX_WALL_BOX_PX}], got {wall_box_px}"
+        )
 
 
 def validate_environment(env: Environment, source: str = "<environment>") -> Environment:
-    """Check the poses and the goal's reachability; raises EnvironmentFormatError naming `source`."""
+    """Check sizes, poses and solvability; raises EnvironmentFormatError naming `source`.
+
+    Solvable means: the A* cells connect with the A* move set, and the robot's disc can drive from the
+    world start to the world goal on the exact wall cells (`footbot_sim.reachability`). Linear time.
+    """
+    if env.pixels.ndim != 2:
+        raise EnvironmentFormatError(f"{source}: pixel grid must be 2-D, got shape {env.pixels.shape}")
     h, w = env.shape
-    if env.pixels.ndim != 2 or h < 3 or w < 3:
-        raise EnvironmentFormatError(
-            f"{source}: pixel grid must be 2-D and at least 3x3, got {env.pixels.shape}"
-        )
+    check_grid_size(h, w, source)
+    check_geometry(float(env.resolution_m), env.origin_m, int(env.wall_box_px), source)
     if not np.all((env.pixels == 0) | (env.pixels == 1)):
         raise EnvironmentFormatError(f"{source}: pixel grid must hold only 0 (free) and 1 (wall)")
+    for label, pose in (("start", env.start), ("goal", env.goal)):
+        if not all(math.isfinite(v) and abs(v) <= MAX_COORD_M for v in pose):
+            raise EnvironmentFormatError(
+                f"{source}: {label} must be finite and within {MAX_COORD_M:g} m of 0, got {list(pose)}"
+            )
     sx, sy, _ = env.start
     if env.disc_hits_wall(sx, sy):
         raise EnvironmentFormatError(
@@ -168,6 +214,17 @@ def validate_environment(env: Environment, source: str = "<environment>") -> Env
     if not reachable(env.pixels, env.astar_start_px, env.astar_goal_px):
         raise EnvironmentFormatError(
             f"{source}: goal unreachable: no 8-connected free pixel path from A* start "
-            f"{list(env.astar_start_px)} to A* goal {list(env.astar_goal_px)}"
+            f"{list(env.astar_start_px)} to A* goal {list(env.astar_goal_px)} (diagonal moves between "
+            "two wall pixels are not allowed)"
+        )
+    from footbot_sim.reachability import disc_path_exists  # numba: only when validating
+
+    ok, why = disc_path_exists(
+        env.pixels, env.wall_box_px, env.resolution_m, env.origin_m, BODY_RADIUS_M, (sx, sy), (gx, gy)
+    )
+    if not ok:
+        raise EnvironmentFormatError(
+            f"{source}: goal unreachable: {why} (start ({sx:g}, {sy:g}), goal ({gx:g}, {gy:g}), "
+            f"disc radius {BODY_RADIUS_M} m)"
         )
     return env

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from footbot_sim.engine import EpisodeParams, EpisodeStepper, check_wheels, new_state
-from footbot_sim.policy import BatchedPolicy
+from footbot_sim.policy import BatchedPolicy, episode_params_for
 from footbot_sim.sensors import SensorConfig
 from footbot_sim.world import WorldBatch
 
@@ -25,6 +25,8 @@ ProgressCallback = Callable[[int, int, int], Any]
 
 @dataclass
 class EpisodeResults:
+    """Per-robot outcomes of `run_episodes` (lengths in metres, steps in 0.1 s ticks)."""
+
     success: np.ndarray  # bool [N]
     collided: np.ndarray  # bool [N]
     steps: np.ndarray  # int32 [N]
@@ -49,6 +51,13 @@ def run_episodes(
     record_trajectories: bool = False,
     progress: ProgressCallback | None = None,
 ) -> EpisodeResults:
+    """Run one episode per robot until every robot is done; robot i runs in world `world_index[i]`.
+
+    `start` (float64 [N, 3]: x m, y m, yaw rad) replaces the worlds' start poses. `params` are combined
+    with the settings the policy carries (`policy.episode_settings`, see `episode_params_for`).
+    `progress(tick, n_done, n_total)` is called after every 0.1 s tick.
+    """
+    params = episode_params_for(policy, params)
     state = new_state(worlds, world_index, start)
     n = state.n
     # The loop of `reset` / `step`, with the state advanced in place (`EpisodeStepper`).

@@ -201,6 +201,9 @@ def run_experiment(
     started = time.perf_counter()
     worlds = WorldBatch.from_environments(envs)
     policy = _resolve_policy(make_policy, n)
+    from footbot_sim.policy import episode_params_for
+
+    params = episode_params_for(policy, params)  # summary.json records what the episodes really used
     bar = ProgressBar(n, label) if progress else None
     results = run_episodes(
         worlds,

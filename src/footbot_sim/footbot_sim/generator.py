@@ -29,6 +29,7 @@ Pure numpy + a small run-length union-find for the contour bounding boxes (no Op
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -36,6 +37,14 @@ import numpy as np
 from footbot_sim.environment_model import Environment, dilate_3x3, validate_environment
 
 _HEADINGS = ((0, 1), (1, 0), (0, -1), (-1, 0))  # (row, col) steps, the original's list order
+
+# Largest side accepted. The walk attempts grow exponentially with the size (a few at 14 m, ~50 at 60 m,
+# thousands at 100 m: the two 100-step walkers rarely meet across a large grid), so 60 m is the bound
+# that still finishes in well under a second.
+MAX_SIZE_M = 60.0
+PROGRESS_EVERY_ATTEMPTS = 100  # `progress` is called after this many failed walk attempts
+
+Progress = Callable[[int], None]  # called with the number of walk attempts so far
 
 
 @dataclass(frozen=True)
@@ -69,6 +78,8 @@ class GeneratorParams:
 
 
 def _check_params(params: GeneratorParams) -> None:
+    if not 0 < params.size_m <= MAX_SIZE_M:
+        raise ValueError(f"generator: size_m must lie in (0, {MAX_SIZE_M:g}] m, got {params.size_m!r}")
     cells = params.cells
     if cells < 3 or abs(cells * params.cell_m - params.size_m) > 1e-9:
         raise ValueError(
@@ -126,8 +137,13 @@ def _cells_connected(corridor: np.ndarray, a: tuple[int, int], b: tuple[int, int
     return False
 
 
-def corridor_cells(rng: np.random.Generator, params: GeneratorParams) -> tuple[np.ndarray, int]:
-    """Random walks until S and G connect; returns the cells and the number of attempts."""
+def corridor_cells(
+    rng: np.random.Generator, params: GeneratorParams, progress: Progress | None = None
+) -> tuple[np.ndarray, int]:
+    """Random walks until S and G connect; returns the cells and the number of attempts.
+
+    `progress(attempts)` is called every `PROGRESS_EVERY_ATTEMPTS` failed attempts.
+    """
     goal_cell = params.cells - 2
     attempts = 0
     while True:
@@ -135,6 +151,8 @@ def corridor_cells(rng: np.random.Generator, params: GeneratorParams) -> tuple[n
         corridor = _random_walk(rng, params)
         if _cells_connected(corridor, (0, 0), (goal_cell, goal_cell)):
             return corridor, attempts
+        if progress is not None and attempts % PROGRESS_EVERY_ATTEMPTS == 0:
+            progress(attempts)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -284,11 +302,13 @@ def add_doors(walls: np.ndarray, w0: np.ndarray, rng: np.random.Generator, param
     return int(doors.size)
 
 
-def generate_pixels(seed: int, params: GeneratorParams) -> tuple[np.ndarray, dict[str, int]]:
+def generate_pixels(
+    seed: int, params: GeneratorParams, progress: Progress | None = None
+) -> tuple[np.ndarray, dict[str, int]]:
     """The wall grid (uint8, 1 = wall) and counters (walk attempts, doors)."""
     _check_params(params)
     rng = np.random.default_rng(seed)
-    corridor, attempts = corridor_cells(rng, params)
+    corridor, attempts = corridor_cells(rng, params, progress)
     mask = corridor_mask(corridor, params)
     w0 = contour_walls(mask)
     walls = w0 | room_walls(mask, params)
@@ -299,13 +319,19 @@ def generate_pixels(seed: int, params: GeneratorParams) -> tuple[np.ndarray, dic
 
 
 def generate_environment(
-    seed: int, size_m: float = 14.0, params: GeneratorParams | None = None
+    seed: int,
+    size_m: float = 14.0,
+    params: GeneratorParams | None = None,
+    progress: Progress | None = None,
 ) -> Environment:
-    """A generated environment with the original poses: robot at cell S, target at the centre of G."""
+    """A generated environment with the original poses: robot at cell S, target at the centre of G.
+
+    `size_m` is at most `MAX_SIZE_M`; `progress(attempts)` reports long searches for connected walks.
+    """
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ValueError(f"generator: seed must be a non-negative integer, got {seed!r}")
     params = params or GeneratorParams(size_m=float(size_m))
-    pixels, counters = generate_pixels(int(seed), params)
+    pixels, counters = generate_pixels(int(seed), params, progress)
     res = params.resolution_m
     origin = -params.size_m / 2.0
     goal_px = params.cell_px * (params.cells - 2) + params.cell_px // 2  # 110 for 14 m

@@ -6,12 +6,13 @@ Its per-robot memory lives in an opaque `pstate` that the episode runner threads
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
 from footbot_sim.constants import MAX_WHEEL_CM_S
-from footbot_sim.engine import Observation
+from footbot_sim.engine import EpisodeParams, Observation
 
 
 @runtime_checkable
@@ -25,8 +26,21 @@ class BatchedPolicy(Protocol):
         ...
 
 
+def episode_params_for(policy: Any, params: EpisodeParams) -> EpisodeParams:
+    """`params` with the episode settings that `policy` needs applied.
+
+    A policy may carry an `episode_settings` mapping of `EpisodeParams` fields it depends on (I-Bug:
+    `max_wheel_cm_s=None`, its wheels are never clamped); `run_episodes` and `run_experiment` apply it, so
+    the caller does not have to know. A policy without the attribute leaves `params` as they are.
+    """
+    settings = getattr(policy, "episode_settings", None)
+    if not settings:
+        return params
+    return dataclasses.replace(params, **dict(settings))
+
+
 class ConstantPolicy:
-    """The same (left, right) command for every robot, every tick."""
+    """The same (left, right) command in cm/s for every robot, every tick."""
 
     def __init__(self, left_cm_s: float, right_cm_s: float) -> None:
         self.command = np.array([left_cm_s, right_cm_s], dtype=np.float64)

@@ -14,6 +14,11 @@ The cell grid has `H + wall_box_px − 1` rows, so it reaches `(wall_box_px − 
 grid; everything outside the cell grid is solid. (For the kim PNGs the 3 px border makes the difference
 between "outside the pixel grid" and "outside the cell grid" invisible.) Grids of different sizes are
 padded with solid cells to the largest one, which changes nothing because outside is solid anyway.
+
+The union answers every query whose answer depends only on the solid set (contact, and rays that start
+outside every wall). ARGoS rays are box-by-box queries that ignore a box containing the ray's start
+(argos-dynamics-facts §4), so the batch also keeps the individual squares: `boxes[w, i, j]` = 1 where a
+square's lower corner is cell (i, j); it covers cells i … i + b − 1 and j … j + b − 1 with b = `box_cells[w]`.
 """
 
 from __future__ import annotations
@@ -105,6 +110,8 @@ class WorldBatch:
     names: list[str]
     shape: np.ndarray  # int32 [N, 2]: unpadded cell-grid size of each world (for drawing / pymunk)
     clearance: np.ndarray  # uint8 [N, Hc, Wc]: `chebyshev_clearance(solid)`
+    boxes: np.ndarray  # uint8 [N, Hc, Wc]: 1 at the lower corner cell of each wall square (= wall pixels)
+    box_cells: np.ndarray  # int32 [N]: side of a wall square in cells (the environment's wall_box_px)
 
     @property
     def n(self) -> int:
@@ -129,8 +136,11 @@ class WorldBatch:
         rows = max(grid.shape[0] for grid in grids)
         cols = max(grid.shape[1] for grid in grids)
         solid = np.ones((len(envs), rows, cols), dtype=np.uint8)
+        boxes = np.zeros((len(envs), rows, cols), dtype=np.uint8)
         for index, grid in enumerate(grids):
             solid[index, : grid.shape[0], : grid.shape[1]] = grid
+            pixels = np.asarray(envs[index].pixels) != 0
+            boxes[index, : pixels.shape[0], : pixels.shape[1]] = pixels
         # The lattice boundaries sit half a wall square away from the pixel centres.
         lower_left = np.array(
             [
@@ -151,6 +161,8 @@ class WorldBatch:
             names=[str(getattr(env, "name", f"env{index}")) for index, env in enumerate(envs)],
             shape=np.array([grid.shape for grid in grids], dtype=np.int32),
             clearance=chebyshev_clearance(solid),
+            boxes=boxes,
+            box_cells=np.array([int(env.wall_box_px) for env in envs], dtype=np.int32),
         )
 
     def is_solid(self, world: int, x: float, y: float) -> bool:

@@ -12,7 +12,9 @@ hit test uses the deterministic robust fit of ibug_controller.robust_fit.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -249,7 +251,16 @@ def reset_batch(mem: np.ndarray, fol: np.ndarray) -> None:
 
 
 class IBugPolicy:
-    """I-Bug 2 as a footbot_sim BatchedPolicy: reset(n) -> IBugState; act(state, obs) -> wheels cm/s."""
+    """I-Bug 2 as a footbot_sim BatchedPolicy: reset(n) -> IBugState; act(state, obs) -> wheels cm/s.
+
+    `sensors` must be the 24-beam preset `IBUG_24` (2 m beams, range and bearing). The wheel speeds come
+    from the ROS bridge formula and are not saturated (its 0.8 m arcs need 37.3 cm/s on the outer wheel),
+    so the policy carries `episode_settings = {"max_wheel_cm_s": None}`: `run_episodes` and
+    `run_experiment` then run it unclamped whatever `EpisodeParams` the caller passes.
+    """
+
+    # The I-Bug bridge does not saturate the wheels (ibug-facts §5): footbot_sim.policy.episode_params_for.
+    episode_settings: Mapping[str, Any] = MappingProxyType({"max_wheel_cm_s": None})
 
     def __init__(self, sensors: Any = None, params: IBugParams | None = None) -> None:
         if sensors is None:

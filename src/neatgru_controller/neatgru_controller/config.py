@@ -173,6 +173,9 @@ _PROBABILITIES = frozenset(
 _POSITIVE_INTS = frozenset(
     {"pop_size", "dropoff_age", "newlink_tries", "add_node_tries", "num_trials", "num_gens"}
 )
+# Upper bound of every integer key: larger values only overflow counters or exhaust memory.
+MAX_INT_VALUE = 10**9
+MAX_CONFIG_BYTES = 1 << 20  # a full configuration is about 10 kB
 
 _TOML_HEADER = (
     "neatnav NEAT / NEAT-GRU configuration: every hyper-parameter of the search.\n"
@@ -206,6 +209,8 @@ def _check_value(name: str, value: Any, source: str) -> int | float:
             raise ConfigError(f"{where} must be >= 1, got {value}")
         if value < 0:
             raise ConfigError(f"{where} must be >= 0, got {value}")
+        if value > MAX_INT_VALUE:
+            raise ConfigError(f"{where} must be <= {MAX_INT_VALUE}, got a {value.bit_length()}-bit integer")
         if name == "babies_stolen" and value != 0:
             raise ConfigError(f"{where}: only 0 is supported (stolen babies are off in the original runs)")
         return value
@@ -247,8 +252,10 @@ def parse_config_text(text: str, source: str = "<config>") -> Config:
     """Parse a TOML document holding one `[neat]` table."""
     try:
         document = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: not valid TOML: {exc}") from exc
+    except RecursionError:
+        raise ConfigError(f"{source}: not valid TOML: nested too deeply") from None
+    except ValueError as exc:  # TOMLDecodeError, or a number literal Python will not convert
+        raise ConfigError(f"{source}: not valid TOML: {exc}") from None
     unknown = sorted(set(document) - {"neat"})
     if unknown:
         raise ConfigError(
@@ -265,7 +272,18 @@ def load_config(path: str | Path) -> Config:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"config file not found: {path}")
-    return parse_config_text(path.read_text(encoding="utf-8"), source=str(path))
+    return parse_config_text(_read_text(path, "utf-8"), source=str(path))
+
+
+def _read_text(path: Path, encoding: str, errors: str = "strict") -> str:
+    """The file's text; ConfigError when it is too large or not text in `encoding`."""
+    size = path.stat().st_size
+    if size > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{path}: {size} bytes, larger than the {MAX_CONFIG_BYTES}-byte limit")
+    try:
+        return path.read_bytes().decode(encoding, errors)
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: not {encoding.upper()} text (byte {exc.start})") from None
 
 
 def write_config(path: str | Path, config: Config | str = "ap_35") -> Path:
@@ -335,7 +353,7 @@ def config_from_ne(path: str | Path) -> Config:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f".ne parameter file not found: {path}")
-    return parse_ne_text(path.read_text(encoding="ascii", errors="replace"), source=str(path))
+    return parse_ne_text(_read_text(path, "ascii", errors="replace"), source=str(path))
 
 
 def format_ne(config: Config) -> str:

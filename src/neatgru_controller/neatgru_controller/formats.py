@@ -24,6 +24,7 @@ from neatgru_controller.genome import (
 JSON_FORMAT = "neatnav-genome"
 JSON_VERSION = 1
 N_TRAIT_PARAMS = 8
+MAX_GENOME_BYTES = 64 << 20  # the largest evolved genomes are a few kB
 
 # Original (type, placement) pairs. type: 0 neuron, 1 sensor; placement: 0 hidden, 1 input, 2 output, 3 bias.
 _KIND_BY_TYPE_PLACEMENT = {
@@ -183,6 +184,7 @@ def parse_original(text: str, source: str = "<genome>") -> Genome:
     _check_references(nodes, genes, gene_line, node_line)
     meta = {"source": source, "source_format": "original-text"}
     genome = Genome(id=genome_id, nodes=nodes, connections=genes, traits=traits, meta=meta)
+    genome.check_ranges(source)
     # The original library keeps file order; we require the canonical order so that slot order is defined.
     if [n.id for n in nodes] != sorted(n.id for n in nodes):
         raise GenomeError(f"{source}: nodes are not sorted by id")
@@ -213,10 +215,17 @@ def _check_references(
                 )
 
 
+def _check_size(path: Path) -> None:
+    size = path.stat().st_size
+    if size > MAX_GENOME_BYTES:
+        raise GenomeError(f"{path}: {size} bytes, larger than the {MAX_GENOME_BYTES}-byte limit for a genome")
+
+
 def read_original(path: str | Path) -> Genome:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"genome file not found: {path}")
+    _check_size(path)
     try:
         text = path.read_text(encoding="ascii")
     except UnicodeDecodeError as exc:
@@ -403,12 +412,17 @@ def read_json(path: str | Path) -> Genome:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"genome file not found: {path}")
+    _check_size(path)
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except json.JSONDecodeError as exc:
         raise GenomeError(f"{path}:{exc.lineno}: invalid JSON: {exc.msg}") from None
     except UnicodeDecodeError as exc:
         raise GenomeError(f"{path}: not UTF-8 text ({exc.reason})") from None
+    except RecursionError:
+        raise GenomeError(f"{path}: invalid JSON: nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer literal longer than Python converts
+        raise GenomeError(f"{path}: invalid JSON: {exc}") from None
     return genome_from_dict(data, str(path))
 
 

@@ -22,6 +22,10 @@ class NodeKind(StrEnum):
 # The kinds that are loaded from the sensors (never computed).
 SENSOR_KINDS = (NodeKind.BIAS, NodeKind.INPUT)
 
+# Ids, innovations and trait ids are C ints in the original library and int32/int64 in the network
+# kernels: anything outside [0, MAX_ID] is refused when a genome is validated (read or written).
+MAX_ID = 2**31 - 1
+
 
 @dataclass
 class GruParams:
@@ -117,8 +121,25 @@ class Genome:
         self.nodes.sort(key=lambda n: n.id)
         self.connections.sort(key=lambda c: c.innovation)
 
+    def check_ranges(self, source: str = "genome") -> None:
+        """Raise GenomeError for an integer field outside [0, MAX_ID] (they would overflow the kernels)."""
+        fields: list[tuple[str, int]] = [("genome id", self.id)]
+        fields += [(f"trait {t.id} id", t.id) for t in self.traits]
+        for n in self.nodes:
+            fields += [(f"node {n.id} id", n.id), (f"node {n.id} trait id", n.trait_id)]
+        for c in self.connections:
+            label = f"gene {c.innovation}"
+            fields += [(f"{label} innovation", c.innovation), (f"{label} input node", c.in_id),
+                       (f"{label} output node", c.out_id), (f"{label} trait id", c.trait_id)]
+        for label, value in fields:
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_ID:
+                big = isinstance(value, int) and value.bit_length() > 64
+                shown = f"a {value.bit_length()}-bit integer" if big else repr(value)
+                raise GenomeError(f"{source}: {label} must be an integer in [0, {MAX_ID}], got {shown}")
+
     def validate(self, source: str = "genome") -> None:
-        """Raise GenomeError if the genome is not self-consistent."""
+        """Raise GenomeError if the genome is not self-consistent (or holds an id outside [0, MAX_ID])."""
+        self.check_ranges(source)
         ids = [n.id for n in self.nodes]
         if len(set(ids)) != len(ids):
             raise GenomeError(f"{source}: duplicate node id")

@@ -7,13 +7,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from footbot_sim.constants import MAX_WHEEL_CM_S
+
 from neatgru_controller.batched import NetworkBatch, NetworkState, compile_networks
 from neatgru_controller.genome import Genome
-from neatgru_controller.policy_kernel import N_BEARING_INPUTS, PROXIMITY_RANGE_M, RANGE_SCALE_CM, fill_inputs
+from neatgru_controller.policy_kernel import PROXIMITY_RANGE_M, RANGE_SCALE_CM, fill_inputs
+from neatgru_controller.task_io import N_BEARING_INPUTS, TaskIO, task_io
 
-TASK_IOS = ("bearing", "no-bearing")
-WHEEL_OFFSET_CM_S = -34.35  # wheel = -34.35 + 68.7 * o, o in (0, 1)
-WHEEL_GAIN_CM_S = 68.7
+# wheel = -34.35 + 68.7 * o, o in (0, 1): the full wheel range of the original controller (doubling is exact)
+WHEEL_OFFSET_CM_S = -MAX_WHEEL_CM_S
+WHEEL_GAIN_CM_S = 2.0 * MAX_WHEEL_CM_S
 
 
 def range_input(range_cm: np.ndarray) -> np.ndarray:
@@ -43,11 +46,15 @@ def _check_rays(proximity: np.ndarray, n_inputs: int) -> None:
         )
 
 
-def network_inputs(obs: object, task_io: str, n_inputs: int) -> np.ndarray:
+def _io(experiment: str | TaskIO) -> TaskIO:
+    return experiment if isinstance(experiment, TaskIO) else task_io(experiment)
+
+
+def network_inputs(obs: object, experiment: str | TaskIO, n_inputs: int) -> np.ndarray:
     """float64[N, n_inputs] network inputs from a footbot_sim Observation (one compiled pass)."""
     range_cm = np.ascontiguousarray(obs.range_cm, dtype=np.float64)  # type: ignore[attr-defined]
     values = np.empty((range_cm.shape[0], n_inputs))
-    use_bearing = task_io == "bearing"
+    use_bearing = _io(experiment).uses_bearing
     if use_bearing:
         proximity = np.ascontiguousarray(obs.proximity, dtype=np.float64)  # type: ignore[attr-defined]
         _check_rays(proximity, n_inputs)
@@ -59,13 +66,13 @@ def network_inputs(obs: object, task_io: str, n_inputs: int) -> np.ndarray:
     return values
 
 
-def network_inputs_reference(obs: object, task_io: str, n_inputs: int) -> np.ndarray:
+def network_inputs_reference(obs: object, experiment: str | TaskIO, n_inputs: int) -> np.ndarray:
     """`network_inputs` in numpy, the readable definition the kernel is tested against."""
     range_cm = np.asarray(obs.range_cm, dtype=np.float64)  # type: ignore[attr-defined]
     values = np.zeros((range_cm.shape[0], n_inputs))
     values[:, 0] = 1.0
     values[:, 1] = range_input(range_cm)
-    if task_io == "bearing":
+    if _io(experiment).uses_bearing:
         proximity = np.asarray(obs.proximity, dtype=np.float64)  # type: ignore[attr-defined]
         _check_rays(proximity, n_inputs)
         right, left = bearing_inputs(np.asarray(obs.bearing, dtype=np.float64))  # type: ignore[attr-defined]
@@ -84,28 +91,31 @@ class GenomePolicy:
     """Robot r runs network net_index[r] of the batch (several robots may share one genome)."""
 
     def __init__(
-        self, network_batch: NetworkBatch, net_index: Sequence[int] | np.ndarray, task_io: str
+        self, network_batch: NetworkBatch, net_index: Sequence[int] | np.ndarray, experiment: str
     ) -> None:
-        if task_io not in TASK_IOS:
-            raise ValueError(f"task_io must be one of {TASK_IOS}, got {task_io!r}")
-        expected_inputs = 2 if task_io == "no-bearing" else None
-        if expected_inputs is not None and network_batch.n_inputs != expected_inputs:
+        io = task_io(experiment)
+        if not io.uses_bearing and network_batch.n_inputs != io.n_inputs:
             raise ValueError(
-                f"no-bearing networks take 2 inputs (bias, range); these take {network_batch.n_inputs}"
+                f"{io.experiment} networks take {io.n_inputs} inputs (bias, range); "
+                f"these take {network_batch.n_inputs}"
             )
-        if task_io == "bearing" and network_batch.n_inputs <= N_BEARING_INPUTS:
-            raise ValueError(f"bearing networks need more than 4 inputs; these take {network_batch.n_inputs}")
-        if network_batch.n_outputs != 2:
-            raise ValueError(f"2 wheels need 2 outputs; the networks have {network_batch.n_outputs}")
+        # Bearing networks: the ray count is checked against the observation (other presets may be tried).
+        if io.uses_bearing and network_batch.n_inputs <= N_BEARING_INPUTS:
+            raise ValueError(
+                f"{io.experiment} networks need more than {N_BEARING_INPUTS} inputs; "
+                f"these take {network_batch.n_inputs}"
+            )
+        if network_batch.n_outputs != io.n_outputs:
+            raise ValueError(f"2 wheels need {io.n_outputs} outputs; the networks have {network_batch.n_outputs}")
         self.batch = network_batch
         self.net_index = np.ascontiguousarray(net_index, dtype=np.int32)
-        self.task_io = task_io
+        self.io = io
 
     @classmethod
     def from_genomes(
-        cls, genomes: Sequence[Genome], net_index: Sequence[int] | np.ndarray, task_io: str
+        cls, genomes: Sequence[Genome], net_index: Sequence[int] | np.ndarray, experiment: str
     ) -> GenomePolicy:
-        return cls(compile_networks(genomes), net_index, task_io)
+        return cls(compile_networks(genomes), net_index, experiment)
 
     def reset(self, n: int) -> NetworkState:
         """Flushed networks for n robots (n must match net_index)."""
@@ -114,7 +124,7 @@ class GenomePolicy:
         return self.batch.new_state(self.net_index)
 
     def act(self, pstate: NetworkState, obs: object) -> tuple[NetworkState, np.ndarray]:
-        inputs = network_inputs(obs, self.task_io, self.batch.n_inputs)
+        inputs = network_inputs(obs, self.io, self.batch.n_inputs)
         # Finished robots no longer move; skipping their networks saves time as episodes end.
         done = getattr(obs, "done", None)
         skip = None if done is None else np.asarray(done, dtype=bool)

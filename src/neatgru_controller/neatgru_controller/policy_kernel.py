@@ -12,9 +12,10 @@ import math
 import numpy as np
 from numba import njit
 
+from neatgru_controller.task_io import N_BEARING_INPUTS
+
 RANGE_SCALE_CM = 1350.0  # v1 = R / 1350, saturating at 1 beyond 13.5 m
 PROXIMITY_RANGE_M = 0.1  # length of the evolved controller's proximity rays
-N_BEARING_INPUTS = 4  # bias, range, right, left; the proximity rays follow
 TWO_PI = 2.0 * math.pi
 
 

@@ -57,8 +57,8 @@ class ManagerNode(Node):
     def _on_evaluate(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         from neatgru_controller.formats import load_genome
 
-        from evolution_manager.evaluator import RosEvaluator
-        from evolution_manager.tasks import make_task
+        from evolution_manager.evaluation.evaluator import RosEvaluator
+        from evolution_manager.experiment.tasks import make_task
 
         try:
             paths = [p for p in self._value("genomes") if p]
@@ -87,7 +87,7 @@ class ManagerNode(Node):
         run_dir = str(self._value("run_dir"))
         if not run_dir:
             return self._answer(response, False, {"error": "parameter 'run_dir' is empty"})
-        args = [sys.executable, "-m", "evolution_manager.cli", "evolve", "--out", run_dir,
+        args = [sys.executable, "-m", "neatnav.cli", "evolve", "--out", run_dir,
                 *shlex.split(str(self._value("run_args")))]
         self.run = subprocess.Popen(args)
         return self._answer(response, True, {"pid": self.run.pid, "command": args})

@@ -1,7 +1,7 @@
 """sim_worker_node: runs evaluation batches (JSON work items) with the batched library, returns the outcomes.
 
 Parameters: `worker_name` (default worker_<pid>), `heartbeat_s` (0.5), `threads` (numba threads, 1).
-Topics: evolution_manager.ros_evaluator.
+Topics: evolution_manager.ros.protocol.
 A batch runs on a thread of its own so that heartbeats keep flowing while it simulates.
 """
 
@@ -14,12 +14,10 @@ import threading
 
 from footbot_sim.nodes import common
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
-from evolution_manager.ros_evaluator import HEARTBEAT_TOPIC, RESULT_TOPIC, WORK_TOPIC, decode_message
-
-WORK_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST)
+from evolution_manager.ros.protocol import HEARTBEAT_TOPIC, RESULT_TOPIC, WORK_TOPIC, decode_message
+from evolution_manager.ros.qos import WORK_QOS
 
 
 class SimWorkerNode(Node):
@@ -57,7 +55,7 @@ class SimWorkerNode(Node):
     def _work_loop(self) -> None:
         import numba
 
-        from evolution_manager.work import run_work_json
+        from evolution_manager.evaluation.work import run_work_json
 
         numba.set_num_threads(max(1, min(self.threads, numba.config.NUMBA_NUM_THREADS)))  # per thread
         while (job := self.jobs.get()) is not None:

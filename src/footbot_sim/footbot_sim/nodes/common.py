@@ -1,4 +1,4 @@
-"""What every neatnav node shares: topic names, QoS, sensor presets by name, and the process main loop."""
+"""What every neatnav node shares: topic and frame names, QoS, sensor presets by name, the process main loop."""
 
 from __future__ import annotations
 
@@ -13,33 +13,65 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from footbot_sim.ros_msgs import ScanGroup, scan_groups
 from footbot_sim.sensors import EVOLVED_12, IBUG_24, RANGE_ONLY, SensorConfig
 
-# Per-robot topics, relative to "<robot_name>/" (docs/interfaces.md, "ROS 2 topics").
-PROXIMITY = "proximity"          # sensor_msgs/LaserScan
-GOAL_RANGE = "goal_range"        # std_msgs/Float64, cm, centre to centre
+# Per-robot topics, relative to "<robot_name>/" (docs/interfaces.md, "ROS 2"). SI units (REP 103).
+PROXIMITY = "proximity"          # sensor_msgs/LaserScan per beam group ("proximity/<group>" for several)
+GOAL_RANGE = "goal_range"        # std_msgs/Float64, m, centre to centre (through walls)
 GOAL_BEARING = "goal_bearing"    # std_msgs/Float64, rad, robot frame, CCW positive, [-pi, pi]
-ODOM = "odom"                    # nav_msgs/Odometry, ground truth in the world frame
-POSE = "pose"                    # geometry_msgs/PoseStamped, ground truth
+GOAL = "goal"                    # geometry_msgs/PointStamped, the goal in the odom frame
+ODOM = "odom"                    # nav_msgs/Odometry, ground truth: odom -> <robot>/base_link
+POSE = "pose"                    # geometry_msgs/PoseStamped, ground truth in the map frame
 COLLISION = "collision"          # std_msgs/Bool, sticky crash flag
-STATUS = "status"                # std_msgs/String, JSON footbot_sim.ros_msgs.EpisodeStatus; last of a tick
-WHEEL_SPEEDS = "wheel_speeds"    # std_msgs/Float64MultiArray [left, right] cm/s (subscribed)
-CMD_VEL = "cmd_vel"              # geometry_msgs/Twist, I-Bug bridge units (subscribed)
-RESET_SERVICE = "reset_episode"  # std_srvs/Trigger
-LOAD_SERVICE = "load_environment"  # std_srvs/Trigger: loads the file named by parameter `environment`
-STATUS_SERVICE = "episode_status"  # std_srvs/Trigger: message = the latest status JSON (for monitors)
+STATUS = "status"                # neatnav_interfaces/msg/EpisodeStatus; last of a tick
+WHEEL_SPEEDS = "wheel_speeds_cm_s"  # std_msgs/Float64MultiArray [left, right] cm/s (subscribed)
+CMD_VEL = "cmd_vel"              # geometry_msgs/Twist, m/s and rad/s (subscribed)
+RESET_SERVICE = "reset_episode"  # neatnav_interfaces/srv/ResetEpisode
+LOAD_SERVICE = "load_environment"  # neatnav_interfaces/srv/LoadEnvironment
+STATUS_SERVICE = "episode_status"  # neatnav_interfaces/srv/GetEpisodeStatus (for monitors)
+# Shared by every robot (absolute names).
+CLOCK = "/clock"                 # rosgraph_msgs/Clock, sim time
+TF = "/tf"                       # tf2_msgs/TFMessage: odom -> <robot>/base_link per tick
+TF_STATIC = "/tf_static"         # tf2_msgs/TFMessage, latched: map -> odom, base_link -> proximity
+MAP = "/map"                     # nav_msgs/OccupancyGrid, latched, frame map
+# Frames (REP 105). The simulator's odometry is ground truth, so map -> odom is the identity.
+MAP_FRAME = "map"
+ODOM_FRAME = "odom"
 
 SENSOR_PRESETS: dict[str, SensorConfig] = {
     "evolved_12": EVOLVED_12,
     "ibug_24": IBUG_24,
     "range_only": RANGE_ONLY,
 }
+# Beam groups of presets with several (footbot_sim.ros_msgs.scan_groups): the I-Bug ring and front wedge.
+SCAN_GROUP_NAMES: dict[str, tuple[str, ...]] = {"ibug_24": ("ring", "wedge")}
 
 # Reliable and deep enough that a recorder or a slow controller loses nothing at 100x real time.
 SENSOR_QOS = QoSProfile(
     depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
     durability=DurabilityPolicy.VOLATILE,
 )
+# Latched (tf2's static QoS, map_server's map QoS): a late subscriber still gets the last message.
+LATCHED_QOS = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
+
+
+def base_frame(robot: str) -> str:
+    return topic(robot, "base_link")
+
+
+def scan_frame(robot: str) -> str:
+    return topic(robot, "proximity")
+
+
+def scan_topics(robot: str, sensors_name: str) -> list[tuple[str, ScanGroup]]:
+    """(topic, beam group) of each LaserScan of a preset, in beam order; none for a preset without rays."""
+    preset = sensor_preset(sensors_name)
+    groups = scan_groups(tuple(preset.ray_angles), SCAN_GROUP_NAMES.get(sensors_name, ()))
+    return [(topic(robot, f"{PROXIMITY}/{g.name}" if g.name else PROXIMITY), g) for g in groups]
 
 
 def quiet_pub() -> PublisherEventCallbacks:
@@ -51,8 +83,8 @@ def quiet_sub() -> SubscriptionEventCallbacks:
     return SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
-def publisher(node: Node, msg_type: Any, name: str) -> Any:
-    return node.create_publisher(msg_type, name, SENSOR_QOS, event_callbacks=quiet_pub())
+def publisher(node: Node, msg_type: Any, name: str, qos: QoSProfile = SENSOR_QOS) -> Any:
+    return node.create_publisher(msg_type, name, qos, event_callbacks=quiet_pub())
 
 
 def subscription(node: Node, msg_type: Any, name: str, callback: Callable[[Any], None]) -> Any:

@@ -1,31 +1,35 @@
-"""A controller node: sensor topics in, `wheel_speeds` out, around any footbot_sim BatchedPolicy (n = 1).
+"""A controller node: sensor topics in, `wheel_speeds_cm_s` out, around any footbot_sim BatchedPolicy (n = 1).
 
 Inputs per tick (parameter `sensor_source`):
-- "scan" (default): `proximity` (LaserScan, float32 ranges) and `status` (JSON, last of the simulator's
-  tick; it carries the tick's exact range, bearing and ground-truth pose, the same values as goal_range,
-  goal_bearing and odom). Two subscriptions instead of six keep the lockstep round trip short.
+- "scan" (default): the proximity LaserScan(s) of the preset (float32 ranges from the robot centre; one
+  per group of evenly spaced beams) and `status` (neatnav_interfaces/msg/EpisodeStatus, the last message
+  of the simulator's tick; it carries the tick's exact range_cm, bearing and ground-truth pose, the
+  values behind goal_range, goal_bearing and odom). Few subscriptions keep the lockstep round trip short.
 - "status": `status` alone, whose `proximity` field holds the raw float64 readings: one message per tick
   (the fastest lockstep loop) and bit-identical to the in-process run.
 
-Synchronisation. The controller acts once per (episode, tick), when that tick's status and a scan stamped
-with that tick have both arrived. In lockstep the simulator waits for the answer, so exactly one tick is in
+Synchronisation. The controller acts once per (episode, tick), when that tick's status and scans stamped
+with that tick have all arrived. In lockstep the simulator waits for the answer, so exactly one tick is in
 flight and the observation is exact. Tick 0 (a new episode) resets the policy and is answered with zero
 speeds, which triggers tick 1 (ARGoS moves tick 1 with zero command). Finished episodes get no answer.
+Output: `wheel_speeds_cm_s` (std_msgs/Float64MultiArray [left, right] cm/s), the original controllers'
+interface, so the loop is exact; `cmd_vel` (SI) is for teleop and other ROS drivers.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from neatnav_interfaces.msg import EpisodeStatus
 from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import Float64MultiArray, String
+from std_msgs.msg import Float64MultiArray
 
 from footbot_sim.engine import Observation
 from footbot_sim.nodes import common
 from footbot_sim.ros_msgs import (
-    EpisodeStatus,
     MessageError,
     finite_float,
     observation_vector,
@@ -33,16 +37,22 @@ from footbot_sim.ros_msgs import (
     stamp_to_tick,
 )
 
+# make_policy(node) -> (BatchedPolicy, sensor preset name it expects); may read the node's parameters.
+PolicyFactory = Callable[[Node], tuple[Any, str]]
+
 
 class ControllerNode(Node):
-    """Subclasses set `self.policy` (a BatchedPolicy) and `self.expected_sensors` (preset name)."""
+    """Runs the policy that `make_policy` builds once the node (and so its parameters) exists."""
 
-    def __init__(self, node_name: str, policy: Any, expected_sensors: str) -> None:
+    def __init__(self, node_name: str, make_policy: PolicyFactory) -> None:
         # No parameter services: fewer entities per executor wake-up (parameters come from --ros-args).
         super().__init__(node_name, start_parameter_services=False)
         robot = str(self.declare_parameter("robot_name", "bot0").value)
-        self.policy = policy
-        self.expected_sensors = expected_sensors
+        self.sensor_source = str(self.declare_parameter("sensor_source", "scan").value)
+        if self.sensor_source not in ("scan", "status"):
+            raise ValueError(f"parameter 'sensor_source': expected scan | status, not {self.sensor_source!r}")
+        self.policy, self.expected_sensors = make_policy(self)
+        self.origin_radius_m = common.sensor_preset(self.expected_sensors).ray_origin_radius_m
         # One robot: numba's parallel kernels would only add thread wake-ups (and steal the simulator's core).
         import numba
 
@@ -52,26 +62,21 @@ class ControllerNode(Node):
         self.last_acted: tuple[int, int] | None = None
         self.ticks_acted = 0
         self._warned_sensors = False
-        self.scan: LaserScan | None = None
-        self.sensor_source = str(self.declare_parameter("sensor_source", "scan").value)
-        if self.sensor_source not in ("scan", "status"):
-            raise ValueError(f"parameter 'sensor_source': expected scan | status, not {self.sensor_source!r}")
-        if self.sensor_source == "scan":
-            common.subscription(self, LaserScan, common.topic(robot, common.PROXIMITY), self._on_scan)
-        common.subscription(self, String, common.topic(robot, common.STATUS), self._on_status)
-        wheels_topic = common.topic(robot, common.WHEEL_SPEEDS)
-        self.pub_wheels = common.publisher(self, Float64MultiArray, wheels_topic)
+        groups = common.scan_topics(robot, self.expected_sensors) if self.sensor_source == "scan" else []
+        self.scans: list[LaserScan | None] = [None] * len(groups)
+        self.scan_sizes = [group.size for _, group in groups]
+        for index, (topic, _) in enumerate(groups):
+            common.subscription(self, LaserScan, topic, self._scan_callback(index))
+        common.subscription(self, EpisodeStatus, common.topic(robot, common.STATUS), self._on_status)
+        self.pub_wheels = common.publisher(self, Float64MultiArray, common.topic(robot, common.WHEEL_SPEEDS))
 
-    def _on_scan(self, msg: LaserScan) -> None:
-        self.scan = msg
-        self._try_act()
+    def _scan_callback(self, index: int) -> Callable[[LaserScan], None]:
+        def on_scan(msg: LaserScan) -> None:
+            self.scans[index] = msg
+            self._try_act()
+        return on_scan
 
-    def _on_status(self, msg: String) -> None:
-        try:
-            status = EpisodeStatus.from_json(msg.data)
-        except MessageError as exc:
-            self.get_logger().warning(f"ignored status: {exc}")
-            return
+    def _on_status(self, status: EpisodeStatus) -> None:
         if (status.episode, status.tick) == self.last_acted:
             return  # a resent frame we already answered
         if status.sensors != self.expected_sensors and not self._warned_sensors:
@@ -84,7 +89,7 @@ class ControllerNode(Node):
     def _ready(self, status: EpisodeStatus) -> bool:
         if status.tick == 0 or self.sensor_source == "status":
             return True
-        return self.scan is not None and stamp_to_tick(self.scan.header) == status.tick
+        return all(scan is not None and stamp_to_tick(scan.header) == status.tick for scan in self.scans)
 
     def _try_act(self) -> None:
         status = self.pending
@@ -111,14 +116,13 @@ class ControllerNode(Node):
 
     def _proximity(self, status: EpisodeStatus) -> np.ndarray:
         if self.sensor_source == "status":
-            if status.proximity is None:
-                raise MessageError("status: no 'proximity' field (needed by sensor_source 'status')")
-            values = np.asarray(status.proximity, dtype=np.float64)
+            values = np.array(status.proximity, dtype=np.float64)
             if not np.isfinite(values).all() or (values < 0).any():
                 raise MessageError("status.proximity: readings must be finite and >= 0")
             return values
-        assert self.scan is not None
-        return ranges_to_proximity(self.scan.ranges)
+        parts = [ranges_to_proximity(scan.ranges, self.origin_radius_m, expected=size)  # type: ignore[union-attr]
+                 for scan, size in zip(self.scans, self.scan_sizes)]
+        return np.concatenate(parts) if parts else np.zeros(0)
 
     def observation(self, status: EpisodeStatus) -> Observation:
         fields = observation_vector(

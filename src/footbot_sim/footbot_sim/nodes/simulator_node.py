@@ -1,12 +1,16 @@
 """footbot_sim simulator node: one robot in one environment, the batched engine with n = 1.
 
-Parameters: `environment` (file: our JSON or an original PNG; empty = generate from `seed`), `seed`,
-`sensors` (preset: evolved_12 | ibug_24 | range_only), `lockstep` (step once per command received) or
-`real_time_factor` (1.0 = 10 Hz, k = k x 10 Hz), `robot_name` (topic prefix), `success_radius_m`,
-`time_limit_ticks`, `max_wheel_cm_s` (< 0 = no clamp, the I-Bug bridge), `autostart` + `min_subscribers`
-(start the first episode once that many nodes listen to `status`), `auto_reset`.
+Parameters (defaults in footbot_sim/config/simulator.yaml): `environment` (file: our JSON or an original
+PNG; empty = generate from `seed`), `seed`, `sensors` (preset: evolved_12 | ibug_24 | range_only),
+`lockstep` (step once per command received) or `real_time_factor` (1.0 = 10 Hz, k = k x 10 Hz),
+`robot_name` (topic and frame prefix), `success_radius_m`, `time_limit_ticks`, `max_wheel_cm_s` (< 0 = no
+clamp, the I-Bug bridge), `autostart` + `min_subscribers` (start the first episode once that many nodes
+listen to `status`), `auto_reset`, `map_frame`, `odom_frame`. `use_sim_time` is accepted like on any node;
+the simulator is the clock's source and paces itself on the steady clock.
 
-Each tick publishes proximity, goal_range, goal_bearing, odom, pose, collision and, last, status. Tick 1
+Each tick publishes /clock first, then /tf (odom -> <robot>/base_link), the proximity scan(s), goal_range
+(m), goal_bearing, goal, odom, pose, collision and, last, status; /tf_static (map -> odom, base_link ->
+proximity) and /map are latched. Stamps are the sim time of the tick; a reset restarts it at 0. Tick 1
 moves with zero wheel speeds whatever was commanded (as in ARGoS); in lockstep a controller answers the
 tick-0 frame with any command (zeros) to trigger it. Bad messages are rejected with a warning.
 """
@@ -18,23 +22,33 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped, Twist
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import PointStamped, PoseStamped, TransformStamped, Twist
+from nav_msgs.msg import OccupancyGrid, Odometry
+from neatnav_interfaces.msg import EpisodeStatus
+from neatnav_interfaces.srv import GetEpisodeStatus, LoadEnvironment, ResetEpisode
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import Bool, Float64, Float64MultiArray, String
-from std_srvs.srv import Trigger
+from std_msgs.msg import Bool, Float64, Float64MultiArray
+from tf2_msgs.msg import TFMessage
 
 from footbot_sim import engine
 from footbot_sim.environment import Environment, generate_environment, load_environment
 from footbot_sim.nodes import common
 from footbot_sim.ros_msgs import (
-    EpisodeStatus,
     MessageError,
+    fill_clock,
     fill_laser_scan,
+    fill_occupancy_grid,
+    fill_point,
     fill_pose,
+    fill_status,
+    fill_transform,
+    occupancy_layout,
+    proximity_to_ranges,
     set_stamp,
     twist_to_wheels,
     wheel_speeds_from_data,
@@ -42,7 +56,8 @@ from footbot_sim.ros_msgs import (
 )
 from footbot_sim.world import WorldBatch
 
-WORLD_FRAME = "world"
+# Parameters that may change while the node runs (the others shape the episode and are read once).
+RUNTIME_PARAMETERS = ("environment", "use_sim_time")
 
 
 def load_or_generate(path: str, seed: int) -> Environment:
@@ -69,10 +84,14 @@ class SimulatorNode(Node):
         declare("autostart", True)
         declare("min_subscribers", 1)
         declare("auto_reset", False)
+        declare("map_frame", common.MAP_FRAME)
+        declare("odom_frame", common.ODOM_FRAME)
         value = self._param
         self.robot = str(value("robot_name"))
         self.sensors_name = str(value("sensors"))
         self.sensors = common.sensor_preset(self.sensors_name)
+        self.map_frame, self.odom_frame = str(value("map_frame")), str(value("odom_frame"))
+        self.base_frame, self.scan_frame = common.base_frame(self.robot), common.scan_frame(self.robot)
         clamp = float(value("max_wheel_cm_s"))
         self.params = engine.EpisodeParams(
             success_radius_m=float(value("success_radius_m")),
@@ -93,13 +112,16 @@ class SimulatorNode(Node):
         self._active: set[int] = set()   # publishers with listeners, refreshed by the 0.2 s timer
         self._listeners = 0
         self._create_interfaces()
+        self.publish_static()
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.create_timer(0.2, self._watch_listeners)
+        # Steady clock: with use_sim_time the node clock would wait for the /clock this node publishes.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.2, self._watch_listeners, clock=steady)
         if not self.lockstep:
             rate = float(value("real_time_factor"))
             if not (math.isfinite(rate) and rate > 0):
                 raise ValueError(f"parameter 'real_time_factor': must be > 0, got {rate}")
-            self.create_timer(engine.DT_S / rate, self._on_timer)
+            self.create_timer(engine.DT_S / rate, self._on_timer, clock=steady)
         pace = "lockstep" if self.lockstep else f"real time x{value('real_time_factor')}"
         self.get_logger().info(f"environment {self.env.name!r}, sensors {self.sensors_name}, {pace}")
 
@@ -109,25 +131,43 @@ class SimulatorNode(Node):
     # ------------------------------------------------------------------------------------------ set-up
     def _create_interfaces(self) -> None:
         name = lambda t: common.topic(self.robot, t)  # noqa: E731
-        self.pub_scan = common.publisher(self, LaserScan, name(common.PROXIMITY))
-        self.pub_range = common.publisher(self, Float64, name(common.GOAL_RANGE))
-        self.pub_bearing = common.publisher(self, Float64, name(common.GOAL_BEARING))
-        self.pub_odom = common.publisher(self, Odometry, name(common.ODOM))
-        self.pub_pose = common.publisher(self, PoseStamped, name(common.POSE))
-        self.pub_collision = common.publisher(self, Bool, name(common.COLLISION))
-        self.pub_status = common.publisher(self, String, name(common.STATUS))
+        pub = common.publisher
+        self.pub_clock = pub(self, ClockMsg, common.CLOCK)
+        self.pub_tf = pub(self, TFMessage, common.TF)
+        self.pub_tf_static = pub(self, TFMessage, common.TF_STATIC, common.LATCHED_QOS)
+        self.pub_map = pub(self, OccupancyGrid, common.MAP, common.LATCHED_QOS)
+        self.scans = [(pub(self, LaserScan, topic), group)
+                      for topic, group in common.scan_topics(self.robot, self.sensors_name)]
+        self.pub_range = pub(self, Float64, name(common.GOAL_RANGE))
+        self.pub_bearing = pub(self, Float64, name(common.GOAL_BEARING))
+        self.pub_goal = pub(self, PointStamped, name(common.GOAL))
+        self.pub_odom = pub(self, Odometry, name(common.ODOM))
+        self.pub_pose = pub(self, PoseStamped, name(common.POSE))
+        self.pub_collision = pub(self, Bool, name(common.COLLISION))
+        self.pub_status = pub(self, EpisodeStatus, name(common.STATUS))
         common.subscription(self, Float64MultiArray, name(common.WHEEL_SPEEDS), self._on_wheels)
         common.subscription(self, Twist, name(common.CMD_VEL), self._on_twist)
-        self.create_service(Trigger, name(common.RESET_SERVICE), self._on_reset)
-        self.create_service(Trigger, name(common.LOAD_SERVICE), self._on_load)
-        self.create_service(Trigger, name(common.STATUS_SERVICE), self._on_status_query)
+        self.create_service(ResetEpisode, name(common.RESET_SERVICE), self._on_reset)
+        self.create_service(LoadEnvironment, name(common.LOAD_SERVICE), self._on_load)
+        self.create_service(GetEpisodeStatus, name(common.STATUS_SERVICE), self._on_status_query)
+
+    def publish_static(self) -> None:
+        """Latched: map -> odom (identity: odometry is ground truth), base_link -> proximity, the map."""
+        frames = [fill_transform(TransformStamped(), self.map_frame, self.odom_frame, 0.0, 0.0, 0.0, 0),
+                  fill_transform(TransformStamped(), self.base_frame, self.scan_frame, 0.0, 0.0, 0.0, 0)]
+        self.pub_tf_static.publish(TFMessage(transforms=frames))
+        rows, cols = (int(v) for v in self.worlds.shape[0])
+        layout = occupancy_layout(self.worlds.solid[0, :rows, :cols], self.worlds.lower_left[0],
+                                  self.worlds.cell_m)
+        self.pub_map.publish(fill_occupancy_grid(OccupancyGrid(), layout, self.map_frame))
 
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
-        """Only `environment` may change at run time; it is loaded (and checked) here, used on the service."""
+        """Only `environment` (loaded and checked here, used by load_environment) and use_sim_time change."""
         for change in changes:
+            if change.name not in RUNTIME_PARAMETERS:
+                return SetParametersResult(successful=False, reason=f"{change.name} is read-only once started")
             if change.name != "environment":
-                reason = f"{change.name} is read-only once started"
-                return SetParametersResult(successful=False, reason=reason)
+                continue
             try:
                 self.pending_env = load_or_generate(str(change.value), int(self._param("seed")))
             except (ValueError, FileNotFoundError, OSError) as exc:
@@ -155,29 +195,35 @@ class SimulatorNode(Node):
     def _on_timer(self) -> None:
         self.advance()
 
-    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+    def _on_reset(self, request: ResetEpisode.Request, response: ResetEpisode.Response) -> Any:
         self.start_episode()
-        response.success, response.message = True, f"episode {self.episode} started in {self.env.name}"
+        response.success, response.episode = True, self.episode
+        response.message = f"episode {self.episode} started in {self.env.name}"
         return response
 
-    def _on_status_query(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+    def _on_status_query(self, request: GetEpisodeStatus.Request, response: GetEpisodeStatus.Response) -> Any:
         """Polling alternative to the `status` topic: a monitor that is not a listener slows nothing."""
-        response.success = bool(self._frame)
-        response.message = self._frame[-1][1]().data if self._frame else "no episode yet"
+        if self.state is not None:
+            response.available, response.status = True, self._status_message()
         return response
 
-    def _on_load(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        if self.pending_env is None:
+    def _on_load(self, request: LoadEnvironment.Request, response: LoadEnvironment.Response) -> Any:
+        """Load request.path (else the `environment` parameter's file) and start an episode in it."""
+        candidate = self.pending_env
+        if request.path or candidate is None:
+            path = request.path or str(self._param("environment"))
             try:
-                self.pending_env = load_or_generate(str(self._param("environment")), int(self._param("seed")))
+                candidate = load_or_generate(path, int(self._param("seed")))
             except (ValueError, FileNotFoundError, OSError) as exc:
-                self.get_logger().warning(f"load_environment failed: {exc}")
+                self.get_logger().warning(f"load_environment refused: {exc}")
                 response.success, response.message = False, str(exc)
                 return response
-        self.env, self.pending_env = self.pending_env, None
+        self.env, self.pending_env = candidate, None
         self.worlds = WorldBatch.from_environments([self.env])
+        self.publish_static()
         self.start_episode()
-        response.success, response.message = True, f"loaded {self.env.name}; episode {self.episode} started"
+        response.success, response.env_name, response.episode = True, self.env.name, self.episode
+        response.message = f"loaded {self.env.name}; episode {self.episode} started"
         return response
 
     def _watch_listeners(self) -> None:
@@ -208,7 +254,7 @@ class SimulatorNode(Node):
 
     def _on_twist(self, msg: Twist) -> None:
         try:
-            wheels = twist_to_wheels(float(msg.linear.x), float(msg.angular.z))
+            wheels = twist_to_wheels(float(msg.linear.x), float(msg.angular.z), self.params.max_wheel_cm_s)
         except MessageError as exc:
             self._reject(exc)
             return
@@ -219,55 +265,74 @@ class SimulatorNode(Node):
         self.get_logger().warning(f"rejected message ({self.rejected} so far): {exc}")
 
     # ------------------------------------------------------------------------------------------ output
+    def _status_message(self) -> EpisodeStatus:
+        assert self.state is not None and self.obs is not None
+        state, obs = self.state, self.obs
+        x, y = float(state.x[0]), float(state.y[0])
+        goal = self.worlds.goal[0]
+        return fill_status(
+            EpisodeStatus(), int(state.steps[0]), self.map_frame,
+            robot=self.robot, episode=self.episode, tick=int(state.steps[0]), done=bool(state.done[0]),
+            success=bool(state.success[0]), collided=bool(state.collided[0]),
+            path_length_m=float(state.path_length[0]), distance_m=float(math.hypot(goal[0] - x, goal[1] - y)),
+            env=self.env.name, sensors=self.sensors_name, range_cm=float(obs.range_cm[0]),
+            bearing=float(obs.bearing[0]), x=x, y=y, yaw=float(state.yaw[0]), proximity=obs.proximity[0],
+        )  # fmt: skip
+
+    def _body_velocity(self, tick: int) -> tuple[float, float]:
+        """(m/s, rad/s) applied during the last tick: the command after the engine's wheel clamp."""
+        assert self.state is not None
+        if tick == 0 or bool(self.state.done[0]):
+            return 0.0, 0.0
+        clamp = self.params.wheel_clamp
+        return wheels_to_body_velocity(np.clip(np.nan_to_num(self.command[0], posinf=0.0, neginf=0.0),
+                                               -clamp, clamp))
+
     def publish_frame(self, refresh: bool = False) -> None:
-        """Publish the tick's topics, status last; only topics someone listens to are built."""
+        """Publish the tick's topics, /clock first and status last; only topics someone hears are built."""
         assert self.state is not None and self.obs is not None
         state, obs = self.state, self.obs
         tick = int(state.steps[0])
         x, y, yaw = float(state.x[0]), float(state.y[0]), float(state.yaw[0])
-        base_frame = common.topic(self.robot, "base_link")
+        sensors = self.sensors
+        ranges = proximity_to_ranges(obs.proximity[0], sensors.ray_origin_radius_m).tolist()
 
-        def scan() -> LaserScan:
-            return fill_laser_scan(LaserScan(), obs.proximity[0], self.sensors.ray_angles,
-                                   self.sensors.ray_length_m, tick, base_frame)
+        def scan(group: Any) -> Any:
+            return lambda: fill_laser_scan(LaserScan(), ranges[group.start:group.stop], group,
+                                           sensors.ray_origin_radius_m, sensors.ray_length_m, tick,
+                                           self.scan_frame)
+
+        def tf() -> TFMessage:
+            frame = fill_transform(TransformStamped(), self.odom_frame, self.base_frame, x, y, yaw, tick)
+            return TFMessage(transforms=[frame])
 
         def odom() -> Odometry:
             msg = Odometry()
             set_stamp(msg.header, tick)
-            msg.header.frame_id, msg.child_frame_id = WORLD_FRAME, base_frame
+            msg.header.frame_id, msg.child_frame_id = self.odom_frame, self.base_frame
             fill_pose(msg.pose.pose, x, y, yaw)
-            moving = tick > 0 and not bool(state.done[0])
-            forward, turn = wheels_to_body_velocity(self.command[0]) if moving else (0.0, 0.0)
-            msg.twist.twist.linear.x, msg.twist.twist.angular.z = forward, turn
+            msg.twist.twist.linear.x, msg.twist.twist.angular.z = self._body_velocity(tick)
             return msg
 
         def pose() -> PoseStamped:
             msg = PoseStamped()
             set_stamp(msg.header, tick)
-            msg.header.frame_id = WORLD_FRAME
+            msg.header.frame_id = self.map_frame
             fill_pose(msg.pose, x, y, yaw)
             return msg
 
-        def status() -> String:
-            goal = self.worlds.goal[0]
-            payload = EpisodeStatus(
-                robot=self.robot, episode=self.episode, tick=tick, done=bool(state.done[0]),
-                success=bool(state.success[0]), collided=bool(state.collided[0]),
-                path_length_m=float(state.path_length[0]),
-                distance_m=float(math.hypot(goal[0] - x, goal[1] - y)), env=self.env.name,
-                sensors=self.sensors_name, range_cm=float(obs.range_cm[0]), bearing=float(obs.bearing[0]),
-                x=x, y=y, yaw=yaw, proximity=obs.proximity[0].tolist(),
-            )
-            return String(data=payload.to_json())
-
+        goal = self.worlds.goal[0]
         self._frame = [
-            (self.pub_scan, scan),
-            (self.pub_range, lambda: Float64(data=float(obs.range_cm[0]))),
+            (self.pub_clock, lambda: fill_clock(ClockMsg(), tick)),
+            (self.pub_tf, tf),
+            *[(publisher, scan(group)) for publisher, group in self.scans],
+            (self.pub_range, lambda: Float64(data=float(obs.range_cm[0]) / 100.0)),
             (self.pub_bearing, lambda: Float64(data=float(obs.bearing[0]))),
+            (self.pub_goal, lambda: fill_point(PointStamped(), goal[0], goal[1], tick, self.odom_frame)),
             (self.pub_odom, odom),
             (self.pub_pose, pose),
             (self.pub_collision, lambda: Bool(data=bool(state.collided[0]))),
-            (self.pub_status, status),
+            (self.pub_status, self._status_message),
         ]
         self._built = {}
         self._republish(refresh)

@@ -1,12 +1,14 @@
 """neatgru_controller genome controller node: one genome (original text or JSON) driving one robot.
 
-Parameters: `genome` (file, required), `task_io` ("bearing" = EVOLVED_12 rays + range + bearing, or
-"no-bearing" = bias + range only), `robot_name`. Topics and synchronisation: footbot_sim.nodes.controller.
+Parameters (defaults in footbot_sim/config/genome_controller.yaml): `genome` (file, required), `task_io`
+("bearing" = EVOLVED_12 rays + range + bearing, or "no-bearing" = bias + range only), `robot_name`,
+`sensor_source`. Topics and synchronisation: footbot_sim.nodes.controller.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from footbot_sim.nodes import common
@@ -19,11 +21,10 @@ from neatgru_controller.policy import GenomePolicy
 SENSORS_FOR_TASK = {"bearing": "evolved_12", "no-bearing": "range_only"}
 
 
-def make_genome_controller() -> Node:
-    probe = Node("genome_controller_params")  # read parameters before the policy exists
-    path = str(probe.declare_parameter("genome", "").value)
-    task_io = str(probe.declare_parameter("task_io", "bearing").value)
-    probe.destroy_node()
+def genome_policy(node: Node) -> tuple[Any, str]:
+    """The policy of the node's `genome` / `task_io` parameters (checked; errors name the parameter)."""
+    path = str(node.declare_parameter("genome", "").value)
+    task_io = str(node.declare_parameter("task_io", "bearing").value)
     if not path:
         raise ValueError("parameter 'genome': a genome file is required")
     if not Path(path).is_file():
@@ -32,11 +33,12 @@ def make_genome_controller() -> Node:
         expected = ", ".join(SENSORS_FOR_TASK)
         raise ValueError(f"parameter 'task_io': expected one of {expected}, got {task_io!r}")
     policy = GenomePolicy.from_genomes([load_genome(path)], np.zeros(1, dtype=np.int32), task_io)
-    node = ControllerNode("genome_controller", policy, SENSORS_FOR_TASK[task_io])
-    node.declare_parameter("genome", path)
-    node.declare_parameter("task_io", task_io)
     node.get_logger().info(f"genome {path} ({task_io})")
-    return node
+    return policy, SENSORS_FOR_TASK[task_io]
+
+
+def make_genome_controller() -> Node:
+    return ControllerNode("genome_controller", genome_policy)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,1 @@
+"""Evaluation: evaluators (in-process, processes, ROS workers), work items, the test-set showcase runs."""

@@ -1,0 +1,121 @@
+"""Statistics of the report, implemented exactly (no scipy): Fisher's exact test, Mann–Whitney U, Wilson.
+
+- `fisher_exact(table)`: two-sided p of a 2×2 table [[a, b], [c, d]] under the hypergeometric null (fixed
+  margins): the sum of the probabilities of every table no more likely than the observed one. The
+  probabilities are compared as exact integers (C(r1, x)·C(r2, c1 − x) over a common denominator), so
+  there is no floating-point tolerance to choose.
+- `mann_whitney_u(x, y)`: U of `x` (the number of pairs with x > y, ties counting one half) and the
+  two-sided p of the permutation null, P(|U − n1·n2/2| >= |u − n1·n2/2|) over every split of the pooled
+  values into groups of n1 and n2 (mid-ranks for ties, so ties are handled exactly). The permutation
+  distribution is counted up to `EXACT_MAX_N` pooled values (a dynamic programme over doubled rank
+  sums, exact integers below 2**53); beyond that the normal approximation with tie and continuity corrections is used.
+- `wilson_interval(k, n)`: the Wilson score interval of a proportion (95 % by default).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+EXACT_MAX_N = 80  # pooled sample size up to which the U test's null distribution is counted exactly
+Z_95 = 1.959963984540054  # the 97.5 % quantile of the standard normal
+
+
+def fisher_exact(table: Sequence[Sequence[int]]) -> float:
+    """Two-sided p-value of Fisher's exact test on the 2×2 count table [[a, b], [c, d]]."""
+    (a, b), (c, d) = ((int(v) for v in row) for row in table)
+    if min(a, b, c, d) < 0:
+        raise ValueError(f"fisher_exact: counts must be >= 0, got {[[a, b], [c, d]]}")
+    row1, row2, col1 = a + b, c + d, a + c
+    low, high = max(0, col1 - row2), min(row1, col1)
+    # Numerators over the common denominator C(n, col1): exact integer comparisons.
+    weights = {x: math.comb(row1, x) * math.comb(row2, col1 - x) for x in range(low, high + 1)}
+    observed = weights[a]
+    total = sum(weights.values())
+    if total == 0:
+        return 1.0
+    return min(1.0, sum(w for w in weights.values() if w <= observed) / total)
+
+
+@dataclass(frozen=True)
+class UTest:
+    """Result of `mann_whitney_u`: U of the first sample, the two-sided p and how p was obtained."""
+
+    u: float
+    p_value: float
+    method: str  # "exact" (permutation distribution counted) or "normal" (approximation)
+
+
+def mann_whitney_u(x: Sequence[float], y: Sequence[float]) -> UTest:
+    """Two-sided Mann–Whitney U test of `x` against `y` (see the module docstring)."""
+    xs = np.asarray(x, dtype=np.float64).ravel()
+    ys = np.asarray(y, dtype=np.float64).ravel()
+    n1, n2 = xs.size, ys.size
+    if n1 == 0 or n2 == 0:
+        raise ValueError(f"mann_whitney_u: both samples need values (got {n1} and {n2})")
+    if not (np.isfinite(xs).all() and np.isfinite(ys).all()):
+        raise ValueError("mann_whitney_u: samples must be finite")
+    pooled = np.concatenate([xs, ys])
+    doubled = _doubled_midranks(pooled)  # 2 × mid-rank: integers even with ties
+    rank_sum2 = int(doubled[:n1].sum())
+    u = rank_sum2 / 2 - n1 * (n1 + 1) / 2
+    centre = n1 * n2 / 2
+    if len(np.unique(pooled)) == 1:
+        return UTest(u, 1.0, "exact")  # every split gives the same U
+    if n1 + n2 <= EXACT_MAX_N:
+        counts = _rank_sum_counts(doubled, n1)  # counts[s] = number of subsets with doubled rank sum s
+        sums = np.nonzero(counts)[0]
+        # |U − centre| = |S − n1 (n + 1) / 2| for the rank sum S; compared in doubled (integer) units.
+        s_centre2 = n1 * (n1 + n2 + 1)
+        extreme = np.abs(sums - s_centre2) >= abs(rank_sum2 - s_centre2)
+        hits = float(counts[sums[extreme]].sum())
+        return UTest(u, min(1.0, hits / math.comb(n1 + n2, n1)), "exact")
+    n = n1 + n2
+    _, tie_sizes = np.unique(pooled, return_counts=True)
+    tie_term = float((tie_sizes**3 - tie_sizes).sum()) / (n * (n - 1))
+    sigma = math.sqrt(n1 * n2 / 12 * ((n + 1) - tie_term))
+    z = max(0.0, abs(u - centre) - 0.5) / sigma
+    return UTest(u, min(1.0, math.erfc(z / math.sqrt(2))), "normal")
+
+
+def _doubled_midranks(values: np.ndarray) -> np.ndarray:
+    """2 × the mid-rank of each value (ranks from 1), as int64."""
+    order = np.argsort(values, kind="stable")
+    ranks2 = np.empty(values.size, dtype=np.int64)
+    sorted_values = values[order]
+    start = 0
+    while start < values.size:
+        stop = start
+        while stop + 1 < values.size and sorted_values[stop + 1] == sorted_values[start]:
+            stop += 1
+        ranks2[order[start : stop + 1]] = (start + 1) + (stop + 1)  # 2 × mean of ranks start+1..stop+1
+        start = stop + 1
+    return ranks2
+
+
+def _rank_sum_counts(doubled: np.ndarray, k: int) -> np.ndarray:
+    """Number of k-subsets of `doubled` per subset sum (float64: exact below 2**53, then to 1e-16)."""
+    total = int(doubled.sum())
+    # table[j, s]: subsets of size j with sum s among the items seen so far.
+    table = np.zeros((k + 1, total + 1), dtype=np.float64)
+    table[0, 0] = 1.0
+    for seen, value in enumerate(int(v) for v in doubled):
+        for j in range(min(k, seen + 1), 0, -1):  # descending: each item is used at most once
+            table[j, value:] += table[j - 1, : total + 1 - value]
+    return table[k]
+
+
+def wilson_interval(k: int, n: int, z: float = Z_95) -> tuple[float, float]:
+    """Wilson score interval (lower, upper) of the proportion k/n; (0, 1) when n = 0."""
+    if n < 0 or not 0 <= k <= n:
+        raise ValueError(f"wilson_interval: need 0 <= k <= n, got k={k}, n={n}")
+    if n == 0:
+        return 0.0, 1.0
+    p = k / n
+    denominator = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denominator
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
+    return max(0.0, centre - half), min(1.0, centre + half)

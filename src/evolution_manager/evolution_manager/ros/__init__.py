@@ -1,0 +1,1 @@
+"""The ROS 2 side of evolution: protocol (no rclpy), QoS, node processes, evaluation client, bags."""

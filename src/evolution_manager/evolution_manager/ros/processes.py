@@ -1,0 +1,70 @@
+"""Start and stop ROS 2 nodes as child processes, on loopback and a domain of their own (no rclpy).
+
+Used by `neatnav launch`, the ROS evaluation client (spawned `sim_worker_node`s) and `neatnav bench ros`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+
+def ros_environment(domain_id: int) -> dict[str, str]:
+    """Child environment: loopback discovery, our domain id, the rmw the venv ships."""
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")  # see footbot_sim.nodes.common
+    env.setdefault("PYTHONUNBUFFERED", "1")
+    return env
+
+
+def default_domain_id() -> int:
+    """The caller's ROS_DOMAIN_ID, else one derived from our pid (keeps parallel runs apart)."""
+    value = os.environ.get("ROS_DOMAIN_ID", "")
+    return int(value) if value.isdigit() else 10 + os.getpid() % 90
+
+
+def _die_with_parent() -> None:
+    # Linux: the node gets SIGTERM if the launcher dies (even by SIGKILL), so nothing is left running.
+    with contextlib.suppress(OSError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)
+
+
+def start_node(module: str, params: dict[str, Any], domain_id: int, log_path: Path | None = None,
+               ros_args: Sequence[str] = ()) -> subprocess.Popen[bytes]:
+    """Start `python -m module --ros-args -p k:=v ...` as a child process."""
+    args = [sys.executable, "-m", module, "--ros-args", *ros_args]
+    for key, value in params.items():
+        text = str(value).lower() if isinstance(value, bool) else str(value)
+        args += ["-p", f"{key}:={text}"]
+    output = open(log_path, "wb") if log_path is not None else subprocess.DEVNULL  # noqa: SIM115
+    try:
+        return subprocess.Popen(args, env=ros_environment(domain_id), stdout=output, stderr=subprocess.STDOUT,
+                                preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
+    finally:
+        if log_path is not None:
+            output.close()  # type: ignore[union-attr]  # the child holds its own copy
+
+
+def stop_node(process: subprocess.Popen[bytes], timeout_s: float = 5.0) -> int:
+    """SIGINT, wait; escalate to SIGTERM then SIGKILL only if the node does not exit."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            return process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            process.terminate()
+            try:
+                return process.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                process.kill()
+    return process.wait()

@@ -1,0 +1,144 @@
+"""The resolved configuration of one run (`RUN/config.toml`) and its digest.
+
+`[run]` holds the run options, `[neat]` the resolved NEAT parameters. The digest covers everything that
+changes results; `backend` and `workers` are left out on purpose (results do not depend on them, so a run
+may be resumed on another backend).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from evolution_manager.run.atomic import atomic_write_text
+
+METHODS = ("neat", "neat-gru")
+DEFAULT_PRESETS = {
+    ("bearing", "neat-gru"): "ap_35",
+    ("bearing", "neat"): "ap_39",
+    ("no-bearing", "neat-gru"): "ap_4_nb",
+    ("no-bearing", "neat"): "ap_5_nb",
+}
+DEFAULT_GENERATIONS = {"bearing": 1000, "no-bearing": 5000}
+NOT_IN_DIGEST = ("backend", "workers")
+_FIELD_TYPES: dict[str, type] = {
+    "experiment": str,
+    "method": str,
+    "seed": int,
+    "generations": int,
+    "population": int,
+    "neat_config": str,
+    "backend": str,
+    "workers": int,
+    "aggregation": str,
+    "trials": int,
+    "time_limit_s": float,
+    "checkpoint_every": int,
+    "test_every": int,
+    "test_envs": str,
+    "test_limit": int,
+}
+
+
+@dataclass
+class RunConfig:
+    experiment: str
+    method: str
+    seed: int
+    generations: int
+    population: int = 150
+    neat_config: str = ""  # preset name or file; "" = the paper's preset for experiment/method
+    backend: str = "inprocess"
+    workers: int = 0  # 0 = all cores
+    aggregation: str = "mean"
+    trials: int = 0  # 0 = the experiment default (10 / 5)
+    time_limit_s: float = 0.0  # 0 = the experiment default (300 / 80)
+    checkpoint_every: int = 10
+    test_every: int = 25
+    test_envs: str = ""  # "" = ../shared/datasets/kim209/envs; "none" = no test evaluations
+    test_limit: int = 0  # 0 = every test environment
+    neat: dict[str, Any] = field(default_factory=dict)  # resolved NEAT parameters (filled at start)
+
+    def validate(self, source: str = "config") -> RunConfig:
+        from evolution_manager.evaluation.evaluator import BACKENDS
+        from evolution_manager.experiment.fitness import AGGREGATIONS
+        from evolution_manager.experiment.tasks import EXPERIMENTS
+
+        checks = [
+            ("experiment", self.experiment in EXPERIMENTS, f"one of {', '.join(EXPERIMENTS)}"),
+            ("method", self.method in METHODS, f"one of {', '.join(METHODS)}"),
+            ("backend", self.backend in BACKENDS, f"one of {', '.join(BACKENDS)}"),
+            ("aggregation", self.aggregation in AGGREGATIONS, f"one of {', '.join(AGGREGATIONS)}"),
+            ("generations", self.generations >= 1, ">= 1"),
+            ("population", self.population >= 2, ">= 2"),
+            ("checkpoint_every", self.checkpoint_every >= 1, ">= 1"),
+            ("test_every", self.test_every >= 1, ">= 1"),
+            ("trials", self.trials >= 0, ">= 0"),
+            ("time_limit_s", self.time_limit_s >= 0, ">= 0"),
+            ("workers", self.workers >= 0, ">= 0"),
+            ("test_limit", self.test_limit >= 0, ">= 0"),
+        ]
+        for name, ok, expected in checks:
+            if not ok:
+                raise ValueError(f"{source}: field {name!r} = {getattr(self, name)!r}, expected {expected}")
+        return self
+
+    @property
+    def preset(self) -> str:
+        return self.neat_config or DEFAULT_PRESETS[(self.experiment, self.method)]
+
+    def to_toml_dict(self) -> dict[str, Any]:
+        run = {k: v for k, v in asdict(self).items() if k != "neat"}
+        return {"run": run, "neat": dict(self.neat)}
+
+    def digest(self) -> str:
+        data = self.to_toml_dict()
+        for key in NOT_IN_DIGEST:
+            data["run"].pop(key, None)
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+    def save(self, path: Path) -> None:
+        atomic_write_text(path, tomli_w.dumps(_toml_safe(self.to_toml_dict())))
+
+    @classmethod
+    def load(cls, path: Path) -> RunConfig:
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"{path}: run configuration not found (is this a neatnav run directory?)")
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ValueError(f"{path}: malformed TOML ({exc})") from None
+        run = data.get("run")
+        if not isinstance(run, dict):
+            raise ValueError(f"{path}: table [run] is missing")
+        for key in run:
+            if key not in _FIELD_TYPES:
+                raise ValueError(f"{path}: [run] field {key!r} is unknown")
+        for key in ("experiment", "method", "seed", "generations"):
+            if key not in run:
+                raise ValueError(f"{path}: [run] field {key!r} is missing")
+        values: dict[str, Any] = {}
+        for key, value in run.items():
+            kind = _FIELD_TYPES[key]
+            if kind is float and isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            if not isinstance(value, kind) or isinstance(value, bool):
+                raise ValueError(f"{path}: [run] field {key!r} = {value!r} must be {kind.__name__}")
+            values[key] = value
+        return cls(**values, neat=dict(data.get("neat", {}))).validate(str(path))
+
+
+def _toml_safe(node: Any) -> Any:
+    """TOML has no null: drop None values; tuples become lists."""
+    if isinstance(node, dict):
+        return {str(k): _toml_safe(v) for k, v in node.items() if v is not None}
+    if isinstance(node, list | tuple):
+        return [_toml_safe(v) for v in node]
+    return node

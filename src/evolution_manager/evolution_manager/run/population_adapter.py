@@ -1,0 +1,59 @@
+"""The one place that talks to neatgru_controller's search (Population, NEAT configs).
+
+Keeping these calls together means a change in the search package's API touches one small module.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from evolution_manager.run.config import RunConfig
+
+
+def resolve_neat_params(config: RunConfig) -> dict[str, Any]:
+    """The NEAT parameters of the run (a preset name, a TOML file or an original .ne file), with the
+    population size of the run applied."""
+    from neatgru_controller.config import PRESETS, config_from_ne, load_config
+
+    spec = config.preset
+    if spec in PRESETS:
+        neat = PRESETS[spec]
+    elif Path(spec).suffix == ".ne":
+        neat = config_from_ne(spec)
+    else:
+        neat = load_config(spec)
+    return neat.replace(pop_size=int(config.population)).to_dict()
+
+
+def new_population(config: RunConfig) -> Any:
+    from neatgru_controller.population import Population, start_genome
+
+    # Start genomes of facts §1: bias + 15 sensors (bearing) or bias + range (no-bearing), 2 wheels.
+    start = start_genome(15, 2) if config.experiment == "bearing" else start_genome(1, 2)
+    return Population(_neat_from_dict(config.neat), int(config.seed), start=start)
+
+
+def restore_population(config: RunConfig, state: dict[str, Any]) -> Any:
+    from neatgru_controller.population import Population
+
+    return Population.from_state(state, source=f"checkpoint of the {config.method} run")
+
+
+def population_state(population: Any) -> dict[str, Any]:
+    return population.state_dict()
+
+
+def species_count(population: Any) -> int:
+    for name in ("species_count", "n_species"):
+        value = getattr(population, name, None)
+        if value is not None:
+            return int(value() if callable(value) else value)
+    species = getattr(population, "species", None)
+    return len(species) if species is not None else 0
+
+
+def _neat_from_dict(data: dict[str, Any]) -> Any:
+    from neatgru_controller.config import config_from_mapping
+
+    return config_from_mapping(data, source="config.toml [neat]")

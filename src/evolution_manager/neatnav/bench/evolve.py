@@ -1,0 +1,145 @@
+"""`neatnav bench evolve`: seconds per generation of the bearing NEAT-GRU task, and a full-run projection.
+
+Two population states are measured: `early` (generation-0 genomes: start topology, random weights) and
+`complex` (genomes grown by structural mutations, without selection, to about --hidden hidden/GRU
+nodes each). Each backend evaluates the same genomes on the same trials; the in-process backend is the
+baseline measured in the same run. The projection is
+    generations x median s/gen (mean of the two states, best backend) + tests x one test evaluation,
+with one test evaluation = 7 genomes x the 209 test environments every 25 generations.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from typing import Any
+
+import numpy as np
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--population", type=int, default=150)
+    parser.add_argument("--trials", type=int, default=10, help="training environments per generation")
+    parser.add_argument("--time-limit", type=float, default=300.0, help="episode limit (s)")
+    parser.add_argument("--repeats", type=int, default=3, help="timed generations per state and backend")
+    parser.add_argument("--backends", default="inprocess,processes")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes of the processes backend")
+    parser.add_argument(
+        "--hidden", type=float, default=10.0, help="mean hidden+GRU nodes of the complex state"
+    )
+    parser.add_argument("--generations", type=int, default=1000, help="generations of the projected run")
+    parser.add_argument("--no-test", action="store_true", help="skip timing a test-set evaluation")
+    parser.add_argument("--seed", type=int, default=1)
+
+
+def grown_population(population: int, seed: int, target_hidden: float) -> tuple[list[Any], float, float]:
+    """Genomes with ~target_hidden hidden/GRU nodes: structural mutations only, random fitness."""
+    from neatgru_controller.config import PRESETS
+    from neatgru_controller.population import Population, start_genome
+
+    config = PRESETS["ap_35"].replace(
+        pop_size=population,
+        mutate_add_node_prob=0.25,
+        mutate_add_gru_node_prob=0.25,
+        mutate_add_link_prob=0.3,
+    )
+    pop = Population(config, seed, start=start_genome(15, 2))
+    rng = np.random.default_rng(seed)
+    for _ in range(400):
+        genomes = pop.ask()
+        hidden = [sum(1 for n in g.nodes if n.kind.value in ("hidden", "gru")) for g in genomes]
+        if np.mean(hidden) >= target_hidden:
+            break
+        pop.tell(rng.random(len(genomes)))
+    genomes = pop.ask()
+    hidden = float(np.mean([sum(1 for n in g.nodes if n.kind.value in ("hidden", "gru")) for g in genomes]))
+    gru = float(np.mean([sum(1 for n in g.nodes if n.kind.value == "gru") for g in genomes]))
+    return genomes, hidden, gru
+
+
+def time_backend(backend: str, workers: int, genomes: list[Any], task: Any, repeats: int) -> dict[str, float]:
+    from evolution_manager.evaluation.evaluator import make_evaluator
+
+    seconds, steps = [], []
+    with make_evaluator(backend, workers) as evaluator:
+        evaluator.evaluate(genomes, task, generation=1)  # warm-up: kernels loaded, workers spawned
+        for repeat in range(repeats):
+            started = time.perf_counter()
+            evaluator.evaluate(genomes, task, generation=2 + repeat)
+            seconds.append(time.perf_counter() - started)
+            assert evaluator.last is not None
+            steps.append(evaluator.last.robot_steps)
+    median = statistics.median(seconds)
+    return {"s_per_gen": median, "steps_per_s": statistics.median(steps) / median, "min": min(seconds)}
+
+
+def run(args: argparse.Namespace) -> int:
+    from evolution_manager.experiment.tasks import make_task
+    from neatgru_controller.config import PRESETS
+    from neatgru_controller.population import Population, start_genome
+
+    backends = [b.strip() for b in args.backends.split(",") if b.strip()]
+    task = make_task("bearing", args.seed, n_trials=args.trials, time_limit_s=args.time_limit)
+    early_pop = Population(
+        PRESETS["ap_35"].replace(pop_size=args.population), args.seed, start=start_genome(15, 2)
+    )
+    states = {"early": (early_pop.ask(), 0.0, 0.0)}
+    states["complex"] = grown_population(args.population, args.seed, args.hidden)
+    print(
+        f"bench evolve: bearing NEAT-GRU, population {args.population} x {args.trials} envs x "
+        f"{args.time_limit:g} s, median of {args.repeats} generations (after one warm-up)"
+    )
+    results: dict[tuple[str, str], dict[str, float]] = {}
+    for state, (genomes, hidden, gru) in states.items():
+        print(f"state {state}: mean hidden+GRU nodes {hidden:.1f} (GRU {gru:.1f})")
+        for backend in backends:
+            r = time_backend(backend, args.workers, genomes, task, args.repeats)
+            results[(state, backend)] = r
+            base = results.get((state, backends[0]))
+            ratio = base["s_per_gen"] / r["s_per_gen"] if base else 1.0
+            print(
+                f"  {backend:10s} {r['s_per_gen']:7.2f} s/gen (min {r['min']:.2f})  "
+                f"{r['steps_per_s']:.3g} robot-steps/s  speed-up vs {backends[0]}: {ratio:.2f}x"
+            )
+    # Reproduction (tell) cost per generation, outside the evaluation.
+    tell_s = []
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        genomes = early_pop.ask()
+        started = time.perf_counter()
+        early_pop.tell(rng.random(len(genomes)))
+        tell_s.append(time.perf_counter() - started)
+    best_backend = min(backends, key=lambda b: statistics.mean(results[(s, b)]["s_per_gen"] for s in states))
+    per_gen = statistics.mean(results[(s, best_backend)]["s_per_gen"] for s in states) + statistics.median(
+        tell_s
+    )
+    test_s = 0.0
+    if not args.no_test:
+        test_s = time_test_evaluation(best_backend, args.workers, states["complex"][0][:7], task)
+        print(f"one test evaluation (7 genomes x 209 envs, {best_backend}): {test_s:.1f} s")
+    tests = args.generations // 25
+    total = args.generations * per_gen + tests * test_s
+    print(f"reproduction (tell): {statistics.median(tell_s) * 1000:.0f} ms/gen")
+    print(
+        f"projection, full run ({best_backend}): {args.generations} gens x {per_gen:.2f} s "
+        f"+ {tests} x {test_s:.1f} s = {total / 3600:.2f} h (target <= 2 h)"
+    )
+    return 0
+
+
+def time_test_evaluation(backend: str, workers: int, genomes: list[Any], task: Any) -> float:
+    from evolution_manager.evaluation.evaluator import make_evaluator
+    from evolution_manager.experiment.tasks import (
+        BEARING_TICKS,
+        TEST_RADIUS_M,
+        default_test_envs_dir,
+        load_test_set,
+    )
+
+    trials = load_test_set(default_test_envs_dir())
+    with make_evaluator(backend, workers) as evaluator:
+        evaluator.run(genomes[:1], task, load_test_set(default_test_envs_dir(), 2))  # warm-up
+        started = time.perf_counter()
+        evaluator.run(genomes, task, trials, success_radius_m=TEST_RADIUS_M, time_limit_ticks=BEARING_TICKS)
+        return time.perf_counter() - started

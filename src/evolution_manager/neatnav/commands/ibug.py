@@ -1,0 +1,69 @@
+"""`neatnav ibug`: the paper's I-Bug 2 experiment on a set of environments.
+
+    neatnav ibug --envs ../shared/datasets/kim209/envs --out runs/ibug209
+    neatnav ibug --generate 209 --seed 1 --out runs/ibug_gen
+
+Writes the shared experiment files (footbot_sim.experiment): summary.json, per_env.csv, trajectories/,
+grid.png. Heavy modules (numba kernels, matplotlib) are imported only in run(), so --help answers fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from footbot_sim.constants import TICKS_PER_S
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--envs", nargs="+", metavar="DIR_OR_FILE",
+                        help="environment files (PNG or neatnav JSON) or directories of them")
+    source.add_argument("--generate", type=int, metavar="N", help="run on N environments from our generator")
+    parser.add_argument("--seed", type=int, default=0, help="first generator seed (env i uses seed + i)")
+    parser.add_argument("--out", required=True, type=Path, help="output directory")
+    parser.add_argument("--time-limit", type=float, default=300.0, metavar="S", help="episode limit (s)")
+    parser.add_argument("--success-radius", type=float, default=1.0, metavar="M", help="stop radius (m)")
+    parser.add_argument("--astar-file", type=Path, metavar="FILE",
+                        help="per-environment A* lengths, one per line in environment order "
+                             "(default: computed, original C++ convention)")
+    parser.add_argument("--wall-box-px", type=int, metavar="PX",
+                        help="override the wall square side of every environment, in pixels (kim: 2 = 0.2 m; "
+                             "4 = the 0.4 m walls of some original builds, ibug-facts §9 Q4)")
+    parser.add_argument("--no-trajectories", action="store_true", help="skip trajectories/*.csv")
+    parser.add_argument("--no-render", action="store_true", help="skip grid.png")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    if not args.time_limit > 0:
+        raise ValueError(f"--time-limit: must be > 0 s, got {args.time_limit}")
+    if not args.success_radius > 0:
+        raise ValueError(f"--success-radius: must be > 0 m, got {args.success_radius}")
+    from footbot_sim.envset import load_environment_set, read_astar_file
+    from ibug_controller.runner import run_ibug, with_wall_box
+
+    started = time.perf_counter()
+    envs = with_wall_box(load_environment_set(args.envs, args.generate, args.seed), args.wall_box_px)
+    astar = read_astar_file(args.astar_file, len(envs)) if args.astar_file else None
+    summary = run_ibug(
+        envs,
+        args.out,
+        success_radius_m=args.success_radius,
+        time_limit_ticks=int(round(args.time_limit * TICKS_PER_S)),
+        progress=not args.quiet,
+        write_trajectories=not args.no_trajectories,
+        astar_lengths_m=astar,
+        render=not args.no_render,
+    )
+    wall = time.perf_counter() - started
+    print(
+        f"I-Bug 2 on {summary['n']} environments: success {summary['n_success']}/{summary['n']} "
+        f"= {100 * summary['success_rate']:.1f} %, trajectory/A* mean {summary['traj_astar_mean']:.4f}, "
+        f"median {summary['traj_astar_median']:.4f}, collided {summary['n_collided']}"
+    )
+    print(f"results in {args.out}; wall time {wall:.1f} s (simulation {summary['wall_s']:.1f} s)")
+    sys.stdout.flush()
+    return 0
