@@ -9,7 +9,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export ROS_DOMAIN_ID ?= 57
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 
-.PHONY: all venv demo test test-fast lint bench bench-sim bench-network bench-evolve bench-ros ibug209 clean
+.PHONY: all venv demo results test test-fast lint bench bench-sim bench-network bench-evolve bench-ros ibug209 clean
 
 all: test
 
@@ -34,6 +34,21 @@ venv: $(VENV)/.installed
 demo: venv
 	$(VENV)/bin/neatnav demo --out demo_out
 
+# The committed replication (results/): a bearing campaign and a no-bearing campaign of both methods, then
+# the report. The default size finishes in about 40 minutes on a 2-core machine; the paper's size is
+# RESULTS_RUNS=20 RESULTS_GENERATIONS=1000 RESULTS_NB_RUNS=20 RESULTS_NB_GENERATIONS=5000 (README).
+# The campaigns live in $(RESULTS_RUNS_DIR) (ignored by git; re-running resumes or extends them).
+RESULTS_RUNS ?= 4
+RESULTS_GENERATIONS ?= 60
+RESULTS_NB_RUNS ?= 3
+RESULTS_NB_GENERATIONS ?= 300
+RESULTS_RUNS_DIR ?= runs/results
+RESULTS_OUT ?= results
+results: venv
+	$(VENV)/bin/neatnav campaign --experiment bearing --runs $(RESULTS_RUNS) --generations $(RESULTS_GENERATIONS) --out $(RESULTS_RUNS_DIR)/bearing
+	$(VENV)/bin/neatnav campaign --experiment no-bearing --runs $(RESULTS_NB_RUNS) --generations $(RESULTS_NB_GENERATIONS) --out $(RESULTS_RUNS_DIR)/no-bearing
+	$(VENV)/bin/neatnav report $(RESULTS_RUNS_DIR) --out $(RESULTS_OUT) --paper-genomes ../shared/genomes/bearing_neat_gru
+
 test: lint
 	$(PY) -m pytest -q tests
 
@@ -42,7 +57,7 @@ test-fast: venv
 
 # ruff, then the architecture contracts of pyproject.toml [tool.importlinter] (layers, rclpy, no cycles).
 lint: venv
-	$(VENV)/bin/ruff check src tests scripts benchmarks
+	$(VENV)/bin/ruff check src tests scripts benchmarks examples
 	$(VENV)/bin/lint-imports
 
 bench: bench-sim bench-network bench-evolve bench-ros

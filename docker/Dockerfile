@@ -11,17 +11,20 @@ ENV DEBIAN_FRONTEND=noninteractive \
     RMW_FASTRTPS_PUBLICATION_MODE=SYNCHRONOUS \
     PIP_BREAK_SYSTEM_PACKAGES=1
 
-# ROS-side dependencies from apt (the message packages and launch come with ros:jazzy's ros-core/base).
+# ROS-side dependencies from apt (the message packages and launch come with ros:jazzy's ros-core/base);
+# rosidl_default_generators builds neatnav_interfaces, tf2_msgs is a ROS package here (no venv build).
 RUN apt-get update && apt-get install -y --no-install-recommends \
         python3-pip python3-numpy python3-colcon-common-extensions \
         ros-jazzy-rmw-fastrtps-cpp ros-jazzy-launch-ros ros-jazzy-std-srvs ros-jazzy-nav-msgs \
-        ros-jazzy-sensor-msgs ros-jazzy-geometry-msgs \
+        ros-jazzy-sensor-msgs ros-jazzy-geometry-msgs ros-jazzy-tf2-msgs ros-jazzy-rosgraph-msgs \
+        ros-jazzy-rosidl-default-generators \
     && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /neatnav
-# Pure-Python/numba dependencies pinned as in requirements.lock (the ROS wheels there are replaced by apt).
+# Pure-Python/numba dependencies pinned as in requirements.lock (the ROS wheels and the venv's interface
+# build tools there are replaced by apt and the image's own CMake).
 COPY requirements.lock ./
-RUN grep -v '^ros-jazzy-' requirements.lock | grep -v '^#' > /tmp/requirements.txt \
+RUN grep -v -E '^(ros-jazzy-|catkin-pkg|docutils|cmake)' requirements.lock | grep -v '^#' > /tmp/requirements.txt \
     && pip3 install --no-cache-dir -r /tmp/requirements.txt
 
 COPY src ./src

@@ -132,7 +132,7 @@ def build_package(name: str, source: Path, prefix: Path, force: bool) -> bool:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("prefix", type=Path, help="the venv to build into (its bin/python runs the generators)")
+    parser.add_argument("prefix", type=Path, help="the venv to build into (its python runs the generators)")
     parser.add_argument("--force", action="store_true", help="rebuild even when nothing changed")
     args = parser.parse_args(argv)
     prefix = args.prefix.resolve()

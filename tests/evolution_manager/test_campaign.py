@@ -50,8 +50,9 @@ def test_campaign_runs_resumes_and_refuses_another(tmp_path: Path) -> None:
     fitness = ("generation", "best", "mean", "species")
     again = read_rows(run_dir / "generations.csv")
     assert [[r[c] for c in fitness] for r in again] == [[r[c] for c in fitness] for r in reference]
+    # more runs extend the campaign (test_extend.py); anything else is another campaign
     with pytest.raises(ValueError, match="another campaign"):
-        run_campaign(_spec(runs=3), tmp_path, jobs=2, progress=log)
+        run_campaign(make_spec("bearing", ["neat", "neat-gru"], 2, 1, generations=3), tmp_path, progress=log)
 
 
 def test_campaign_cli_rejects_unknown_method(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -22,7 +22,7 @@ def test_demo_without_kim_generates_envs_and_reports(tmp_path: Path, monkeypatch
         "8",
         "--trials",
         "2",
-        "--time-limit",
+        "--time-limit-s",
         "10",
         "--n-test",
         "3",
@@ -33,11 +33,14 @@ def test_demo_without_kim_generates_envs_and_reports(tmp_path: Path, monkeypatch
     assert len(list((out / "test_envs").glob("*.json"))) == 3
     for name in ("fitness_bearing.png", "test_vs_ibug_mean.png", "summary.md", "demo.md"):
         assert (out / "report" / name).stat().st_size > 0
-    assert (out / "report" / "renders" / "bearing_neat-gru" / "grid.png").exists()
-    ibug = json.loads((out / "ibug" / "summary.json").read_text())
-    best = json.loads((out / "best_genome" / "summary.json").read_text())
-    assert ibug["n"] == best["n"] == 3
-    assert "I-Bug 2" in (out / "report" / "demo.md").read_text()
+    assert (out / "report" / "index.html").stat().st_size > 0
+    grids = list((out / "report" / "renders").glob("*/grid.png"))
+    assert len(grids) == 2  # I-Bug and the run's best (no ../shared: no paper genomes)
+    summaries = [json.loads(p.read_text()) for p in (out / "report" / "controllers").glob("*/summary.json")]
+    assert len(summaries) == 2 and {s["n"] for s in summaries} == {3}
+    demo = (out / "report" / "demo.md").read_text()
+    assert "| I-Bug 2 (neatnav) |" in demo and "| neat-gru best (run/" in demo and "results/" in demo
+    assert "| paper genome" not in demo
     # A second demo replaces its own output; a foreign directory is refused.
     assert main(args) == 0
     (tmp_path / "other").mkdir()

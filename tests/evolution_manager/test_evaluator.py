@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from evolution_manager.evaluation.evaluator import ProcessEvaluator, make_evaluator, split_evenly
-from evolution_manager.evaluation.work import decode_outcomes, encode_work, run_work_json
+from evolution_manager.evaluation.work import decode_outcomes, encode_work, run_work
 from toy_components import ToyPopulation, ToyTask
 
 
@@ -23,7 +25,9 @@ def test_work_item_round_trip_is_exact() -> None:
     task, genomes = _task(), ToyPopulation(5, 1).ask()
     trials = task.trials(3)
     direct = task.simulate(genomes, trials)
-    via_json = decode_outcomes(run_work_json(encode_work(task, trials, genomes)))
+    # What the ROS transport does: the work item and the reply each pass through one JSON document.
+    request = json.loads(json.dumps(encode_work(task, trials, genomes)))
+    via_json = decode_outcomes(json.loads(json.dumps(run_work(request))))
     np.testing.assert_array_equal(via_json.final_distance_m, direct.final_distance_m)
     np.testing.assert_array_equal(via_json.success, direct.success)
 
@@ -43,13 +47,13 @@ def test_unknown_backend_and_bad_work_items() -> None:
     with pytest.raises(ValueError, match="backend: unknown value 'gpu'"):
         make_evaluator("gpu")
     with pytest.raises(ValueError, match="work item: malformed"):
-        run_work_json('{"format": "neatnav-eval-work"}')
+        run_work({"format": "neatnav-eval-work"})
     with pytest.raises(ValueError, match="not a neatnav Task"):
-        run_work_json('{"format": "neatnav-eval-work", "task_class": "os:system", "task": {}}')
+        run_work({"format": "neatnav-eval-work", "task_class": "os:system", "task": {}})
 
 
 def test_ros_backend_plugs_into_the_client_contract(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The `ros` backend only needs RosEvaluationClient(workers).run(list[str]) -> list[str] + close()."""
+    """The `ros` backend only needs RosEvaluationClient(workers).run(list[dict]) -> list[dict] + close()."""
     import sys
     import types
 
@@ -59,9 +63,9 @@ def test_ros_backend_plugs_into_the_client_contract(monkeypatch: pytest.MonkeyPa
         def __init__(self, workers: int) -> None:
             self.workers = workers
 
-        def run(self, requests: list[str]) -> list[str]:
+        def run(self, requests: list[dict]) -> list[dict]:
             calls.append(len(requests))
-            return [run_work_json(r) for r in requests]  # what each worker node does with its request
+            return [run_work(r) for r in requests]  # what each worker node does with its request
 
         def close(self) -> None:
             calls.append(-1)

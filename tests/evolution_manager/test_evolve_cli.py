@@ -27,7 +27,7 @@ TINY = [
     "12",
     "--trials",
     "2",
-    "--time-limit",
+    "--time-limit-s",
     "20",
     "--checkpoint-every",
     "2",

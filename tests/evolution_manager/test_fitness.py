@@ -11,12 +11,16 @@ from evolution_manager.experiment.fitness import (
     aggregate_trials,
     bearing_fitness,
     no_bearing_fitness,
-    trajectory_ratio,
 )
+from footbot_sim.metrics import traj_astar_ratio
 
 
-def test_trajectory_ratio_adds_one_metre() -> None:
-    assert trajectory_ratio(np.array([9.0]), np.array([5.0]))[0] == pytest.approx(2.0)
+def test_the_fitness_trajectory_ratio_adds_one_metre() -> None:
+    assert traj_astar_ratio(np.array([9.0]), np.array([5.0]))[0] == pytest.approx(2.0)
+    # f1 of a clean success is 1/sqrt(T) with that same ratio
+    assert bearing_fitness(np.array([True]), np.array([False]), np.array([9.0]), np.array([5.0]))[0] == (
+        pytest.approx(1 / math.sqrt(2.0))
+    )
 
 
 def test_bearing_fitness_success_failure_and_crash() -> None:

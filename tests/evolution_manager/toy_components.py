@@ -72,8 +72,9 @@ class ToyTask(Task):
     """Target weights change with the generation's trials; crashing = a too large weight."""
 
     raw_environments = True
+    rebuilds_trials = False  # keeps the inline path of the work items under test
 
-    def trials(self, generation: int) -> TrialSet:
+    def trials(self, generation: int, *, with_astar: bool = True) -> TrialSet:
         rng = np.random.default_rng([self.seed, generation])
         targets = rng.uniform(-0.5, 0.5, (self.n_trials, 2))
         if self.extra.get("sleep_s"):

@@ -1,4 +1,7 @@
-"""The batched engine: kinematics, clamping, robustness, contact, termination, determinism."""
+"""The batched engine: clamping, robustness, state, contact, termination, threads, determinism.
+
+The ARGoS drive and contact law themselves are in test_argos_dynamics.py.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +10,15 @@ import math
 
 import numpy as np
 import pytest
-from footbot_sim.constants import BODY_RADIUS_M, DT_S, MAX_WHEEL_CM_S, WHEEL_BASE_M
-from footbot_sim.engine import PARALLEL_MIN_ROBOTS, Engine, EpisodeParams
+from footbot_sim.constants import (
+    ARGOS_CM_TO_M,
+    ARGOS_MAX_DV_M_S,
+    BODY_RADIUS_M,
+    DT_S,
+    MAX_WHEEL_CM_S,
+    WHEEL_BASE_M,
+)
+from footbot_sim.engine import PARALLEL_MIN_ROBOTS, STATE_ARRAYS, Engine, EpisodeParams
 from footbot_sim.environment import Environment
 from footbot_sim.sensors import EVOLVED_12, RANGE_ONLY
 from footbot_sim.world import WorldBatch
@@ -36,8 +46,14 @@ def run(engine: Engine, start: np.ndarray, wheels: np.ndarray, ticks: int):
     return state, obs
 
 
-def test_free_space_kinematics_are_chipmunk_euler() -> None:
-    engine = Engine(arena(), RANGE_ONLY, EpisodeParams(time_limit_ticks=10**6))
+def full_speed_tick_m(speed_cm_s: float = MAX_WHEEL_CM_S) -> float:
+    """Metres per tick at a steady forward speed under the ARGoS drive (0.01f cm -> m)."""
+    return speed_cm_s * ARGOS_CM_TO_M * DT_S
+
+
+def test_free_space_kinematic_option_is_chipmunk_euler() -> None:
+    params = EpisodeParams(time_limit_ticks=10**6, physics="kinematic")
+    engine = Engine(arena(), RANGE_ONLY, params)
     start = np.array([[-1.0, -1.0, 0.3], [0.0, 0.0, 1.0], [0.5, -0.5, -2.0]])
     wheels = np.array([[20.0, 20.0], [-10.0, 10.0], [15.0, 25.0]])
     state, _ = run(engine, start, wheels, 10)
@@ -57,18 +73,20 @@ def test_free_space_kinematics_are_chipmunk_euler() -> None:
         assert state.path_length[k] == pytest.approx(length, abs=1e-12)
     assert np.all((state.yaw >= -math.pi) & (state.yaw < math.pi))
     assert state.steps.tolist() == [10, 10, 10] and not state.collided.any()
+    with pytest.raises(ValueError, match="physics"):
+        EpisodeParams(physics="ode")
 
 
 def test_wheels_are_clamped_unless_the_clamp_is_none() -> None:
     start = np.array([[0.0, 0.0, 0.0]])
     fast = np.array([[100.0, 100.0]])
-    clamped, _ = run(Engine(arena(), RANGE_ONLY, EpisodeParams()), start, fast, 1)
-    assert clamped.x[0] == pytest.approx(MAX_WHEEL_CM_S / 100 * DT_S, abs=1e-15)
-    free, _ = run(Engine(arena(), RANGE_ONLY, EpisodeParams(max_wheel_cm_s=None)), start, fast, 1)
-    assert free.x[0] == pytest.approx(0.1, abs=1e-15)
+    clamped, _ = run(Engine(arena(), RANGE_ONLY, EpisodeParams()), start, fast, 30)
+    assert clamped.vx[0] == pytest.approx(MAX_WHEEL_CM_S * ARGOS_CM_TO_M, abs=1e-15)
+    free, _ = run(Engine(arena(), RANGE_ONLY, EpisodeParams(max_wheel_cm_s=None)), start, fast, 30)
+    assert free.vx[0] == pytest.approx(100.0 * ARGOS_CM_TO_M, abs=1e-15)
     # Clamping is per wheel: (−100, 100) turns in place at the clamped rate.
     spin, _ = run(Engine(arena(), RANGE_ONLY, EpisodeParams()), start, np.array([[-100.0, 100.0]]), 1)
-    assert spin.x[0] == 0.0 and spin.yaw[0] == pytest.approx(2 * MAX_WHEEL_CM_S / 100 / WHEEL_BASE_M * DT_S)
+    assert spin.x[0] == 0.0 and spin.omega[0] == pytest.approx(2 * MAX_WHEEL_CM_S / 100 / WHEEL_BASE_M)
 
 
 def test_non_finite_commands_read_as_zero() -> None:
@@ -80,9 +98,11 @@ def test_non_finite_commands_read_as_zero() -> None:
         np.all(np.isfinite(state.x)) and np.all(np.isfinite(state.yaw)) and np.all(np.isfinite(obs.proximity))
     )
     assert state.x[0] == state.x[1] == 0.0 and state.yaw[0] == state.yaw[1] == 0.0
-    # (NaN, 20) drives as (0, 20): a left turn of the same arc as the reference robot.
-    assert state.yaw[2] == pytest.approx(3 * 20.0 / (100 * WHEEL_BASE_M) * DT_S)
-    assert state.path_length[3] == pytest.approx(3 * 0.02, abs=1e-12)
+    assert state.vx[0] == state.vx[1] == 0.0 and state.omega[0] == state.omega[1] == 0.0
+    # (NaN, 20) drives as (0, 20): the same target as a left turn of the reference robot.
+    same, _ = run(engine, start[:1], np.array([[0.0, 20.0]]), 3)
+    assert (state.x[2], state.y[2], state.yaw[2]) == (same.x[0], same.y[0], same.yaw[0])
+    assert state.yaw[2] > 0.0 and state.path_length[3] > 0.0
 
 
 def test_wrong_command_shape_raises_value_error() -> None:
@@ -104,25 +124,43 @@ def test_step_returns_a_new_state_and_leaves_the_input_alone() -> None:
     state, _ = engine.reset(np.zeros(2, dtype=np.int32))
     before = state.copy()
     after, _ = engine.step(state, np.full((2, 2), 30.0))
-    for name in ("x", "y", "yaw", "steps", "path_length"):
+    for name in STATE_ARRAYS:
         np.testing.assert_array_equal(getattr(state, name), getattr(before, name))
-    assert after.steps.tolist() == [1, 1] and after.x[0] > state.x[0]
+    assert after.steps.tolist() == [1, 1] and after.x[0] > state.x[0] and after.vx[0] > 0.0
+    # The velocity is state: the same pose with the velocity of `after` moves on under a zero command.
+    coasting = after.copy()
+    coasting.x[:], coasting.y[:] = state.x, state.y
+    moved, _ = engine.step(coasting, np.zeros((2, 2)))
+    assert moved.x[0] > state.x[0] and moved.vx[0] == 0.0
 
 
-def test_driving_into_a_wall_stops_at_the_surface_and_sets_the_crash_flag() -> None:
+def test_driving_into_a_wall_stops_with_the_overlap_kept_and_sets_the_crash_flag() -> None:
     engine = Engine(arena(), EVOLVED_12, EpisodeParams(time_limit_ticks=10**6, max_wheel_cm_s=None))
-    start = np.array([[3.0, 0.0, 0.0], [3.0, 1.03, 0.0], [0.0, -3.0, -math.pi / 2]])
+    # Robot 0 starts from rest so that its 85th substep crosses the face by 3 mm (6 substeps' worth of
+    # the capped acceleration, then 80 at full speed).
+    h = DT_S / 10
+    contact_x = 3.7 - R - (6 * ARGOS_MAX_DV_M_S * h + 80 * MAX_WHEEL_CM_S * ARGOS_CM_TO_M * h - 0.003)
+    start = np.array([[contact_x, 0.0, 0.0], [3.0, 1.03, 0.0], [0.0, -3.0, -math.pi / 2]])
     # Full speed, and 10x full speed (unclamped) which must not tunnel either.
     wheels = np.array([[MAX_WHEEL_CM_S] * 2, [10 * MAX_WHEEL_CM_S] * 2, [MAX_WHEEL_CM_S] * 2])
-    state, obs = run(engine, start, wheels, 40)
-    np.testing.assert_allclose(state.x[:2], 3.7 - R, atol=1e-12)
-    np.testing.assert_allclose(state.y[:2], [0.0, 1.03], atol=1e-12)  # no sideways drift
-    assert state.y[2] == pytest.approx(-3.7 + R, abs=1e-12)
-    assert state.collided.all()
-    # Ray i starts on the body surface, R·(1 − cos a_i) short of the face it looks at.
-    for i in (0, 1, 11):
+    speeds = np.array([MAX_WHEEL_CM_S, 10 * MAX_WHEEL_CM_S, MAX_WHEEL_CM_S]) * ARGOS_CM_TO_M
+    state, _ = run(engine, start, wheels, 30)
+    later, obs = run(engine, start, wheels, 40)
+    # No push-out: the substep that hit leaves an overlap of at most one substep's advance, then the robot
+    # only stops approaching (the same pose 10 ticks later).
+    overlap = np.array([state.x[0], state.x[1], -state.y[2]]) - (3.7 - R)
+    assert np.all(overlap > 0.0) and np.all(overlap <= speeds * DT_S / 10)
+    np.testing.assert_array_equal(later.x, state.x)
+    np.testing.assert_array_equal(later.y, state.y)
+    assert later.y[0] == 0.0 and later.y[1] == 1.03  # head-on: no sideways drift
+    assert later.collided.all() and np.all(later.vx[:2] == 0.0)
+    # Ray 0 (7.5°) starts inside the first wall square and reads the face of the one behind it (3.8), box by
+    # box; ray 11 (−22.5°) starts outside and reads the wall's face (3.7).
+    for i, face in ((0, 3.8), (11, 3.7)):
         angle = math.pi / 24 + i * math.pi / 6
-        assert obs.proximity[0, i] == pytest.approx(R * (1 - math.cos(angle)) / math.cos(angle), abs=1e-12)
+        ray_start = later.x[0] + R * math.cos(angle)
+        assert face - 0.1 < ray_start < face
+        assert obs.proximity[0, i] == pytest.approx((face - ray_start) / math.cos(angle), abs=1e-12)
 
 
 def test_no_tunnelling_through_a_thin_wall_at_full_speed() -> None:
@@ -133,32 +171,21 @@ def test_no_tunnelling_through_a_thin_wall_at_full_speed() -> None:
     start = np.column_stack([np.full(9, 0.5), np.linspace(-2, 2, 9), yaws])
     for speed in (MAX_WHEEL_CM_S, 500.0):
         state, _ = run(engine, start, np.full((9, 2), speed), 60)
-        assert np.all(state.x < 0.9 - R + 1e-12) and state.collided.all()
+        assert np.all(state.x < 0.9 - R + speed * ARGOS_CM_TO_M * DT_S / 10) and state.collided.all()
 
 
-def test_diagonal_contact_slides_along_the_wall() -> None:
-    engine = Engine(arena(), EVOLVED_12, EpisodeParams(time_limit_ticks=10**6))
-    heading = math.radians(30)
-    start = np.array([[3.4, -2.0, heading]])
-    state, _ = run(engine, start, np.array([[MAX_WHEEL_CM_S] * 2]), 40)
-    step_m = MAX_WHEEL_CM_S / 100 * DT_S
-    # Frictionless projection: against the face the robot keeps the tangential part of each step.
-    ticks_to_wall = (3.7 - R - 3.4) / (step_m * math.cos(heading))
-    assert state.x[0] == pytest.approx(3.7 - R, abs=1e-12)
-    expected_y = -2.0 + step_m * math.sin(heading) * 40
-    assert state.y[0] == pytest.approx(expected_y, abs=1e-9)
-    assert ticks_to_wall < 40 and state.collided[0]
-    assert state.path_length[0] < 40 * step_m
-
-
-def test_inner_corner_holds_the_robot_without_penetration() -> None:
+def test_inner_corner_holds_the_robot_without_push_out() -> None:
     worlds = arena()
     engine = Engine(worlds, EVOLVED_12, EpisodeParams(success_radius_m=0.0, time_limit_ticks=10**6))
     start = np.array([[3.0, 3.0, math.pi / 4], [3.2, 2.0, math.pi / 3]])
     state, _ = run(engine, start, np.array([[MAX_WHEEL_CM_S] * 2] * 2), 80)
-    np.testing.assert_allclose(state.x, 3.7 - R, atol=1e-12)
-    np.testing.assert_allclose(state.y, 3.7 - R, atol=1e-12)
-    assert np.all(worlds.wall_distance(0, state.x, state.y) >= R - 1e-12)
+    later, _ = run(engine, start, np.array([[MAX_WHEEL_CM_S] * 2] * 2), 90)
+    step_m = full_speed_tick_m() / 10
+    for overlap in (state.x - (3.7 - R), state.y - (3.7 - R)):
+        assert np.all((overlap > 0.0) & (overlap <= step_m))
+    np.testing.assert_array_equal(later.x, state.x)
+    np.testing.assert_array_equal(later.y, state.y)
+    np.testing.assert_array_equal(later.yaw, start[:, 2])  # contact never turns the robot
 
 
 def test_crash_flag_is_sticky_and_contact_free_robots_stay_clean() -> None:
@@ -182,12 +209,14 @@ def test_success_and_time_limit_end_episodes_and_done_robots_freeze() -> None:
     for _ in range(40):
         state, obs = engine.step(state, wheels)
         history.append((state.x.copy(), state.steps.copy()))
-    # 0.7 m to cover at 0.03435 m/tick: done at the first tick inside, distance < 0.5.
-    expected_steps = math.floor(0.7 / (MAX_WHEEL_CM_S / 1000)) + 1
+    # 0.7 m to cover: the first tick loses 3 substeps of acceleration (0.00838 m), then 0.03435 m/tick;
+    # done at the first tick inside, distance < 0.5.
+    lag_m = DT_S / 10 * (6 * MAX_WHEEL_CM_S * ARGOS_CM_TO_M - 6 * ARGOS_MAX_DV_M_S)
+    expected_steps = math.floor((0.7 + lag_m) / full_speed_tick_m()) + 1
     assert state.success.tolist() == [True, False] and state.done.all()
     assert state.steps.tolist() == [expected_steps, 30]
     distance = math.hypot(3.0 - state.x[0], 3.0 - state.y[0])
-    assert distance < 0.5 <= distance + MAX_WHEEL_CM_S / 1000
+    assert distance < 0.5 <= distance + full_speed_tick_m()
     assert history[-1][0][0] == history[expected_steps - 1][0][0]  # frozen after done
     assert obs.done.all()
 

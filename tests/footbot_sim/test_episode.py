@@ -6,16 +6,18 @@ import math
 
 import numpy as np
 import pytest
-from footbot_sim.constants import MAX_WHEEL_CM_S
+from footbot_sim.constants import ARGOS_CM_TO_M, ARGOS_MAX_DV_M_S, DT_S, MAX_WHEEL_CM_S
 from footbot_sim.engine import EpisodeParams, Observation
 from footbot_sim.environment import empty_arena, load_environment
 from footbot_sim.episode import run_episodes
-from footbot_sim.metrics import mean, median, success_rate, summarize_episodes, traj_astar_ratio, traj_ratio
+from footbot_sim.metrics import mean, median, success_rate, summarize_episodes, traj_astar_ratio
 from footbot_sim.policy import BatchedPolicy, ConstantPolicy, RandomWalkPolicy
 from footbot_sim.sensors import EVOLVED_12, RANGE_ONLY
 from footbot_sim.world import WorldBatch
 
-STEP_M = MAX_WHEEL_CM_S / 1000  # metres per tick at full speed
+STEP_M = MAX_WHEEL_CM_S * ARGOS_CM_TO_M * DT_S  # metres per tick at full speed
+# The first tick from rest: the 15 N joint needs 3 substeps to reach full speed (the first still moves at 0).
+FIRST_STEP_M = DT_S / 10 * (6 * ARGOS_MAX_DV_M_S + 6 * MAX_WHEEL_CM_S * ARGOS_CM_TO_M)
 
 
 class RecordingPolicy:
@@ -52,11 +54,12 @@ def test_tick_one_uses_the_zero_command_and_trajectories_have_start_plus_ticks()
     assert first.shape == (results.steps[0] + 1, 2) and second.shape == (51, 2)
     np.testing.assert_array_equal(first[0], start[0, :2])
     np.testing.assert_array_equal(first[1], start[0, :2])  # tick 1: zero command, no motion
-    np.testing.assert_allclose(np.hypot(*(first[2] - first[1])), STEP_M, atol=1e-12)
+    np.testing.assert_allclose(np.hypot(*(first[2] - first[1])), FIRST_STEP_M, atol=1e-12)
+    np.testing.assert_allclose(np.hypot(*(first[3] - first[2])), STEP_M, atol=1e-12)
     # Robot 1 backs away from the goal until the time limit; robot 0 has not reached (4, 4) by then.
     assert results.steps.tolist() == [50, 50] and not results.success.any()
     assert len(policy.seen) == 49  # acts after every tick except the last
-    np.testing.assert_allclose(results.path_length_m[0], 49 * STEP_M, atol=1e-9)
+    np.testing.assert_allclose(results.path_length_m[0], FIRST_STEP_M + 48 * STEP_M, atol=1e-9)
     polyline = [np.hypot(*np.diff(t, axis=0).T).sum() for t in results.trajectories]
     np.testing.assert_allclose(results.path_length_m, polyline, atol=1e-12)
     ends = np.array([first[-1], second[-1]])
@@ -66,13 +69,14 @@ def test_tick_one_uses_the_zero_command_and_trajectories_have_start_plus_ticks()
 def test_finished_episodes_end_at_the_first_point_inside_the_radius() -> None:
     worlds = WorldBatch.from_environments([empty_arena()])
     params = EpisodeParams(success_radius_m=1.0, time_limit_ticks=3000)
-    # Straight at the goal (4, 4) from 2 m: must cover > 1 m -> 30 moving ticks after the idle tick 1.
+    # Straight at the goal (4, 4) from 2 m: must cover > 1 m -> 30 moving ticks after the idle tick 1 (the
+    # first of them 0.026 m, from rest).
     start = np.array([[4 - math.sqrt(2), 4 - math.sqrt(2), math.pi / 4]])
     ticks = []
     results = run_episodes(worlds, EVOLVED_12, params, RecordingPolicy(), [0], start=start,
                            record_trajectories=True,
                            progress=lambda t, d, n: ticks.append((t, d, n)))  # fmt: skip
-    expected = 1 + math.floor(1.0 / STEP_M) + 1
+    expected = 1 + 1 + math.floor((1.0 - FIRST_STEP_M) / STEP_M) + 1
     assert results.success.tolist() == [True] and results.steps.tolist() == [expected]
     trajectory = results.trajectories[0]
     distances = np.hypot(4 - trajectory[:, 0], 4 - trajectory[:, 1])
@@ -118,7 +122,6 @@ def test_policies_satisfy_the_protocol_and_bad_commands_are_rejected() -> None:
 def test_traj_astar_ratio_and_summaries() -> None:
     ratio = traj_astar_ratio([12.7279, 0.0], [12.7279, 2.0])
     np.testing.assert_allclose(ratio, [(12.7279 + 1) / 12.7279, 0.5])
-    assert traj_ratio is traj_astar_ratio
     with pytest.raises(ValueError, match="astar_original_m"):
         traj_astar_ratio([1.0], [0.0])
     with pytest.raises(ValueError, match="path_length_m"):

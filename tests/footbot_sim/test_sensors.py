@@ -135,6 +135,55 @@ def test_outside_the_grid_is_solid() -> None:
     assert obs.proximity[0, 1] == pytest.approx(1.0 + 0.05 - BODY_RADIUS_M, abs=1e-12)
 
 
+def brute_force_rays(env: Environment, start: np.ndarray, sensors: SensorConfig) -> np.ndarray:
+    """Every ray against every wall square (and the grid's outside), skipping squares containing its start."""
+    half = env.wall_box_px * env.resolution_m / 2
+    rows, cols = np.nonzero(env.pixels)
+    cx = env.origin_m[0] + rows * env.resolution_m
+    cy = env.origin_m[1] + cols * env.resolution_m
+    x0, x1, y0, y1 = cx - half, cx + half, cy - half, cy + half
+    readings = np.zeros((len(start), sensors.n_rays))
+    for k, (x, y, yaw) in enumerate(start):
+        for r, angle in enumerate(sensors.ray_angles):
+            dx, dy = math.cos(yaw + angle), math.sin(yaw + angle)
+            ox, oy = x + sensors.ray_origin_radius_m * dx, y + sensors.ray_origin_radius_m * dy
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tx = np.sort(np.stack([(x0 - ox) / dx, (x1 - ox) / dx]), axis=0)
+                ty = np.sort(np.stack([(y0 - oy) / dy, (y1 - oy) / dy]), axis=0)
+            near, far = np.maximum(tx[0], ty[0]), np.minimum(tx[1], ty[1])
+            contains = (x0 < ox) & (ox < x1) & (y0 < oy) & (oy < y1)
+            hit = ~contains & (near <= far) & (near >= 0) & (near <= sensors.ray_length_m)
+            readings[k, r] = near[hit].min() if hit.any() else 0.0
+    return readings
+
+
+def test_rays_starting_inside_a_wall_read_the_next_face_entered_from_outside() -> None:
+    # A 3 px border (squares on pixels 38..40: X faces at 1.7, 1.8, 1.9) and a 1 px wall, robots overlapping
+    # them by up to 3.4 mm as the ARGoS contact leaves a robot pressing into a wall.
+    env = box_env(extra_walls=tuple((25, c) for c in range(10, 30)) + ((20, 20), (21, 21)))
+    worlds = WorldBatch.from_environments([env])
+    rng = np.random.default_rng(4)
+    x, y = rng.uniform(-1.9, 1.9, 60000), rng.uniform(-1.9, 1.9, 60000)
+    distance = worlds.wall_distance(0, x, y)
+    keep = np.flatnonzero((distance > BODY_RADIUS_M - 0.0034) & (distance < BODY_RADIUS_M))[:300]
+    start = np.column_stack([x[keep], y[keep], rng.uniform(-math.pi, math.pi, keep.size)])
+    rays = SensorConfig(
+        ray_angles=tuple(np.linspace(-math.pi, math.pi, 24, endpoint=False)), ray_length_m=0.1
+    )
+    _, obs = reset(worlds, rays, np.zeros(keep.size, dtype=np.int32), start)
+    expected = brute_force_rays(env, start, rays)
+    np.testing.assert_allclose(obs.proximity, expected, rtol=0, atol=1e-12)
+    # The case that matters happened: rays starting inside a square that see a face behind it.
+    ox = start[:, :1] + BODY_RADIUS_M * np.cos(start[:, 2:] + rays.angles_array())
+    oy = start[:, 1:2] + BODY_RADIUS_M * np.sin(start[:, 2:] + rays.angles_array())
+    inside = np.array(
+        [[worlds.is_solid(0, a, b) for a, b in zip(p, q, strict=True)] for p, q in zip(ox, oy, strict=True)]
+    )
+    assert (
+        inside.sum() > 100 and (obs.proximity[inside] > 0).sum() > 30 and (obs.proximity[inside] == 0).any()
+    )
+
+
 def test_range_and_bearing_ignore_walls_and_use_the_robot_frame() -> None:
     # A wall between robot and goal changes nothing: the RAB sits above the walls.
     worlds = WorldBatch.from_environments([box_env(extra_walls=tuple((25, c) for c in range(5, 36)))])

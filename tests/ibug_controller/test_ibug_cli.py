@@ -22,7 +22,7 @@ def test_generated_environments_run_and_are_deterministic(tmp_path) -> None:
     runs = []
     for name in ("a", "b"):
         out = tmp_path / name
-        args = ["ibug", "--generate", "2", "--seed", "5", "--time-limit", "20", "--out", str(out), "--quiet",
+        args = ["ibug", "--generate", "2", "--seed", "5", "--time-limit-s", "20", "--out", str(out), "--quiet",
                 "--no-render"]
         assert main(args) == 0
         runs.append(read_per_env_csv(out / "per_env.csv"))
@@ -40,8 +40,8 @@ def test_bad_input_is_one_line_error(tmp_path, capsys) -> None:
     bad.write_bytes(b"\x89PNG not really")
     assert main(["ibug", "--envs", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "bad.png" in capsys.readouterr().err
-    assert main(["ibug", "--generate", "1", "--time-limit", "-1", "--out", str(tmp_path / "o")]) == 2
-    assert "--time-limit" in capsys.readouterr().err
+    assert main(["ibug", "--generate", "1", "--time-limit-s", "-1", "--out", str(tmp_path / "o")]) == 2
+    assert "argument --time-limit-s: must be a finite number > 0" in capsys.readouterr().err
 
 
 def test_help_answers_fast_without_importing_numba() -> None:

@@ -10,16 +10,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from evolution_manager.experiment.fitness import no_bearing_fitness
 from neatgru_controller.formats import read_json, read_original
 from neatnav.cli import main
-from neatnav.commands.evaluate import genome_names, no_bearing_fitness
+from neatnav.commands.evaluate import genome_names
 
 
 def test_show_prints_the_structure(genomes_dir: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["genome", "show", str(genomes_dir / "bearing_neat_gru/g1")]) == 0
     out = capsys.readouterr().out
     assert "nodes:    37 (bias 1, input 15, output 2, hidden 12, gru 7)" in out
-    assert "format:   original-text" in out
+    assert "format:   original NEAT-GRU text (genomestart ... genomeend)" in out
+    assert "from:" not in out  # not converted
     genome = read_original(genomes_dir / "bearing_neat_gru/g1")
     enabled = sum(c.enabled for c in genome.connections)
     assert f"genes:    108 (enabled {enabled}, disabled {108 - enabled}," in out
@@ -36,7 +38,8 @@ def test_show_json_and_convert_round_trip(genomes_dir: Path, tmp_path: Path, cap
     assert main(["genome", "show", "--json", str(tmp_path / "g4.json")]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["nodes_by_kind"]["gru"] == 3 and info["inputs"] == [1, 2] and info["outputs"] == [3, 4]
-    assert info["format"] == "original-text"  # provenance: converted from the original file
+    assert info["format"] == "neatnav JSON (neatnav-genome)"  # what the file is
+    assert info["converted_from"] == "original NEAT-GRU text (genomestart ... genomeend)"  # provenance
 
 
 def test_render_writes_a_png(genomes_dir: Path, tmp_path: Path) -> None:
@@ -75,17 +78,20 @@ def test_genome_names_are_unique() -> None:
 
 def test_no_bearing_fitness_rule() -> None:
     d = np.hypot(14.0, 14.0)
-    assert no_bearing_fitness(d - 2.0, collided=False) == pytest.approx(8.0)
-    assert no_bearing_fitness(d - 2.0, collided=True) == pytest.approx(0.008)
+    fitness = no_bearing_fitness(np.array([d - 2.0, d - 2.0]), np.array([False, True]))
+    assert fitness.tolist() == pytest.approx([8.0, 0.008])
 
 
 def test_evaluate_no_bearing_writes_the_experiment_files(genomes_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "nb"
     argv = ["evaluate", "--genome", str(genomes_dir / "no_bearing/g4"), "--out", str(out), "--quiet",
-            "--no-render", "--time-limit", "3"]
+            "--no-render", "--time-limit-s", "3"]
     assert main(argv) == 0
+    # One genome gets the layout of many: OUT/<name>/ plus OUT/genomes.csv.
+    assert [r["genome"] for r in csv.DictReader((out / "genomes.csv").open())] == ["g4"]
+    out = out / "g4"
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["n"] == 5 and summary["task"] == "no-bearing"
+    assert summary["n"] == 5 and summary["experiment"] == "no-bearing"
     assert summary["params"]["time_limit_ticks"] == 30
     rows = list(csv.DictReader((out / "per_env.csv").open()))
     assert [r["env"] for r in rows] == ["yaw_0", "yaw_90", "yaw_180", "yaw_270", "yaw_225"]
@@ -99,7 +105,7 @@ def test_evaluate_several_genomes_in_one_batch(genomes_dir: Path, kim209_dir: Pa
     envs = [str(kim209_dir / f"rand_env_{i}.png") for i in (1, 2)]
     out = tmp_path / "multi"
     argv = ["evaluate", "--genome", *genomes, "--envs", *envs, "--out", str(out), "--quiet", "--no-render",
-            "--time-limit", "2", "--astar-file", str(kim209_dir.parent / "astar_lengths.txt")]
+            "--time-limit-s", "2", "--astar-file", str(kim209_dir.parent / "astar_lengths.txt")]
     assert main(argv) == 0
     table = list(csv.DictReader((out / "genomes.csv").open()))
     assert [r["genome"] for r in table] == ["g1", "g2"]
@@ -117,7 +123,7 @@ def test_evaluate_several_genomes_in_one_batch(genomes_dir: Path, kim209_dir: Pa
 def test_evaluate_rejects_bad_input(genomes_dir: Path, tmp_path: Path, capsys) -> None:
     g1 = str(genomes_dir / "bearing_neat_gru/g1")
     assert main(["evaluate", "--genome", g1, "--out", str(tmp_path)]) == 2
-    assert "--envs: the bearing task needs" in capsys.readouterr().err
+    assert "--envs: the bearing experiment needs" in capsys.readouterr().err
     nb = str(genomes_dir / "no_bearing/g4")
     assert main(["evaluate", "--genome", g1, nb, "--out", str(tmp_path)]) == 2
     assert "different input counts" in capsys.readouterr().err

@@ -6,6 +6,8 @@ import itertools
 import os
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -41,3 +43,34 @@ def bag_trajectory(path: Path) -> np.ndarray:
         by_tick.setdefault(tick, (m.message.pose.position.x, m.message.pose.position.y))
     assert sorted(by_tick) == list(range(len(by_tick))), "a tick is missing from the bag"
     return np.array([by_tick[t] for t in range(len(by_tick))])
+
+
+def node_process(module: str, params: dict[str, str], domain: int, log: Path) -> subprocess.Popen[bytes]:
+    """`python -m module --ros-args -p k:=v ...` on the test's domain, output to `log`."""
+    args = [sys.executable, "-m", module, "--ros-args"]
+    for key, value in params.items():
+        args += ["-p", f"{key}:={value}"]
+    return subprocess.Popen(args, env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT)
+
+
+def spin_until(node: object, predicate: Callable[[], bool], timeout_s: float,
+               log: Path | None = None) -> None:
+    """Spin `node` until `predicate()` holds; fails with the node log's text after `timeout_s`."""
+    import rclpy
+
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout_s} s; log:\n{log.read_text() if log else ''}")
+        rclpy.spin_once(node, timeout_sec=0.05)  # type: ignore[arg-type]
+
+
+def call(node: object, client: object, request: object, timeout_s: float = 10.0) -> object:
+    """A service call from a probe node, answered within `timeout_s`."""
+    import rclpy
+
+    assert client.wait_for_service(timeout_sec=30.0)  # type: ignore[attr-defined]
+    future = client.call_async(request)  # type: ignore[attr-defined]
+    rclpy.spin_until_future_complete(node, future, timeout_sec=timeout_s)  # type: ignore[arg-type]
+    assert future.done(), "service call timed out"
+    return future.result()

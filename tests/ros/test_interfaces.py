@@ -48,8 +48,9 @@ except KeyboardInterrupt:
 
 def test_generated_interfaces_round_trip_between_processes(tmp_path: Path) -> None:
     import rclpy
-    from neatnav_interfaces.srv import GetEpisodeStatus
     from tf2_msgs.msg import TFMessage
+
+    from neatnav_interfaces.srv import GetEpisodeStatus
 
     domain = domain_id()
     log = tmp_path / "peer.log"
@@ -74,7 +75,8 @@ def test_generated_interfaces_round_trip_between_processes(tmp_path: Path) -> No
         peer.terminate()
         peer.wait(timeout=10)
     assert answer is not None and answer.available
-    assert (answer.status.robot, answer.status.tick, answer.status.range_cm) == ("bot7", 42, 950.0000000000001)
+    status = answer.status
+    assert (status.robot, status.tick, status.range_cm) == ("bot7", 42, 950.0000000000001)
     assert list(answer.status.proximity) == [0.0, 0.0123456789012345, 1.9999999999999998]
     assert heard, log.read_text()
     transform = heard[0].transforms[0]

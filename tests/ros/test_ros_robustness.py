@@ -2,25 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import signal
-import subprocess
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from rosutil import domain_id, ros_env
+from rosutil import call, domain_id, node_process
 
 pytestmark = pytest.mark.ros
-
-
-def _node(module: str, params: dict[str, str], domain: int, log: Path) -> subprocess.Popen[bytes]:
-    args = [sys.executable, "-m", module, "--ros-args"]
-    for key, value in params.items():
-        args += ["-p", f"{key}:={value}"]
-    return subprocess.Popen(args, env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT)
 
 
 def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
@@ -30,20 +20,22 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
     from footbot_sim.nodes.common import SENSOR_QOS
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
-    from std_msgs.msg import Float64MultiArray, String
-    from std_srvs.srv import Trigger
+    from std_msgs.msg import Float64MultiArray
+
+    from neatnav_interfaces.msg import EpisodeStatus
+    from neatnav_interfaces.srv import LoadEnvironment, ResetEpisode
 
     domain = domain_id()
     sim_log, ctl_log = tmp_path / "sim.log", tmp_path / "ctl.log"
-    sim = _node("footbot_sim.nodes.simulator_node",
+    sim = node_process("footbot_sim.nodes.simulator_node",
                 {"environment": str(kim209_dir / "rand_env_1.png"), "lockstep": "true"}, domain, sim_log)
-    ctl = _node("neatgru_controller.nodes.genome_controller_node",
+    ctl = node_process("neatgru_controller.nodes.genome_controller_node",
                 {"genome": str(genomes_dir / "bearing_neat_gru" / "g1")}, domain, ctl_log)
     rclpy.init(domain_id=domain)
     node = rclpy.create_node("robustness_probe")
-    statuses: list[dict] = []
-    node.create_subscription(String, "bot0/status", lambda m: statuses.append(json.loads(m.data)), SENSOR_QOS)
-    wheels = node.create_publisher(Float64MultiArray, "bot0/wheel_speeds", SENSOR_QOS)
+    statuses: list[EpisodeStatus] = []
+    node.create_subscription(EpisodeStatus, "bot0/status", statuses.append, SENSOR_QOS)
+    wheels = node.create_publisher(Float64MultiArray, "bot0/wheel_speeds_cm_s", SENSOR_QOS)
 
     def spin_until(predicate: Callable[[], bool], timeout_s: float = 30.0) -> None:
         deadline = time.monotonic() + timeout_s
@@ -52,7 +44,7 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
             _spin(node)
 
     try:
-        spin_until(lambda: bool(statuses) and statuses[-1]["tick"] >= 30, timeout_s=180.0)  # cold numba cache
+        spin_until(lambda: bool(statuses) and statuses[-1].tick >= 30, timeout_s=180.0)  # cold numba cache
         # Malformed commands: wrong length, NaN. They are rejected (no step) with a warning.
         wheels.publish(Float64MultiArray(data=[1.0, 2.0, 3.0]))
         wheels.publish(Float64MultiArray(data=[float("nan"), 0.0]))
@@ -67,29 +59,36 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
         spin_until(lambda: sim_log.read_text().count("rejected message") >= 2)
         assert "rejected environment" in sim_log.read_text()
         # Kill the controller mid-episode: the simulator keeps running and serving.
-        ticks_before_kill = statuses[-1]["tick"]
-        assert not statuses[-1]["done"]
+        ticks_before_kill = statuses[-1].tick
+        assert not statuses[-1].done
         ctl.send_signal(signal.SIGKILL)
         ctl.wait(timeout=10)
         time.sleep(1.0)
         assert sim.poll() is None
-        stalled = statuses[-1]["tick"]
+        stalled = statuses[-1].tick
         assert stalled >= ticks_before_kill
         wheels.publish(Float64MultiArray(data=[10.0, 10.0]))   # lockstep: one command, one tick
-        spin_until(lambda: statuses[-1]["tick"] == stalled + 1)
-        reset = node.create_client(Trigger, "bot0/reset_episode")
-        assert reset.wait_for_service(timeout_sec=10.0)
-        assert _call(node, reset, Trigger.Request()).success
-        spin_until(lambda: statuses[-1]["episode"] == 1 and statuses[-1]["tick"] == 0)
+        spin_until(lambda: statuses[-1].tick == stalled + 1)
+        reset = node.create_client(ResetEpisode, "bot0/reset_episode")
+        assert call(node, reset, ResetEpisode.Request()).episode == 1  # type: ignore[attr-defined]
+        spin_until(lambda: statuses[-1].episode == 1 and statuses[-1].tick == 0)
         # A valid environment: set the parameter, then load it (a new episode starts there).
         other = str(kim209_dir / "rand_env_2.png")
         value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=other)
         request = SetParameters.Request(parameters=[Parameter(name="environment", value=value)])
         assert _call(node, set_params, request).results[0].successful
-        load = node.create_client(Trigger, "bot0/load_environment")
-        assert load.wait_for_service(timeout_sec=10.0)
-        assert _call(node, load, Trigger.Request()).success
-        spin_until(lambda: statuses[-1]["env"] == "rand_env_2" and statuses[-1]["episode"] == 2)
+        load = node.create_client(LoadEnvironment, "bot0/load_environment")
+        loaded = call(node, load, LoadEnvironment.Request())
+        assert (loaded.success, loaded.env_name, loaded.episode) == (True, "rand_env_2", 2)  # type: ignore[attr-defined]
+        spin_until(lambda: statuses[-1].env == "rand_env_2" and statuses[-1].episode == 2)
+        # LoadEnvironment with a path: a broken file is refused, one line naming it; nothing changes.
+        broken = tmp_path / "broken.json"
+        broken.write_text('{"format": "neatnav-environment", "version": 1')
+        refused = call(node, load, LoadEnvironment.Request(path=str(broken)))
+        assert not refused.success and str(broken) in refused.message  # type: ignore[attr-defined]
+        loaded = call(node, load, LoadEnvironment.Request(path=str(kim209_dir / "rand_env_5.png")))
+        assert (loaded.success, loaded.env_name, loaded.episode) == (True, "rand_env_5", 3)  # type: ignore[attr-defined]
+        spin_until(lambda: statuses[-1].env == "rand_env_5" and statuses[-1].episode == 3)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

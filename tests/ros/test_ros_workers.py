@@ -34,7 +34,7 @@ def test_scheduler_times_out_and_redispatches_to_a_live_worker() -> None:
     assert s.redispatched == 2 and not s.finished
 
 
-def _requests(genomes_dir: Path, n_batches: int) -> list[str]:
+def _requests(genomes_dir: Path, n_batches: int) -> list[dict]:
     from evolution_manager.evaluation.work import encode_work
     from evolution_manager.experiment.tasks import make_task
     from neatgru_controller.formats import load_genome
@@ -56,13 +56,13 @@ def _start_worker(name: str, domain: int) -> subprocess.Popen[bytes]:
 def test_manager_detects_a_dead_worker_and_redispatches(
     genomes_dir: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from evolution_manager.evaluation.work import run_work_json
+    from evolution_manager.evaluation.work import run_work
     from evolution_manager.ros.evaluation_client import RosEvaluationClient
 
     domain = domain_id()
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain))
     requests = _requests(genomes_dir, 2)
-    expected = [run_work_json(r) for r in requests]
+    expected = [run_work(r) for r in requests]
     workers = [_start_worker("alive", domain), _start_worker("doomed", domain)]
     client = RosEvaluationClient(workers=2, spawn=False, heartbeat_timeout_s=1.0, batch_timeout_s=60.0)
     try:
@@ -93,33 +93,38 @@ def test_ros_backend_evaluates_like_in_process(genomes_dir: Path, monkeypatch: p
 
 
 @pytest.mark.ros
-def test_manager_node_evaluate_service(genomes_dir: Path, tmp_path: Path) -> None:
-    import json
-
+def test_manager_node_typed_services(genomes_dir: Path, tmp_path: Path) -> None:
+    """neatnav_interfaces/srv/Evaluate gives exactly the in-process fitness; the run services answer."""
     import rclpy
     from evolution_manager.evaluation.evaluator import make_evaluator
     from evolution_manager.experiment.tasks import make_task
     from neatgru_controller.formats import load_genome
-    from std_srvs.srv import Trigger
+    from rosutil import call
+
+    from neatnav_interfaces.srv import Evaluate, RunStatus, StopRun
 
     domain = domain_id()
     paths = [str(genomes_dir / "bearing_neat_gru" / f"g{k}") for k in (1, 2)]
-    listed = "[" + ",".join(f"'{p}'" for p in paths) + "]"
+    log = tmp_path / "manager.log"
     manager = subprocess.Popen(
-        [sys.executable, "-m", "evolution_manager.nodes.manager_node", "--ros-args",
-         "-p", f"genomes:={listed}", "-p", "workers:=1", "-p", "trials:=1", "-p", "time_limit_s:=10.0",
-         "-p", "seed:=2", "-p", "generation:=3"],
-        env=ros_env(domain), stdout=(tmp_path / "manager.log").open("wb"), stderr=subprocess.STDOUT)
+        [sys.executable, "-m", "evolution_manager.nodes.manager_node", "--ros-args", "-p", "workers:=1"],
+        env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT)
     rclpy.init(domain_id=domain)
     node = rclpy.create_node("manager_probe")
     try:
-        client = node.create_client(Trigger, "/evolution_manager/evaluate")
-        assert client.wait_for_service(timeout_sec=30.0)
-        future = client.call_async(Trigger.Request())
-        rclpy.spin_until_future_complete(node, future, timeout_sec=90.0)
-        answer = future.result()
-        assert answer is not None and answer.success, (tmp_path / "manager.log").read_text()
-        got = json.loads(answer.message)["fitness"]
+        evaluate = node.create_client(Evaluate, "/evolution_manager/evaluate")
+        request = Evaluate.Request(genomes=paths, experiment="bearing", seed=2, generation=3, trials=1,
+                                   time_limit_s=10.0)
+        answer = call(node, evaluate, request, timeout_s=90.0)
+        assert answer.success, log.read_text()  # type: ignore[attr-defined]
+        got = list(answer.fitness)  # type: ignore[attr-defined]
+        missing = call(node, evaluate, Evaluate.Request(genomes=[str(tmp_path / "nope")]))
+        assert not missing.success and "nope" in missing.message  # type: ignore[attr-defined]
+        run_status = node.create_client(RunStatus, "/evolution_manager/run_status")
+        status = call(node, run_status, RunStatus.Request())
+        assert not status.started and not status.running  # type: ignore[attr-defined]
+        stop = call(node, node.create_client(StopRun, "/evolution_manager/stop_run"), StopRun.Request())
+        assert not stop.success and stop.message == "no run is going"  # type: ignore[attr-defined]
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

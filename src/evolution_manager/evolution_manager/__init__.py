@@ -7,4 +7,23 @@
 - `report/`: discovery of runs, figures, tables;
 - `nodes/`: ROS 2 node shells over the above.
 The `neatnav` application package (CLI, demo, benchmarks) sits above it.
+
+Public names (imported on first use): `make_task(experiment, seed)` (the paper's bearing / no-bearing
+training task), `make_evaluator(backend, workers)` (in-process, processes or ROS workers), `evolve(fitness,
+generations=..., seed=...)` (a search on your own fitness function, neat-python style; see
+evolution_manager.api) with `EvolveResult`, and the reporters `StdoutReporter` and `StatisticsReporter`.
+The Gymnasium environments register on `import evolution_manager.gym`.
 """
+
+from footbot_sim.lazy_exports import lazy_exports as _lazy_exports
+
+_EXPORTS = {
+    "make_task": "evolution_manager.experiment.tasks",
+    "make_evaluator": "evolution_manager.evaluation.evaluator",
+    "evolve": "evolution_manager.api",
+    "EvolveResult": "evolution_manager.api",
+    "StatisticsReporter": "evolution_manager.api",
+    "StdoutReporter": "evolution_manager.run.reporters",
+}
+__all__ = sorted(_EXPORTS)
+__getattr__, __dir__ = _lazy_exports(__name__, _EXPORTS)

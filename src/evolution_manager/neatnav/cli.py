@@ -13,6 +13,7 @@ import importlib
 import sys
 
 from neatnav.errors import CliError
+from neatnav.parsers import apply_help_format, new_parser
 
 # name -> (module implementing it, one-line help). The module is imported lazily.
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -35,18 +36,41 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
 
 
 def _top_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="neatnav",
-        description="Evolve indoor-navigation controllers with NEAT / NEAT-GRU and compare them to I-Bug.",
+    parser = new_parser(
+        "neatnav", "Evolve indoor-navigation controllers with NEAT / NEAT-GRU and compare them to I-Bug."
     )
+    parser.epilog = "`neatnav COMMAND --help` lists the options of a command."
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}",
+                        help="print the version and exit")  # fmt: skip
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (_, help_text) in SUBCOMMANDS.items():
         sub.add_parser(name, help=help_text, add_help=False)
     return parser
 
 
+def version() -> str:
+    """The installed version of neatnav (the evolution_manager distribution that provides the tool)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
+
+    try:
+        return dist_version("evolution_manager")
+    except PackageNotFoundError:  # running from a source tree that was never installed
+        return "unknown"
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Run `neatnav ARGV...`; the exit status (2 with a one-line message on a user error)."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        return _main(argv)
+    except SystemExit as exc:  # argparse's --help, --version and usage errors (message already printed)
+        return exc.code if isinstance(exc.code, int) else 2
+
+
+def _main(argv: list[str]) -> int:
+    if argv and argv[0] in ("-V", "--version"):
+        _top_parser().parse_args(["--version"])  # prints "neatnav X.Y.Z" and exits 0
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in SUBCOMMANDS:
         parser = _top_parser()
         if argv and argv[0] not in ("-h", "--help"):
@@ -57,9 +81,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     name = argv[0]
     module = importlib.import_module(SUBCOMMANDS[name][0])
-    parser = argparse.ArgumentParser(prog=f"neatnav {name}", description=SUBCOMMANDS[name][1])
+    parser = new_parser(f"neatnav {name}", SUBCOMMANDS[name][1])
     module.add_arguments(parser)
-    args = parser.parse_args(argv[1:])
+    args = apply_help_format(parser).parse_args(argv[1:])
     try:
         return int(module.run(args) or 0)
     except KeyboardInterrupt:

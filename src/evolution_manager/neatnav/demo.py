@@ -2,13 +2,13 @@
 
 1. a short NEAT-GRU bearing run (small population, few generations, short training episodes), tested on
    the first test environments (kim209 from ../shared when present, else freshly generated ones);
-2. its best genome and I-Bug 2 on the same test environments (300 s, 1 m radius, same files);
-3. the report folder (fitness curves, genomes vs I-Bug, tables, trajectory renders).
+2. the report (evolution_manager.report) in DIR/report: the run's best genome, I-Bug 2 and, with
+   ../shared, the authors' NEAT-GRU winners (labelled "paper genome") on the same test environments
+   (300 s, 1 m radius), every figure and table, and demo.md with the comparison table.
 """
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from dataclasses import dataclass
@@ -60,15 +60,40 @@ def _prepare_output(out: Path) -> None:
     (out / "DEMO").write_text("written by `neatnav demo`; the next demo run replaces this directory\n")
 
 
+def full_run_note(paper: bool) -> str:
+    """What a full run reaches, in one sentence (`paper`: the paper's genomes are in the table)."""
+    grew = "grew the 'paper genome' controllers above" if paper else "grew the paper's winners"
+    return (
+        f"A few dozen generations cannot grow a winner: the paper's runs (20 per method, 1000 generations "
+        f"each) {grew}, and results/ in the repository holds our replication campaign at a reduced size "
+        "(results/index.html), with the command for the full one."
+    )
+
+
+def demo_table(controllers_csv: Path) -> str:
+    """The demo's table (Markdown) from the report's controllers.csv."""
+    import csv
+
+    lines = [
+        "| controller | success | traj/A* mean (all episodes) | traj/A* median (all episodes) | "
+        "traj/A* mean (successes) |",
+        "|---|---|---|---|---|",
+    ]
+    with open(controllers_csv, newline="", encoding="utf-8") as handle:
+        for row in csv.DictReader(handle):
+            values = [row["traj/A* mean, all episodes (paper)"], row["traj/A* median, all episodes (paper)"],
+                      row["traj/A* mean, successes only"]]  # fmt: skip
+            cells = [f"{float(v):.4f}" if v not in ("", "nan") else "-" for v in values]
+            lines.append(f"| {row['controller']} | {float(row['success %']):.1f} % | {' | '.join(cells)} |")
+    return "\n".join(lines) + "\n"
+
+
 def run_demo(out: Path, settings: DemoSettings) -> None:
-    """Run the three steps into `out` (replacing a previous demo output there)."""
-    from evolution_manager.evaluation.showcase import run_genome, run_ibug
-    from evolution_manager.experiment.tasks import load_test_set
+    """Run the two steps into `out` (replacing a previous demo output there)."""
+    from evolution_manager.experiment.tasks import shared_dir
     from evolution_manager.report.build import build_report
-    from evolution_manager.report.discovery import best_genome_path, find_runs
     from evolution_manager.run.config import RunConfig
     from evolution_manager.run.loop import start_run
-    from neatgru_controller.formats import load_genome
 
     started = time.perf_counter()
     _prepare_output(out)
@@ -89,35 +114,28 @@ def run_demo(out: Path, settings: DemoSettings) -> None:
         test_limit=settings.n_test,
     )
     print(
-        f"demo 1/3: NEAT-GRU bearing run, population {settings.population}, "
+        f"demo 1/2: NEAT-GRU bearing run, population {settings.population}, "
         f"{settings.generations} generations, {settings.trials} training envs x {settings.time_limit_s:g} s",
         file=sys.stderr,
     )
     run_dir = start_run(config, out / "run")
-    print(f"demo 2/3: best genome and I-Bug 2 on {settings.n_test} test environments", file=sys.stderr)
-    trials = load_test_set(test_dir, settings.n_test)
-    # The best tested genome (most test successes, then shortest mean), as the paper picks its winners.
-    best_path = best_genome_path(find_runs(run_dir)) or run_dir / "genomes" / "best.json"
-    best = run_genome(
-        load_genome(best_path),
-        "bearing",
-        trials,
-        out / "best_genome",
-        label="NEAT-GRU demo best",
-    )
-    ibug = run_ibug(trials, out / "ibug")
-    print("demo 3/3: report", file=sys.stderr)
-    build_report(run_dir, out / "report", ibug_dir=out / "ibug", test_envs=test_dir, render_envs=4)
-    lines = ["| controller | success | traj/A* mean | traj/A* median |", "|---|---|---|---|"]
-    for name, summary in (("NEAT-GRU demo best", best), ("I-Bug 2", ibug)):
-        lines.append(
-            f"| {name} | {100 * summary['success_rate']:.1f} % | {summary['traj_astar_mean']:.4f} | "
-            f"{summary['traj_astar_median']:.4f} |"
-        )
-    table = "\n".join(lines) + "\n"
+    shared = shared_dir() / "genomes" / "bearing_neat_gru"
+    paper = shared if shared.is_dir() else None
+    print(f"demo 2/2: report: the best genome{', the paper genomes' if paper else ''} and I-Bug 2 on "
+          f"{settings.n_test} test environments", file=sys.stderr)  # fmt: skip
+    intro = [
+        f"The demo: one NEAT-GRU run of {settings.generations} generations (population "
+        f"{settings.population}, {settings.trials} training mazes per generation), its best tested genome"
+        + (", the authors' NEAT-GRU winners (labelled 'paper genome')" if paper else "")
+        + f" and I-Bug 2 on the same {settings.n_test} test mazes.",
+        full_run_note(paper is not None),
+    ]
+    build_report(run_dir, out / "report", test_envs=test_dir, render_envs=4, paper_genomes=paper, intro=intro)
+    table = demo_table(out / "report" / "controllers.csv")
     (out / "report" / "demo.md").write_text(
-        f"# neatnav demo\n\n{trials.n_trials} test environments from {test_dir}\n\n{table}\n"
-        f"Run: {json.dumps({k: getattr(config, k) for k in ('population', 'generations', 'trials')})}\n"
+        f"# neatnav demo\n\n{intro[0]}\n\n{table}\n{intro[1]}\n\n"
+        "Every figure and table: [index.html](index.html) ([summary.md](summary.md)).\n"
     )
     print(table)
+    print(intro[1])
     print(f"demo finished in {time.perf_counter() - started:.0f} s; see {out / 'report'}")

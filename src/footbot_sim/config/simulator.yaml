@@ -12,6 +12,7 @@ simulator:
     success_radius_m: 1.0
     time_limit_ticks: 3000   # 300 s of sim time at 10 Hz
     max_wheel_cm_s: 34.35    # wheel clamp; < 0 = none (the I-Bug bridge does not saturate)
+    physics: argos           # argos (ARGoS dynamics2d drive and contact) | kinematic (unicycle)
     autostart: true          # start the first episode once min_subscribers nodes listen to status
     min_subscribers: 1
     auto_reset: false        # start a new episode when one ends

@@ -8,7 +8,8 @@ Public names (imported on first use, so `import footbot_sim` stays cheap):
   `EpisodeParams` (success radius in m, time limit in 0.1 s ticks, wheel clamp in cm/s), `Observation`;
 - sensors: `SensorConfig` and the presets `EVOLVED_12`, `IBUG_24`, `RANGE_ONLY`;
 - episodes: `run_episodes(worlds, sensors, params, policy, world_index)`, `EpisodeResults`, and the
-  policy protocol `BatchedPolicy` (wheel speeds in cm/s) with `ConstantPolicy`, `RandomWalkPolicy`.
+  policy protocol `BatchedPolicy` (wheel speeds in cm/s) with `FunctionPolicy` (a numpy function),
+  `ConstantPolicy`, `RandomWalkPolicy`.
 """
 
 import os as _os
@@ -36,6 +37,7 @@ _EXPORTS = {
     "EpisodeResults": "footbot_sim.episode",
     "BatchedPolicy": "footbot_sim.policy",
     "ConstantPolicy": "footbot_sim.policy",
+    "FunctionPolicy": "footbot_sim.policy",
     "RandomWalkPolicy": "footbot_sim.policy",
 }
 __all__ = sorted(_EXPORTS)

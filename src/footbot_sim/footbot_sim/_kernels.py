@@ -258,86 +258,105 @@ def cast_ray_boxes(
 
 
 @njit(cache=True)
-def slide_on_walls(
-    solid: np.ndarray,
-    world: int,
-    left_x: float,
-    low_y: float,
-    cell: float,
-    x: float,
-    y: float,
-    vx: float,
-    vy: float,
-    radius: float,
-    mu: float,
-) -> tuple[float, float, bool]:
-    """The ARGoS contact rule at one substep: returns the new velocity and whether the disc touches a wall.
+def wall_cells(
+    solid: np.ndarray, world: int, left_x: float, low_y: float, cell: float, x: float, y: float, reach: float
+) -> tuple[np.ndarray, int, float]:
+    """The surface cells within `reach` (Chebyshev) of (x, y): (rows [x0, x1, y0, y1, corners], count,
+    distance from (x, y) to the nearest of them). A surface cell is a solid one with a free neighbour.
 
-    For each wall contact with outward normal n and V·n < 0 (argos-dynamics-facts §3): the inward part
-    j = −V·n is removed, then the tangential part shrinks by min(|V_t|, μ·j). Nothing pushes the disc
-    out (Chipmunk's 0.1 m slop), so an overlap made by the substep that hit is kept and the robot only
-    stops approaching. Contacts are with the union of the cells: a face, or a corner of the union; a
-    cell corner on the face of a solid neighbour is no corner of the union (it would tilt the normal of a
-    flat wall at every seam), so it is left to that neighbour.
+    `corners` has bit 1·[right] + 2·[top] set where that corner of the cell is a corner of the union (both
+    neighbours beside it free); a cell corner on the face of a solid neighbour is no corner of the union (it
+    would tilt the normal of a flat wall at every seam between squares).
     """
-    touching = False
-    reach = radius + CONTACT_EPS_M
     i0 = int(math.floor((x - reach - left_x) / cell))
     i1 = int(math.floor((x + reach - left_x) / cell))
     j0 = int(math.floor((y - reach - low_y) / cell))
     j1 = int(math.floor((y + reach - low_y) / cell))
+    cells = np.empty(((i1 - i0 + 1) * (j1 - j0 + 1), 5))
+    count = 0
+    nearest = math.inf
     for i in range(i0, i1 + 1):
         x0 = left_x + i * cell
         x1 = x0 + cell
-        cx = min(max(x, x0), x1)
         for j in range(j0, j1 + 1):
             if not is_solid(solid, world, i, j):
                 continue
             y0 = low_y + j * cell
             y1 = y0 + cell
-            cy = min(max(y, y0), y1)
-            ddx = x - cx
-            ddy = y - cy
-            d2 = ddx * ddx + ddy * ddy
-            if d2 > reach * reach:
-                continue
-            # A nearest point at this cell's corner is a corner of the union only if both neighbours facing
-            # the centre are free.
-            if (cx != x and cy != y) and (
-                is_solid(solid, world, i - 1 if cx == x0 else i + 1, j)
-                or is_solid(solid, world, i, j - 1 if cy == y0 else j + 1)
-            ):
-                continue
-            touching = True
-            if d2 >= radius * radius:
-                continue
-            if d2 > 0.0:
-                dist = math.sqrt(d2)
-                nx = ddx / dist
-                ny = ddy / dist
-            else:
-                # Centre inside the cell (only beyond the model: an impact faster than radius per substep):
-                # the nearest face's normal.
-                nx, ny = -1.0, 0.0
-                best = x - x0
-                if x1 - x < best:
-                    best, nx, ny = x1 - x, 1.0, 0.0
-                if y - y0 < best:
-                    best, nx, ny = y - y0, 0.0, -1.0
-                if y1 - y < best:
-                    nx, ny = 0.0, 1.0
-            vn = vx * nx + vy * ny
-            if vn < 0.0:
-                impulse = -vn  # per unit mass, m/s
-                vx += impulse * nx
-                vy += impulse * ny
-                tx = -ny
-                ty = nx
-                vt = vx * tx + vy * ty
-                cut = min(abs(vt), mu * impulse)
-                new_vt = vt - cut if vt > 0.0 else vt + cut
-                vx += (new_vt - vt) * tx
-                vy += (new_vt - vt) * ty
+            left = not is_solid(solid, world, i - 1, j)
+            right = not is_solid(solid, world, i + 1, j)
+            below = not is_solid(solid, world, i, j - 1)
+            above = not is_solid(solid, world, i, j + 1)
+            if not (left or right or below or above):
+                continue  # inside the walls: 0.1 m behind the surface, never within reach of an outside disc
+            cells[count, 0] = x0
+            cells[count, 1] = x1
+            cells[count, 2] = y0
+            cells[count, 3] = y1
+            corners = (left and below) + 2 * (right and below)
+            cells[count, 4] = corners + 4 * (left and above) + 8 * (right and above)
+            count += 1
+            ddx = x - min(max(x, x0), x1)
+            ddy = y - min(max(y, y0), y1)
+            nearest = min(nearest, math.sqrt(ddx * ddx + ddy * ddy))
+    return cells, count, nearest
+
+
+@njit(cache=True)
+def slide_on_walls(
+    cells: np.ndarray, count: int, x: float, y: float, vx: float, vy: float, radius: float, mu: float
+) -> tuple[float, float, bool]:
+    """The ARGoS contact rule at one substep against `wall_cells`: the new velocity, and whether the disc
+    touches a wall.
+
+    For each wall contact with outward normal n and V·n < 0 (argos-dynamics-facts §3): the inward part
+    j = −V·n is removed, then the tangential part shrinks by min(|V_t|, μ·j). Nothing pushes the disc
+    out (Chipmunk's 0.1 m slop), so an overlap made by the substep that hit is kept and the robot only
+    stops approaching. Contacts are with the union of the cells: a face, or a corner of the union.
+    """
+    touching = False
+    reach = radius + CONTACT_EPS_M
+    for c in range(count):
+        x0, x1, y0, y1 = cells[c, 0], cells[c, 1], cells[c, 2], cells[c, 3]
+        cx = min(max(x, x0), x1)
+        cy = min(max(y, y0), y1)
+        ddx = x - cx
+        ddy = y - cy
+        d2 = ddx * ddx + ddy * ddy
+        if d2 > reach * reach:
+            continue
+        if cx != x and cy != y and (int(cells[c, 4]) >> ((cx == x1) + 2 * (cy == y1))) & 1 == 0:
+            continue  # the nearest point is a cell corner that is no corner of the union
+        touching = True
+        if d2 >= radius * radius:
+            continue
+        if d2 > 0.0:
+            dist = math.sqrt(d2)
+            nx = ddx / dist
+            ny = ddy / dist
+        else:
+            # Centre inside the cell (only beyond the model: an impact faster than the radius per substep):
+            # the nearest face's normal.
+            nx, ny = -1.0, 0.0
+            best = x - x0
+            if x1 - x < best:
+                best, nx, ny = x1 - x, 1.0, 0.0
+            if y - y0 < best:
+                best, nx, ny = y - y0, 0.0, -1.0
+            if y1 - y < best:
+                nx, ny = 0.0, 1.0
+        vn = vx * nx + vy * ny
+        if vn < 0.0:
+            impulse = -vn  # per unit mass, m/s
+            vx += impulse * nx
+            vy += impulse * ny
+            tx = -ny
+            ty = nx
+            vt = vx * tx + vy * ty
+            cut = min(abs(vt), mu * impulse)
+            new_vt = vt - cut if vt > 0.0 else vt + cut
+            vx += (new_vt - vt) * tx
+            vy += (new_vt - vt) * ty
     return vx, vy, touching
 
 
@@ -378,13 +397,21 @@ def drive_argos(
         target_vy = speed * math.sin(yaw)
         target_omega = (v_right - v_left) / ARGOS_WHEEL_BASE_M
     # |V| never exceeds max(|V|, |V*|) during the tick (each substep moves V toward V*, contacts only
-    # shrink it): farther walls cannot be reached, so the contact queries are skipped.
-    reach = DT_S * max(math.sqrt(vx * vx + vy * vy), math.sqrt(target_vx * target_vx + target_vy * target_vy))
-    margin = wall_margin(clearance, world, left_x, low_y, cell, x, y)
-    near_wall = margin <= radius + 2.0 * CONTACT_EPS_M + reach
+    # shrink it), so substep k ends within k·|V|max·h of the start: contact queries start at the first
+    # substep that can reach a wall, and there are none when no wall is in reach this tick.
+    speed_max = max(math.sqrt(vx * vx + vy * vy), math.sqrt(target_vx * target_vx + target_vy * target_vy))
+    reach = radius + 2.0 * CONTACT_EPS_M + DT_S * speed_max
+    first_query = ARGOS_SUBSTEPS + 1
+    cells = np.empty((0, 5))
+    count = 0
+    if wall_margin(clearance, world, left_x, low_y, cell, x, y) <= reach:
+        cells, count, nearest = wall_cells(solid, world, left_x, low_y, cell, x, y, reach)
+        gap = nearest - radius - 2.0 * CONTACT_EPS_M
+        if gap <= DT_S * speed_max:
+            first_query = max(1, int(gap / (ARGOS_SUBSTEP_S * speed_max))) if gap > 0.0 else 1
     touched = False
     cap2 = ARGOS_MAX_DV_M_S * ARGOS_MAX_DV_M_S
-    for _ in range(ARGOS_SUBSTEPS):
+    for sub in range(1, ARGOS_SUBSTEPS + 1):
         x += vx * ARGOS_SUBSTEP_S
         y += vy * ARGOS_SUBSTEP_S
         yaw += omega * ARGOS_SUBSTEP_S
@@ -397,9 +424,8 @@ def drive_argos(
             dvy *= scale
         vx += dvx
         vy += dvy
-        if near_wall:
-            vx, vy, touching = slide_on_walls(solid, world, left_x, low_y, cell, x, y, vx, vy, radius,
-                                              ARGOS_WALL_MU)  # fmt: skip
+        if sub >= first_query:
+            vx, vy, touching = slide_on_walls(cells, count, x, y, vx, vy, radius, ARGOS_WALL_MU)
             touched = touched or touching
         omega = target_omega
     return x, y, yaw, vx, vy, omega, touched

@@ -1,11 +1,13 @@
-"""`neatnav bench sim`: robot-steps per second of the batched engine against a plain pymunk loop.
+"""`neatnav bench sim`: robot-steps per second of the batched engine against the pymunk ARGoS replica.
 
-Prints ONE JSON object. `robot_steps_per_s` is the batched engine with EVOLVED_12 on `--robots` robots
-spread over the kim209 environments (all numba threads, i.e. every core); `pymunk_loop_steps_per_s` is a
-plain per-robot Python loop of pymunk stepping plus 12 `segment_query_first` rays, measured in the same
-run on fewer robots and ticks; `ratio` is their quotient. Every figure is the median over `--repeats`
-timed repeats, after a warm-up (numba compilation or cache load is reported separately). Both sides
-replay the same precomputed forward-biased random wheel commands, so robots travel and hit walls.
+Prints ONE JSON object. `robot_steps_per_s` is the batched engine (ARGoS physics, the default) with
+EVOLVED_12 on `--robots` robots spread over the kim209 environments (all numba threads, i.e. every core);
+`robot_steps_per_s_kinematic` the same with the former kinematic model; `pymunk_loop_steps_per_s` the
+pymunk ARGoS replica (`PymunkEngine`: per robot a kinematic control body, two joints, a gripper body, 10
+Chipmunk steps per tick, 12 box-by-box rays), measured in the same run on fewer robots and ticks; `ratio`
+is the batched ARGoS figure over the replica's. Every figure is the median over `--repeats` timed repeats,
+after a warm-up (numba compilation or cache load is reported separately). All runs replay the same
+precomputed forward-biased random wheel commands, so robots travel and hit walls.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from footbot_sim.constants import BODY_RADIUS_M, DT_S, MAX_WHEEL_CM_S, WHEEL_BASE_M
+from footbot_sim.constants import MAX_WHEEL_CM_S
 
 
 def default_envs_dir() -> Path:
@@ -36,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robots", type=int, default=1500, help="robots in the batched run")
     parser.add_argument("--ticks", type=int, default=200, help="ticks per timed batched repeat")
     parser.add_argument("--repeats", type=int, default=5, help="timed repeats (median reported)")
-    parser.add_argument("--pymunk-robots", type=int, default=20, help="robots in the pymunk loop")
+    parser.add_argument("--pymunk-robots", type=int, default=20, help="robots in the pymunk ARGoS replica")
     parser.add_argument("--pymunk-ticks", type=int, default=50, help="ticks per pymunk repeat")
     parser.add_argument("--seed", type=int, default=0, help="seed of the wheel commands")
 
@@ -61,11 +63,16 @@ def wheel_commands(seed: int, ticks: int, robots: int, hold_ticks: int = 20) -> 
 
 
 def _time_batched(
-    worlds: Any, sensors: Any, world_index: np.ndarray, commands: np.ndarray, repeats: int
+    worlds: Any,
+    sensors: Any,
+    world_index: np.ndarray,
+    commands: np.ndarray,
+    repeats: int,
+    physics: str = "argos",
 ) -> float:
     from footbot_sim.engine import EpisodeParams, reset, step
 
-    params = EpisodeParams(time_limit_ticks=10**9)  # nobody times out during the measurement
+    params = EpisodeParams(time_limit_ticks=10**9, physics=physics)  # nobody times out during the measurement
     rates = []
     for _ in range(repeats):
         state, _obs = reset(worlds, sensors, world_index)
@@ -76,43 +83,20 @@ def _time_batched(
     return statistics.median(rates)
 
 
-def _time_pymunk_loop(
+def _time_pymunk(
     worlds: Any, sensors: Any, world_index: np.ndarray, commands: np.ndarray, repeats: int
 ) -> float:
-    """The plain loop a pymunk user writes: per robot, set the velocity, step its space, cast the rays."""
-    import pymunk
+    """The pymunk ARGoS replica, stepped as the reference engine (one space per world, robots sharing it)."""
+    from footbot_sim.engine import EpisodeParams
+    from footbot_sim.pymunk_engine import PymunkEngine
 
-    from footbot_sim.pymunk_engine import WALL_QUERY, PymunkEngine
-
-    angles = sensors.ray_angles
-    length = sensors.ray_length_m
+    engine = PymunkEngine(worlds, sensors, EpisodeParams(time_limit_ticks=10**9))
     rates = []
     for _ in range(repeats):
-        robots = []
-        for world in world_index:
-            # One space per robot, its walls built as the reference engine builds them.
-            space = PymunkEngine(worlds, sensors).space(int(world))
-            body = pymunk.Body(1.6, math.inf)
-            body.position = tuple(worlds.start[world, :2])
-            body.angle = float(worlds.start[world, 2])
-            space.add(body, pymunk.Circle(body, BODY_RADIUS_M))
-            robots.append((space, body))
+        state, _obs = engine.reset(world_index)
         started = time.perf_counter()
         for tick_command in commands:
-            for (space, body), (left, right) in zip(robots, tick_command.tolist(), strict=True):
-                speed = (left + right) / 200.0
-                body.velocity = (speed * math.cos(body.angle), speed * math.sin(body.angle))
-                body.angular_velocity = (right - left) / (100.0 * WHEEL_BASE_M)
-                space.step(DT_S)
-                x, y = body.position
-                proximity = []
-                for angle in angles:
-                    dx, dy = math.cos(body.angle + angle), math.sin(body.angle + angle)
-                    ox, oy = x + BODY_RADIUS_M * dx, y + BODY_RADIUS_M * dy
-                    hit = space.segment_query_first(
-                        (ox, oy), (ox + length * dx, oy + length * dy), 0.0, WALL_QUERY
-                    )
-                    proximity.append(hit.alpha * length if hit is not None else 0.0)
+            state, _obs = engine.step(state, tick_command)
         rates.append(world_index.size * len(commands) / (time.perf_counter() - started))
     return statistics.median(rates)
 
@@ -137,15 +121,18 @@ def run(args: argparse.Namespace) -> int:
     warmup_s = time.perf_counter() - warm_started
 
     batched = _time_batched(worlds, EVOLVED_12, world_index, commands, args.repeats)
+    kinematic = _time_batched(worlds, EVOLVED_12, world_index, commands, args.repeats, physics="kinematic")
     batched_ibug = _time_batched(worlds, IBUG_24, world_index, commands, args.repeats)
     py_index = (np.arange(args.pymunk_robots) % worlds.n).astype(np.int32)
     py_commands = wheel_commands(args.seed, args.pymunk_ticks, args.pymunk_robots)
-    pymunk_loop = _time_pymunk_loop(worlds, EVOLVED_12, py_index, py_commands, args.repeats)
+    pymunk_loop = _time_pymunk(worlds, EVOLVED_12, py_index, py_commands, args.repeats)
     report = {
         "robot_steps_per_s": round(batched),
         "pymunk_loop_steps_per_s": round(pymunk_loop),
         "ratio": round(batched / pymunk_loop, 1),
+        "robot_steps_per_s_kinematic": round(kinematic),
         "robot_steps_per_s_ibug24": round(batched_ibug),
+        "physics": "argos",
         "sensors": "EVOLVED_12",
         "robots": args.robots,
         "ticks": args.ticks,

@@ -77,6 +77,7 @@ class Environment:
         return 0.5 * self.wall_box_px * self.resolution_m
 
     def pixel_to_world(self, row: float, col: float) -> tuple[float, float]:
+        """World (X, Y) in m of the centre of pixel (row, col)."""
         return (self.origin_m[0] + row * self.resolution_m, self.origin_m[1] + col * self.resolution_m)
 
     def world_to_pixel(self, x: float, y: float) -> tuple[int, int]:

@@ -33,31 +33,53 @@ PER_ENV_COLUMNS = ("env", "success", "steps", "path_m", "astar_m", "ratio", "col
 
 
 class ProgressBar:
-    """A one-line progress bar on stderr (no dependency): robots finished, tick, elapsed time."""
+    """Progress of a batch of episodes on stderr (a `run_episodes` progress callback).
 
-    def __init__(self, total: int, label: str = "", stream: TextIO | None = None, width: int = 30) -> None:
+    On a terminal it is a tqdm bar (robots finished, with the tick); in a log or a pipe it writes one plain
+    line per update instead of carriage-return redraws: at most one per `log_every_s` seconds, plus the
+    last one.
+    """
+
+    def __init__(
+        self, total: int, label: str = "", stream: TextIO | None = None, log_every_s: float = 10.0
+    ) -> None:
         self.total = max(total, 1)
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
-        self.width = width
+        self.log_every_s = log_every_s
         self.started = time.perf_counter()
-        self._last_draw = -1.0
+        self._last_line = self.started
+        self._last: tuple[int, int] | None = None  # (tick, robots done) of the latest update
+        self._printed: tuple[int, int] | None = None  # ... and of the latest plain line
+        self._bar: Any = None
+        isatty = getattr(self.stream, "isatty", None)
+        if isatty is not None and isatty():
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=self.total, desc=label, unit="robot", file=self.stream, dynamic_ncols=True)
 
     def __call__(self, tick: int, n_done: int, *_: Any) -> None:
+        self._last = (tick, n_done)
+        if self._bar is not None:
+            self._bar.set_postfix_str(f"tick {tick}", refresh=False)
+            self._bar.update(n_done - self._bar.n)
+            return
         now = time.perf_counter()
-        if now - self._last_draw < 0.2 and n_done < self.total:
-            return  # redraw at most 5 times per second
-        self._last_draw = now
-        filled = int(self.width * n_done / self.total)
-        bar = "#" * filled + "." * (self.width - filled)
-        self.stream.write(
-            f"\r{self.label} [{bar}] {n_done}/{self.total} done, tick {tick}, {now - self.started:.1f} s"
-        )
+        if now - self._last_line >= self.log_every_s:
+            self._last_line = now
+            self._line(tick, n_done, now)
+
+    def _line(self, tick: int, n_done: int, now: float) -> None:
+        self._printed = (tick, n_done)
+        self.stream.write(f"{self.label}: {n_done}/{self.total} robots done, tick {tick}, "
+                          f"{now - self.started:.1f} s\n")  # fmt: skip
         self.stream.flush()
 
     def close(self) -> None:
-        self.stream.write("\n")
-        self.stream.flush()
+        if self._bar is not None:
+            self._bar.close()
+        elif self._last is not None and self._last != self._printed:
+            self._line(*self._last, time.perf_counter())
 
 
 def summarize(
@@ -176,6 +198,7 @@ def run_experiment(
     astar_lengths_m: Sequence[float] | None = None,
     render: bool = True,
     extra_summary: dict[str, Any] | None = None,
+    grid_title: str | None = None,
 ) -> dict[str, Any]:
     """Run one robot per environment as one batch; write the shared result files into out_dir.
 
@@ -243,6 +266,7 @@ def run_experiment(
         extra_summary=extra_summary,
         write_trajectories=write_trajectories,
         render=render,
+        grid_title=grid_title,
     )
     written["final_distance_m"] = [float(d) for d in results.final_distance_m]
     return written
@@ -261,6 +285,7 @@ def write_experiment_files(
     extra_summary: dict[str, Any] | None = None,
     write_trajectories: bool = True,
     render: bool = True,
+    grid_title: str | None = None,
 ) -> dict[str, Any]:
     """Write one result set (summary.json, per_env.csv, trajectories/, grid.png) into out_dir.
 
@@ -269,7 +294,8 @@ def write_experiment_files(
     which also names its trajectory file, so a slice of a larger batch gets the names it would get alone.
     summary.json holds label, the `summarize` figures, wall_s (omitted when None), params,
     astar_convention and extra_summary, in that order. Trajectories and grid.png need `trajectories`
-    (the [T_i + 1, 2] arrays); `out_dir=None` writes nothing. Returns the summary plus `per_env` (the
+    (the [T_i + 1, 2] arrays); grid.png is titled `grid_title` (default: label and `maze_set(envs)`)
+    and carries a key; `out_dir=None` writes nothing. Returns the summary plus `per_env` (the
     rows as written) and `trajectories`, the shape `run_experiment` returns.
     """
     envs = list(envs)
@@ -312,19 +338,36 @@ def write_experiment_files(
                 write_trajectory_csv(out / "trajectories" / f"{name}.csv", xy)
         if render and trajectories is not None:
             radius = getattr(params, "success_radius_m", None)
-            _render_grid(out / "grid.png", envs, trajectories, rows, radius)
+            title = grid_title or f"{label} on {maze_set(envs)}"
+            _render_grid(out / "grid.png", envs, trajectories, rows, radius, title)
     return {**summary, "per_env": rows, "trajectories": trajectories}
 
 
+def maze_set(envs: Sequence[Any]) -> str:
+    """What a list of environments is, for titles: "48 mazes of kim209/envs", "3 generated mazes"."""
+    sources = {Path(str(env.meta["source"])).parent for env in envs if "source" in getattr(env, "meta", {})}
+    noun = "maze" if len(envs) == 1 else "mazes"
+    if len(sources) == 1:
+        directory = sources.pop()
+        return f"{len(envs)} {noun} of {directory.parent.name}/{directory.name}"
+    if all("generator" in getattr(env, "meta", {}) for env in envs):
+        return f"{len(envs)} generated {noun}"
+    return f"{len(envs)} environments"
+
+
 def _render_grid(path: Path, envs: Sequence[Any], trajectories: Sequence[np.ndarray],
-                 rows: Sequence[dict[str, Any]], success_radius_m: float | None) -> None:
+                 rows: Sequence[dict[str, Any]], success_radius_m: float | None, title: str) -> None:
     from footbot_sim.render import render_grid
 
+    # Panel title: maze, outcome and traj/A* (the key says so; big sheets drop the "traj/A*" word).
+    metric = "traj/A* " if len(rows) <= 36 else ""
     items = [
-        (env, xy, bool(r["success"]), f"{r['env']} {'ok' if r['success'] else 'FAIL'} {r['ratio']:.2f}")
+        (env, xy, bool(r["success"]),
+         f"{r['env']} {'ok' if r['success'] else 'FAIL'} {metric}{r['ratio']:.2f}")
         for env, xy, r in zip(envs, trajectories, rows, strict=True)
     ]
     # Square-ish sheet; smaller panels when there are many (209 envs -> 15 columns).
     ncols = max(1, min(15, math.ceil(math.sqrt(len(items)))))
     panel_in = 2.6 if len(items) <= 36 else 1.8
-    render_grid(items, path, ncols, success_radius_m=success_radius_m, panel_in=panel_in)
+    render_grid(items, path, ncols, success_radius_m=success_radius_m, panel_in=panel_in, title=title,
+                legend=True)

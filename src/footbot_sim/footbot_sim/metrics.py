@@ -10,7 +10,11 @@ STOP_RADIUS_OFFSET_M = 1.0  # the paper adds the 1 m test stop radius to every p
 
 
 def traj_astar_ratio(path_length_m: Any, astar_original_m: Any) -> np.ndarray:
-    """T = (path + 1 m) / L*, element-wise; computed whether or not the robot finished."""
+    """T = (path + 1 m) / L*, element-wise; computed whether or not the robot finished.
+
+    The project's one trajectory ratio: the bearing fitness, the test metrics and the experiment files
+    all use it (ValueError on an A* length that is not finite and > 0, or a negative path).
+    """
     path = np.asarray(path_length_m, dtype=np.float64)
     astar = np.asarray(astar_original_m, dtype=np.float64)
     if np.any(~np.isfinite(astar)) or np.any(astar <= 0):
@@ -19,8 +23,6 @@ def traj_astar_ratio(path_length_m: Any, astar_original_m: Any) -> np.ndarray:
         raise ValueError("path_length_m: path lengths must be >= 0")
     return (path + STOP_RADIUS_OFFSET_M) / astar
 
-
-traj_ratio = traj_astar_ratio  # the contract's name for the same helper
 
 
 def mean(values: Any) -> float:

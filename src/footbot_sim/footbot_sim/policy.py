@@ -7,6 +7,7 @@ Its per-robot memory lives in an opaque `pstate` that the episode runner threads
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable, Mapping
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -17,6 +18,8 @@ from footbot_sim.engine import EpisodeParams, Observation
 
 @runtime_checkable
 class BatchedPolicy(Protocol):
+    """What every controller implements: per-robot memory from `reset(n)`, wheel speeds (cm/s) from `act`."""
+
     def reset(self, n: int) -> Any:
         """Policy state for n robots (a new episode)."""
         ...
@@ -39,6 +42,28 @@ def episode_params_for(policy: Any, params: EpisodeParams) -> EpisodeParams:
     return dataclasses.replace(params, **dict(settings))
 
 
+class FunctionPolicy:
+    """A stateless numpy function as a policy: `fn(obs) -> float64 [N, 2]` (left, right) wheels in cm/s.
+
+    `episode_settings` (optional) are `EpisodeParams` fields the function needs (see `episode_params_for`).
+    """
+
+    def __init__(
+        self, fn: Callable[[Observation], np.ndarray], episode_settings: Mapping[str, Any] | None = None
+    ) -> None:
+        self.fn = fn
+        if episode_settings:
+            self.episode_settings = dict(episode_settings)
+
+    def reset(self, n: int) -> None:
+        """No memory."""
+        return None
+
+    def act(self, pstate: None, obs: Observation) -> tuple[None, np.ndarray]:
+        """(None, fn(obs) as float64 [N, 2] cm/s)."""
+        return None, np.asarray(self.fn(obs), dtype=np.float64)
+
+
 class ConstantPolicy:
     """The same (left, right) command in cm/s for every robot, every tick."""
 
@@ -46,9 +71,11 @@ class ConstantPolicy:
         self.command = np.array([left_cm_s, right_cm_s], dtype=np.float64)
 
     def reset(self, n: int) -> int:
+        """The robot count is all the state."""
         return n
 
     def act(self, pstate: int, obs: Observation) -> tuple[int, np.ndarray]:
+        """The constant command for every robot, float64 [N, 2] cm/s."""
         return pstate, np.tile(self.command, (obs.x.shape[0], 1))
 
 
@@ -67,9 +94,11 @@ class RandomWalkPolicy:
         self.max_cm_s = float(max_cm_s)
 
     def reset(self, n: int) -> dict[str, Any]:
+        """A fresh random stream (the same one at every reset) and zero commands for n robots."""
         return {"rng": np.random.default_rng(self.seed), "tick": 0, "command": np.zeros((n, 2))}
 
     def act(self, pstate: dict[str, Any], obs: Observation) -> tuple[dict[str, Any], np.ndarray]:
+        """The held commands, float64 [N, 2] cm/s; new ones every `hold_ticks` ticks."""
         if pstate["tick"] % self.hold_ticks == 0:
             n = obs.x.shape[0]
             forward = pstate["rng"].uniform(0.3, 1.0, size=(n, 1))

@@ -1,29 +1,30 @@
-"""`PymunkEngine`: the reference physics on pymunk (Chipmunk, the engine under ARGoS dynamics2d).
+"""`PymunkEngine`: the reference physics, a replica of ARGoS dynamics2d on pymunk (Chipmunk).
 
 Same `reset` / `step` API and tick order as `footbot_sim.engine.Engine`, written as a plain per-robot
-Python loop over pymunk objects; slow, and used to hold the batched engine to account.
+Python loop over pymunk objects; slow, and used to hold the batched engine's closed form to account.
 
-Geometry. One `pymunk.Space` per world used; its walls are static radius-0 boxes
-(`pymunk.Poly.create_box_bb`) built from the same `WorldBatch` cells, with runs of solid cells merged
-into larger rectangles, plus a frame of boxes around the grid (outside the grid is solid). Robots are
-dynamic circles of radius 0.085036758 m and 1.6 kg that collide with walls only (shape filters), so
-several robots can share one space without meeting. Proximity rays are `space.segment_query_first`
-against the walls, from the body surface.
+The Foot-bot, configured as argos-dynamics-facts §2-§3 say:
+- a kinematic control body that gets, once per tick, the target velocity V* = ½(v_l + v_r) along the
+  robot's heading at the start of the tick and ω* = (v_r − v_l)/0.14f (v = wheel cm/s × 0.01f; both wheels
+  at 0 mean rest); each wheel is clamped and NaN read as 0 as in the batched engine;
+- a base body of 1.6f kg tied to it by a pivot joint (anchors at both centres, max bias 0, max force 15 N)
+  and a gear joint (max bias 0, max torque 150 N·m), so the joints only match velocities;
+- a gripper body of 0.08 kg at the base's centre, pinned to it by a pivot joint and a gear joint (max bias 0,
+  max torque 150); its 0.01 m disc on the front rim is a sensor shape that never collides. Both bodies
+  have Chipmunk's moment of a disc of radius 2R (the diameter passed as the radius in ARGoS);
+- 10 Chipmunk steps of 0.01 s per tick, 10 solver iterations, no gravity, no damping, slop 0.1 m;
+- friction 0.7 on the robot's disc and 0.1 on the walls (Chipmunk multiplies them: 0.07), elasticity 0.
 
-Drive. We set the body velocity at the start of each tick, (v cos ψ, v sin ψ) and ω from the wheel speeds
-(same clamp and NaN rule as the batched engine), then advance the space in `substeps` Chipmunk steps of
-dt/substeps. The velocity is not re-imposed between substeps: in free space it stays constant (no gravity,
-no damping), so the position moves with the velocity held over the tick and the heading by ω·dt, exactly
-the batched engine's update. The body has infinite moment, so contacts never change the heading (the
-wheels own the rotation, like the dynamics2d gear joint).
+Walls. One `pymunk.Space` per world used. For contact the walls are the boundary of the `WorldBatch`'s
+solid cells (the union of the wall squares, outside the grid solid) as static segments, collinear edges
+merged into one segment per straight face: a flat wall has no seams whose box corners would tilt the
+contact normal, as in the original's one box per Hough line. Robots collide with walls only (shape
+filters), so several robots share one space without meeting. For proximity rays the walls are the
+individual 0.2 m squares (one static box per wall pixel, in a separate query space). pymunk reports a
+hit at distance 0 for a ray that starts inside a box, unlike Chipmunk 6, so the rays apply ARGoS's rule
+themselves: boxes that contain the ray's start are skipped, and the nearest remaining entry is read.
 
-Contact. Chipmunk's solver handles it: walls and robot have zero elasticity and zero friction, so an
-impact removes the normal velocity and keeps the tangential one (the robot stops at a wall, or slides
-along it); the overlap left by the substep that hit is removed by Chipmunk's positional bias, tuned to
-correct `BIAS_PER_SUBSTEP` of the overlap per substep with no slop. So a robot driving into a wall sits at
-most one substep's advance inside it (1.7 mm at full speed with 20 substeps) right after the impact, and
-within ~1e-8 m a tick later (the batched engine: never inside). The crash flag is set whenever Chipmunk
-reports a robot-wall contact (pre-solve callback) during the tick.
+The crash flag is set whenever Chipmunk reports a robot-wall contact (pre-solve callback) during the tick.
 """
 
 from __future__ import annotations
@@ -34,122 +35,212 @@ from typing import Any
 import numpy as np
 import pymunk
 
-from footbot_sim.constants import BODY_RADIUS_M, DT_S, WHEEL_BASE_M
-from footbot_sim.engine import (
-    EpisodeParams,
-    Observation,
-    RobotState,
-    check_wheels,
-    new_state,
+from footbot_sim.constants import (
+    ARGOS_BODY_MASS_KG,
+    ARGOS_CM_TO_M,
+    ARGOS_GRIPPER_MASS_KG,
+    ARGOS_HALF,
+    ARGOS_MAX_FORCE_N,
+    ARGOS_MAX_TORQUE_NM,
+    ARGOS_SUBSTEP_S,
+    ARGOS_SUBSTEPS,
+    ARGOS_WHEEL_BASE_M,
+    BODY_RADIUS_M,
+    COLLISION_SLOP_M,
+    ROBOT_FRICTION,
+    WALL_FRICTION,
 )
+from footbot_sim.engine import EpisodeParams, Observation, RobotState, check_wheels, new_state, wrap_angles
 from footbot_sim.sensors import SensorConfig, goal_range_bearing
 from footbot_sim.world import WorldBatch
 
-ROBOT_MASS_KG = 1.6
+SOLVER_ITERATIONS = 10
+GRIPPER_RADIUS_M = 0.01
 WALL_CATEGORY = 0b01
 ROBOT_CATEGORY = 0b10
 ROBOT_COLLISION_TYPE = 1
 WALL_COLLISION_TYPE = 2
-BIAS_PER_SUBSTEP = 0.8  # fraction of an overlap Chipmunk removes per substep
-FRAME_CELLS = 20  # thickness of the solid frame around the grid
+FRAME_CELLS = 20  # thickness of the solid frame of ray boxes around the grid
 WALL_QUERY = pymunk.ShapeFilter(mask=WALL_CATEGORY)
 
+Point = tuple[float, float]
+Segment = tuple[Point, Point, Point, Point]  # a, b, and the neighbour points before a and after b
 
-def merged_boxes(solid: np.ndarray) -> list[tuple[int, int, int, int]]:
-    """Cover the solid cells with rectangles (i0, j0, i1, j1) (half-open), merging runs row by row."""
+
+def boundary_segments(solid: np.ndarray, lower_left: tuple[float, float], cell: float) -> list[Segment]:
+    """The boundary of the solid cells (outside the grid solid) as segments, one per straight run of faces.
+
+    Each segment comes with its neighbour points for Chipmunk's end-cap test (`Segment.set_neighbors`), so
+    that a disc meets a convex corner of the union exactly once, as the batched engine does: the vertical
+    face of the corner takes the corner contact (its neighbour is the far end of the horizontal face), and
+    the horizontal face rejects every end-cap contact there (its neighbour is its own extension). Without
+    it, the face around a corner would push a robot that only overlaps the first face (its centre still
+    abreast of it) with a slanted normal. Other ends keep no test (at a concave vertex a disc whose centre
+    lies outside the walls never meets an end cap).
+    """
     rows, cols = solid.shape
-    open_runs: dict[tuple[int, int], int] = {}  # (j0, j1) -> first row of a rectangle still growing
-    boxes: list[tuple[int, int, int, int]] = []
+    padded = np.ones((rows + 2, cols + 2), dtype=bool)  # the solid ring stands for "outside"
+    padded[1:-1, 1:-1] = solid != 0
+    ends: list[tuple[tuple[float, float], tuple[float, float], tuple[int, int], tuple[int, int]]] = []
+    # Faces at x = left + i·cell between cells i − 1 and i (padded rows i and i + 1), solid on side sx.
     for i in range(rows + 1):
-        runs: set[tuple[int, int]] = set()
-        if i < rows:
-            row = solid[i]
-            j = 0
-            while j < cols:
-                if row[j]:
-                    start = j
-                    while j < cols and row[j]:
-                        j += 1
-                    runs.add((start, j))
-                else:
-                    j += 1
-        for run in list(open_runs):
-            if run not in runs:
-                boxes.append((open_runs.pop(run), run[0], i, run[1]))
-        for run in runs:
-            open_runs.setdefault(run, i)
-    return boxes
+        x = lower_left[0] + i * cell
+        for faces, sx in (
+            (padded[i, 1:-1] & ~padded[i + 1, 1:-1], -1),
+            (padded[i + 1, 1:-1] & ~padded[i, 1:-1], 1),
+        ):
+            for a, b in _runs(faces):
+                # The solid cell at each end, as the quadrant it occupies around that end point.
+                ends.append(((x, lower_left[1] + a * cell), (x, lower_left[1] + b * cell), (sx, 1), (sx, -1)))
+    for j in range(cols + 1):
+        y = lower_left[1] + j * cell
+        for faces, sy in (
+            (padded[1:-1, j] & ~padded[1:-1, j + 1], -1),
+            (padded[1:-1, j + 1] & ~padded[1:-1, j], 1),
+        ):
+            for a, b in _runs(faces):
+                ends.append(((lower_left[0] + a * cell, y), (lower_left[0] + b * cell, y), (1, sy), (-1, sy)))
+    # A corner of one solid cell joins the two segment ends that share the point and the quadrant.
+    corner: dict[tuple[float, float, int, int], list[tuple[int, int]]] = {}
+    for index, (a, b, qa, qb) in enumerate(ends):
+        corner.setdefault((*a, *qa), []).append((index, 1))
+        corner.setdefault((*b, *qb), []).append((index, 0))
+    segments: list[Segment] = []
+    for a, b, qa, qb in ends:
+        vertical = a[0] == b[0]
+        points = []
+        for end, other, key in ((a, b, (*a, *qa)), (b, a, (*b, *qb))):
+            partners = [ends[k][far] for k, far in corner[key] if ends[k][0:2] != (a, b)]
+            if not partners:
+                points.append(end)  # no end-cap test
+            elif vertical:
+                points.append(partners[0])
+            else:
+                points.append((2 * end[0] - other[0], 2 * end[1] - other[1]))  # straight on: no end cap
+        segments.append((a, b, points[0], points[1]))
+    return segments
 
 
-def wheel_twist(wheels: np.ndarray, clamp: float) -> tuple[np.ndarray, np.ndarray]:
-    """(v m/s, ω rad/s) from (left, right) cm/s: non-finite -> 0, each wheel clamped to ±clamp."""
-    safe = np.where(np.isfinite(wheels), wheels, 0.0)
-    safe = np.minimum(np.maximum(safe, -clamp), clamp)
-    return (safe[:, 0] + safe[:, 1]) / 2.0 / 100.0, (safe[:, 1] - safe[:, 0]) / (100.0 * WHEEL_BASE_M)
+def _runs(flags: np.ndarray) -> list[tuple[int, int]]:
+    """Half-open index ranges [a, b) of the True runs."""
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], flags.astype(np.int8), [0]])))
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True))
 
 
-def _wrap(angle: float) -> float:
-    return angle - 2 * math.pi * math.floor((angle + math.pi) / (2 * math.pi))
+def drive_target(left: float, right: float, heading: float) -> tuple[float, float, float]:
+    """The control body's (vx, vy, ω) for wheel speeds in cm/s (already clamped and finite)."""
+    if left == 0.0 and right == 0.0:
+        return 0.0, 0.0, 0.0
+    v_left = left * ARGOS_CM_TO_M
+    v_right = right * ARGOS_CM_TO_M
+    speed = (v_left + v_right) * ARGOS_HALF
+    return speed * math.cos(heading), speed * math.sin(heading), (v_right - v_left) / ARGOS_WHEEL_BASE_M
+
+
+class _Robot:
+    """The bodies, shapes and joints of one Foot-bot."""
+
+    def __init__(self, x: float, y: float, yaw: float) -> None:
+        moment = pymunk.moment_for_circle(ARGOS_BODY_MASS_KG, 0.0, 2.0 * BODY_RADIUS_M)
+        self.control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self.base = pymunk.Body(ARGOS_BODY_MASS_KG, moment)
+        self.gripper = pymunk.Body(ARGOS_GRIPPER_MASS_KG, moment)
+        for body in (self.control, self.base, self.gripper):
+            body.position = (x, y)
+            body.angle = yaw
+        self.shape = pymunk.Circle(self.base, BODY_RADIUS_M)
+        self.shape.friction = ROBOT_FRICTION
+        self.shape.elasticity = 0.0
+        self.shape.collision_type = ROBOT_COLLISION_TYPE
+        self.shape.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY, mask=WALL_CATEGORY)
+        grip = pymunk.Circle(self.gripper, GRIPPER_RADIUS_M, (BODY_RADIUS_M, 0.0))
+        grip.sensor = True
+        grip.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY, mask=0)
+        drive = pymunk.PivotJoint(self.control, self.base, (0.0, 0.0), (0.0, 0.0))
+        drive.max_bias, drive.max_force = 0.0, ARGOS_MAX_FORCE_N
+        steer = pymunk.GearJoint(self.control, self.base, 0.0, 1.0)
+        steer.max_bias, steer.max_force = 0.0, ARGOS_MAX_TORQUE_NM
+        pin = pymunk.PivotJoint(self.base, self.gripper, (0.0, 0.0), (0.0, 0.0))
+        turret = pymunk.GearJoint(self.base, self.gripper, 0.0, 1.0)
+        turret.max_bias, turret.max_force = 0.0, ARGOS_MAX_TORQUE_NM
+        self.parts: tuple[Any, ...] = (self.control, self.base, self.gripper, self.shape, grip, drive, steer,
+                                       pin, turret)  # fmt: skip
 
 
 class PymunkEngine:
-    """Reference engine: pymunk spaces, one Python-level body and 12/24 segment queries per robot."""
+    """Reference engine: the ARGoS replica on pymunk, one Python-level robot and 12/24 ray queries each."""
 
     def __init__(
-        self,
-        worlds: WorldBatch,
-        sensors: SensorConfig,
-        params: EpisodeParams | None = None,
-        substeps: int = 20,
+        self, worlds: WorldBatch, sensors: SensorConfig, params: EpisodeParams | None = None
     ) -> None:
-        if substeps < 1:
-            raise ValueError(f"PymunkEngine: substeps must be >= 1, got {substeps}")
         self.worlds = worlds
         self.sensors = sensors
         self.params = params if params is not None else EpisodeParams()
-        self.substeps = int(substeps)
+        if self.params.physics != "argos":
+            raise ValueError(f"PymunkEngine: only physics 'argos' is replicated, got {self.params.physics!r}")
         self._spaces: dict[int, pymunk.Space] = {}
-        self._bodies: list[pymunk.Body] = []
+        self._ray_spaces: dict[int, tuple[pymunk.Space, dict[int, tuple[float, float, float, float]]]] = {}
+        self._robots: list[_Robot] = []
         self._touched: np.ndarray = np.zeros(0, dtype=bool)
         self._robot_of_shape: dict[int, int] = {}
 
     # -- geometry -------------------------------------------------------------------------------------
 
     def space(self, world: int) -> pymunk.Space:
-        """The (cached) space holding the walls of one world."""
+        """The (cached) space holding the contact walls of one world."""
         if world not in self._spaces:
             self._spaces[world] = self._build_space(world)
         return self._spaces[world]
 
+    def _grid(self, world: int) -> tuple[np.ndarray, float, float, float]:
+        rows, cols = (int(v) for v in self.worlds.shape[world])
+        left_x, low_y = (float(v) for v in self.worlds.lower_left[world])
+        return self.worlds.solid[world, :rows, :cols] != 0, left_x, low_y, self.worlds.cell_m
+
     def _build_space(self, world: int) -> pymunk.Space:
         space = pymunk.Space()
+        space.iterations = SOLVER_ITERATIONS
         space.gravity = (0.0, 0.0)
         space.damping = 1.0
-        dt_sub = DT_S / self.substeps
-        space.collision_slop = 0.0
-        # Chipmunk corrects 1 − bias^dt of an overlap per step.
-        space.collision_bias = (1.0 - BIAS_PER_SUBSTEP) ** (1.0 / dt_sub)
-        rows, cols = (int(v) for v in self.worlds.shape[world])
-        cell = self.worlds.cell_m
-        left_x, low_y = (float(v) for v in self.worlds.lower_left[world])
-        rects = merged_boxes(self.worlds.solid[world, :rows, :cols] != 0)
-        f = FRAME_CELLS
-        rects += [
-            (-f, -f, 0, cols + f),
-            (rows, -f, rows + f, cols + f),
-            (0, -f, rows, 0),
-            (0, cols, rows, cols + f),
-        ]
-        for i0, j0, i1, j1 in rects:
-            bb = pymunk.BB(left_x + i0 * cell, low_y + j0 * cell, left_x + i1 * cell, low_y + j1 * cell)
-            box = pymunk.Poly.create_box_bb(space.static_body, bb, radius=0.0)
-            box.friction = 0.0
-            box.elasticity = 0.0
-            box.collision_type = WALL_COLLISION_TYPE
-            box.filter = pymunk.ShapeFilter(categories=WALL_CATEGORY)
-            space.add(box)
+        space.collision_slop = COLLISION_SLOP_M
+        solid, left_x, low_y, cell = self._grid(world)
+        for a, b, prev, after in boundary_segments(solid, (left_x, low_y), cell):
+            wall = pymunk.Segment(space.static_body, a, b, 0.0)
+            wall.set_neighbors(prev, after)
+            wall.friction = WALL_FRICTION
+            wall.elasticity = 0.0
+            wall.collision_type = WALL_COLLISION_TYPE
+            wall.filter = pymunk.ShapeFilter(categories=WALL_CATEGORY)
+            space.add(wall)
         space.on_collision(ROBOT_COLLISION_TYPE, WALL_COLLISION_TYPE, pre_solve=self._on_contact)
         return space
+
+    def ray_space(self, world: int) -> tuple[pymunk.Space, dict[int, tuple[float, float, float, float]]]:
+        """A query-only space of the world's wall squares, and each box's (x0, y0, x1, y1) by shape id."""
+        if world not in self._ray_spaces:
+            space = pymunk.Space()
+            bounds: dict[int, tuple[float, float, float, float]] = {}
+            solid, left_x, low_y, cell = self._grid(world)
+            rows, cols = solid.shape
+            size = int(self.worlds.box_cells[world])
+            cells = [
+                (i, j, i + size, j + size) for i, j in np.argwhere(self.worlds.boxes[world] != 0).tolist()
+            ]
+            f = FRAME_CELLS
+            cells += [
+                (-f, -f, 0, cols + f),
+                (rows, -f, rows + f, cols + f),
+                (0, -f, rows, 0),
+                (0, cols, rows, cols + f),
+            ]
+            for i0, j0, i1, j1 in cells:
+                box = (left_x + i0 * cell, low_y + j0 * cell, left_x + i1 * cell, low_y + j1 * cell)
+                shape = pymunk.Poly.create_box_bb(space.static_body, pymunk.BB(*box), radius=0.0)
+                shape.filter = pymunk.ShapeFilter(categories=WALL_CATEGORY)
+                space.add(shape)
+                bounds[id(shape)] = box
+            self._ray_spaces[world] = (space, bounds)
+        return self._ray_spaces[world]
 
     def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         for shape in arbiter.shapes:
@@ -160,82 +251,72 @@ class PymunkEngine:
     # -- API ------------------------------------------------------------------------------------------
 
     def reset(self, world_index: Any, start: Any = None) -> tuple[RobotState, Observation]:
-        for body in self._bodies:
-            if body.space is not None:
-                body.space.remove(body, *body.shapes)
+        for robot in self._robots:
+            if robot.base.space is not None:
+                robot.base.space.remove(*robot.parts)
         state = new_state(self.worlds, world_index, start)
-        self._bodies = []
+        self._robots = []
         self._robot_of_shape = {}
         self._touched = np.zeros(state.n, dtype=bool)
         for k in range(state.n):
-            body = pymunk.Body(ROBOT_MASS_KG, math.inf)
-            body.position = (float(state.x[k]), float(state.y[k]))
-            body.angle = float(state.yaw[k])
-            shape = pymunk.Circle(body, BODY_RADIUS_M)
-            shape.friction = 0.0
-            shape.elasticity = 0.0
-            shape.collision_type = ROBOT_COLLISION_TYPE
-            shape.filter = pymunk.ShapeFilter(categories=ROBOT_CATEGORY, mask=WALL_CATEGORY)
-            self.space(int(state.world[k])).add(body, shape)
-            self._bodies.append(body)
-            self._robot_of_shape[id(shape)] = k
+            robot = _Robot(float(state.x[k]), float(state.y[k]), float(state.yaw[k]))
+            self.space(int(state.world[k])).add(*robot.parts)
+            self._robots.append(robot)
+            self._robot_of_shape[id(robot.shape)] = k
         return state, self.observe(state)
 
     def step(self, state: RobotState, wheel_cm_s: Any) -> tuple[RobotState, Observation]:
-        if state.n != len(self._bodies):
-            raise ValueError(f"PymunkEngine.step: state has {state.n} robots, the engine {len(self._bodies)}")
+        if state.n != len(self._robots):
+            raise ValueError(f"PymunkEngine.step: state has {state.n} robots, the engine {len(self._robots)}")
         wheels = check_wheels(wheel_cm_s, state.n)
+        wheels = np.where(np.isfinite(wheels), wheels, 0.0)
+        clamp = self.params.wheel_clamp
+        wheels = np.minimum(np.maximum(wheels, -clamp), clamp)
         nxt = state.copy()
-        speed, omega = wheel_twist(wheels, self.params.wheel_clamp)
         active = np.flatnonzero(~nxt.done)
-        for k in active:
-            body = self._bodies[k]
-            yaw = float(nxt.yaw[k])
-            body.angle = yaw
-            body.velocity = (float(speed[k]) * math.cos(yaw), float(speed[k]) * math.sin(yaw))
-            body.angular_velocity = float(omega[k])
+        robots = [self._robots[k] for k in active.tolist()]
+        for robot, (left, right) in zip(robots, wheels[active].tolist(), strict=True):
+            vx, vy, omega = drive_target(left, right, robot.base.angle)
+            robot.control.velocity = (vx, vy)
+            robot.control.angular_velocity = omega
         self._touched[:] = False
-        worlds_used = sorted({int(nxt.world[k]) for k in active})
-        for world in worlds_used:
+        for world in sorted(set(nxt.world[active].tolist())):
             space = self._spaces[world]
-            for _ in range(self.substeps):
-                space.step(DT_S / self.substeps)
-        radius2 = float(self.params.success_radius_m)
-        for k in active:
-            body = self._bodies[k]
-            px, py = float(body.position.x), float(body.position.y)
-            nxt.path_length[k] += math.hypot(px - nxt.x[k], py - nxt.y[k])
-            nxt.x[k], nxt.y[k], nxt.yaw[k] = px, py, _wrap(float(body.angle))
-            nxt.collided[k] |= bool(self._touched[k])
-            nxt.steps[k] += 1
-            goal = self.worlds.goal[int(nxt.world[k])]
-            if math.hypot(goal[0] - px, goal[1] - py) < radius2:
-                nxt.success[k] = nxt.done[k] = True
-            elif nxt.steps[k] >= self.params.time_limit_ticks:
-                nxt.done[k] = True
-            if nxt.done[k]:
-                # A finished robot is frozen: take it out of the physics.
-                body.space.remove(body, *body.shapes)
+            for _ in range(ARGOS_SUBSTEPS):
+                space.step(ARGOS_SUBSTEP_S)
+        after = np.array([(*r.base.position, r.base.angle, *r.base.velocity, r.base.angular_velocity)
+                          for r in robots]).reshape(-1, 6)  # fmt: skip
+        nxt.path_length[active] += np.hypot(after[:, 0] - nxt.x[active], after[:, 1] - nxt.y[active])
+        nxt.x[active], nxt.y[active] = after[:, 0], after[:, 1]
+        nxt.yaw[active] = wrap_angles(after[:, 2])
+        nxt.vx[active], nxt.vy[active], nxt.omega[active] = after[:, 3], after[:, 4], after[:, 5]
+        nxt.collided[active] |= self._touched[active]
+        nxt.steps[active] += 1
+        goal = self.worlds.goal[nxt.world[active]]
+        arrived = np.hypot(goal[:, 0] - after[:, 0], goal[:, 1] - after[:, 1]) < float(
+            self.params.success_radius_m
+        )
+        nxt.success[active] = arrived
+        nxt.done[active] = arrived | (nxt.steps[active] >= self.params.time_limit_ticks)
+        for k in active[nxt.done[active]].tolist():
+            # A finished robot is frozen: take it out of the physics.
+            self._robots[k].base.space.remove(*self._robots[k].parts)
         return nxt, self.observe(nxt)
 
     def observe(self, state: RobotState) -> Observation:
-        """Proximity by segment queries against the walls, range and bearing by the shared formula."""
+        """Proximity by box-by-box segment queries, range and bearing by the shared formula."""
         n_rays = self.sensors.n_rays
         proximity = np.zeros((state.n, n_rays), dtype=np.float64)
-        angles = self.sensors.ray_angles
         origin_r = float(self.sensors.ray_origin_radius_m)
         length = float(self.sensors.ray_length_m)
         for k in range(state.n):
-            space = self.space(int(state.world[k]))
+            space, bounds = self.ray_space(int(state.world[k]))
             x, y, yaw = float(state.x[k]), float(state.y[k]), float(state.yaw[k])
-            for r, angle in enumerate(angles):
-                dx, dy = math.cos(yaw + angle), math.sin(yaw + angle)
-                ox, oy = x + origin_r * dx, y + origin_r * dy
-                hit = space.segment_query_first(
-                    (ox, oy), (ox + length * dx, oy + length * dy), 0.0, WALL_QUERY
-                )
-                if hit is not None:
-                    proximity[k, r] = hit.alpha * length
+            # No box within the rays' reach: every ray reads 0 (one query instead of 12).
+            if n_rays == 0 or space.point_query_nearest((x, y), origin_r + length, WALL_QUERY) is None:
+                continue
+            for r, angle in enumerate(self.sensors.ray_angles):
+                proximity[k, r] = ray_reading(space, bounds, x, y, yaw + angle, origin_r, length)
         range_cm, bearing = goal_range_bearing(state.x, state.y, state.yaw, self.worlds.goal[state.world])
         return Observation(
             proximity=proximity,
@@ -247,3 +328,24 @@ class PymunkEngine:
             collided=state.collided,
             done=state.done,
         )
+
+
+def ray_reading(
+    space: pymunk.Space,
+    bounds: dict[int, tuple[float, float, float, float]],
+    x: float,
+    y: float,
+    angle: float,
+    origin_r: float,
+    length: float,
+) -> float:
+    """Metres from the ray start (on the body surface) to the nearest box entered from outside; 0 if none."""
+    dx, dy = math.cos(angle), math.sin(angle)
+    ox, oy = x + origin_r * dx, y + origin_r * dy
+    nearest = math.inf
+    for hit in space.segment_query((ox, oy), (ox + length * dx, oy + length * dy), 0.0, WALL_QUERY):
+        x0, y0, x1, y1 = bounds[id(hit.shape)]
+        if x0 < ox < x1 and y0 < oy < y1:
+            continue  # Chipmunk 6 ignores a box that contains the start
+        nearest = min(nearest, hit.alpha * length)
+    return nearest if math.isfinite(nearest) else 0.0

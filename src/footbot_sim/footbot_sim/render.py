@@ -7,6 +7,7 @@ exactly by rasterising their union on a half-pixel grid.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -25,6 +26,7 @@ FAIL_COLOUR = "#d62728"
 # Top margins of `render_grid`: a 9 pt panel title plus matplotlib's 6 pt pad; a 12 pt suptitle.
 PANEL_TITLE_IN = 0.3
 SUPTITLE_IN = 0.3
+LEGEND_IN = 0.22  # one row of the key of `render_grid(legend=True)`
 
 
 def wall_raster(env: Environment) -> tuple[np.ndarray, tuple[float, float, float, float]]:
@@ -152,11 +154,13 @@ def render_grid(
     success_radius_m: float | None = 1.0,
     panel_in: float = 2.4,
     dpi: int = 90,
+    legend: bool = False,
 ) -> Path:
     """A grid of panels, failures in red with an x at the trajectory's end. Two call forms:
 
     - `render_grid(items, out_png, ncols=6)` with items = [(env, xy or None, success, title), ...];
     - `render_grid(out_png, envs, trajectories, success=[...], titles=[...], title=...)`.
+    `legend=True` adds a key under the title: start, goal, success radius, trajectory, failure frame.
     """
     if isinstance(first, str | Path):
         out_png, envs = Path(first), list(second)  # type: ignore[arg-type]
@@ -178,8 +182,14 @@ def render_grid(
     axes = np.atleast_1d(figure.subplots(nrows, ncols)).ravel()
     # A fixed layout (constrained layout is slow with hundreds of panels), with the top margin in inches:
     # room for the top row's panel titles and the suptitle, added to the figure so panels keep their size.
-    top_in = (PANEL_TITLE_IN if any(name for *_, name in items) else 0.1) + (SUPTITLE_IN if title else 0.0)
     width_in, panels_in = figure.get_size_inches()
+    # The suptitle wraps to the sheet's width (about 8 characters per inch at 12 pt).
+    title_lines = textwrap.wrap(title, max(24, int(width_in * 8))) if title else []
+    title_in = SUPTITLE_IN + 0.2 * (len(title_lines) - 1) if title_lines else 0.0
+    top_in = (PANEL_TITLE_IN if any(name for *_, name in items) else 0.1) + title_in
+    key = _grid_legend(success_radius_m) if legend else []
+    key_columns = max(1, min(len(key), int(width_in // 2.1)))  # an entry takes about 2 inches at 8 pt
+    top_in += LEGEND_IN * -(-len(key) // key_columns)
     height_in = panels_in + top_in
     figure.set_size_inches(width_in, height_in)
     figure.subplots_adjust(
@@ -190,7 +200,30 @@ def render_grid(
                            show_axes=False)
     for ax in axes[len(items) :]:
         ax.set_axis_off()
-    if title:
-        figure.suptitle(title, fontsize=12, y=1.0 - 0.08 / height_in, va="top")
+    if title_lines:
+        figure.suptitle("\n".join(title_lines), fontsize=12, y=1.0 - 0.08 / height_in, va="top")
+    if legend:
+        below_title = 1.0 - (title_in + 0.05) / height_in
+        figure.legend(handles=key, loc="upper center", ncols=key_columns, fontsize=8,
+                      frameon=False, bbox_to_anchor=(0.5, below_title))
     figure.savefig(out_png, dpi=dpi)
     return out_png
+
+
+def _grid_legend(success_radius_m: float | None) -> list[Any]:
+    """Proxy artists for the key of `render_grid` (the markers `render_environment` draws)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    handles = [
+        Line2D([], [], marker="o", ls="", ms=6, color="#1f77b4", mec="k", mew=0.5,
+               label="start (arrow: heading)"),
+        Line2D([], [], marker="*", ls="", ms=10, color="#2ca02c", mec="k", mew=0.5, label="goal"),
+        Line2D([], [], color=TRAJECTORY_COLOURS[0], lw=1.0, label="trajectory (o: end)"),
+        Patch(facecolor="none", edgecolor=FAIL_COLOUR, lw=2.0, label="failed (red frame, x: end)"),
+        Line2D([], [], ls="", label="panel: maze, ok/FAIL, traj/A*"),
+    ]
+    if success_radius_m:
+        handles.insert(2, Line2D([], [], color="#2ca02c", ls="--", lw=0.8,
+                                 label=f"success radius {success_radius_m:g} m"))
+    return handles

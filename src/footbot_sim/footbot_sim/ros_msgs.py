@@ -122,7 +122,8 @@ def scan_groups(ray_angles: tuple[float, ...], names: tuple[str, ...] = ()) -> t
         labels = names
     else:
         labels = [f"group{k}" for k in range(len(bounds))]
-    return tuple(ScanGroup(label, a, b, angles[a], step) for label, (a, b, step) in zip(labels, bounds))
+    pairs = zip(labels, bounds, strict=True)
+    return tuple(ScanGroup(label, a, b, angles[a], step) for label, (a, b, step) in pairs)
 
 
 def proximity_to_ranges(proximity: np.ndarray, origin_radius_m: float) -> np.ndarray:
@@ -180,16 +181,18 @@ def wheel_speeds_from_data(data: Sequence[float]) -> np.ndarray:
     return values
 
 
-def twist_to_wheels(linear_m_s: float, angular_rad_s: float, max_wheel_cm_s: float | None = None) -> np.ndarray:
+def twist_to_wheels(linear_m_s: float, angular_rad_s: float,
+                    max_wheel_cm_s: float | None = None) -> np.ndarray:
     """geometry_msgs/Twist (linear.x m/s, angular.z rad/s) -> (left, right) wheel speeds in cm/s.
 
     Differential drive with the 0.14 m wheelbase. With a clamp, a command that would drive a wheel past it
     is scaled down as a whole, so the robot follows the commanded arc more slowly.
     """
     if not (math.isfinite(linear_m_s) and math.isfinite(angular_rad_s)):
-        raise MessageError(f"cmd_vel: linear.x and angular.z must be finite, got {linear_m_s}, {angular_rad_s}")
-    half_base = WHEEL_BASE_M / 2.0
-    wheels = np.array([linear_m_s - half_base * angular_rad_s, linear_m_s + half_base * angular_rad_s]) * 100.0
+        raise MessageError(f"cmd_vel: linear.x and angular.z must be finite, got {linear_m_s}, "
+                           f"{angular_rad_s}")
+    turn = WHEEL_BASE_M / 2.0 * angular_rad_s
+    wheels = np.array([linear_m_s - turn, linear_m_s + turn]) * 100.0
     fastest = float(np.abs(wheels).max())
     if max_wheel_cm_s is not None and fastest > max_wheel_cm_s:
         wheels *= max_wheel_cm_s / fastest
@@ -280,16 +283,17 @@ def grid_cells(msg: Any) -> tuple[np.ndarray, tuple[float, float], float]:
     """An OccupancyGrid back as (bool [X cells, Y cells] occupied, origin (X, Y), resolution)."""
     info = msg.info
     data = np.asarray(msg.data, dtype=np.int16).reshape(int(info.height), int(info.width))
-    return data.T >= 50, (float(info.origin.position.x), float(info.origin.position.y)), float(info.resolution)
+    origin = (float(info.origin.position.x), float(info.origin.position.y))
+    return data.T >= 50, origin, float(info.resolution)
 
 
 # ---------------------------------------------------------------------------------------------- status
-def fill_status(msg: Any, tick: int, frame_id: str, **fields: Any) -> Any:
-    """neatnav_interfaces/msg/EpisodeStatus from the STATUS_FIELDS values (all required)."""
+def fill_status(msg: Any, frame_id: str, **fields: Any) -> Any:
+    """neatnav_interfaces/msg/EpisodeStatus from the STATUS_FIELDS values (all required), stamped by tick."""
     missing = [name for name in STATUS_FIELDS if name not in fields]
     if missing:
         raise TypeError(f"fill_status: missing field(s) {', '.join(missing)}")
-    set_stamp(msg.header, tick)
+    set_stamp(msg.header, fields["tick"])
     msg.header.frame_id = frame_id
     for name in STATUS_FIELDS:
         setattr(msg, name, fields[name])

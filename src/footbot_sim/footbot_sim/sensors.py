@@ -2,8 +2,11 @@
 
 Proximity rays start on the body surface, at `ray_origin_radius_m` from the centre in the ray direction,
 and read the distance in metres from that start to the first wall hit, or 0 when nothing is hit within
-`ray_length_m` (the fork's distance sensor; a ray starting inside a wall also reads 0). The range-and-bearing
-sensor sits above the walls, so range and bearing ignore walls. Disabled range/bearing read 0.
+`ray_length_m` (the fork's distance sensor). Rays are cast box by box against the wall squares, and a square
+that contains the ray's start is ignored (Chipmunk 6, argos-dynamics-facts §4): a ray starting inside a
+wall, as it does while the robot presses into one, reads the next face it enters from outside. The
+range-and-bearing sensor sits above the walls, so range and bearing ignore walls. Disabled range and bearing
+read 0.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ class SensorConfig:
         return len(self.ray_angles)
 
     def angles_array(self) -> np.ndarray:
+        """The ray angles as float64 [n_rays] (rad, CCW from forward)."""
         return np.asarray(self.ray_angles, dtype=np.float64).reshape(-1)
 
 

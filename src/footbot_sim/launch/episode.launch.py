@@ -12,7 +12,7 @@ from pathlib import Path
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition, LaunchConfigurationEquals
+from launch.conditions import LaunchConfigurationEquals
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
 
@@ -39,7 +39,7 @@ def generate_launch_description() -> LaunchDescription:
                           "lockstep": arg("lockstep"), "real_time_factor": arg("real_time_factor"),
                           "robot_name": arg("robot_name")}]),
         Node(package="neatgru_controller", executable="genome_controller_node", name="genome_controller",
-             output="screen", condition=IfCondition(PythonExpression(["'", arg("controller"), "' == 'genome'"])),
+             output="screen", condition=LaunchConfigurationEquals("controller", "genome"),
              parameters=[str(config / "genome_controller.yaml"),
                          {"genome": arg("genome"), "task_io": arg("task_io"), **robot}]),
         Node(package="ibug_controller", executable="ibug_node", name="ibug_controller", output="screen",

@@ -85,9 +85,11 @@ class IBugState:
     follower: np.ndarray  # [N, wall_follower.N_FIELDS]
 
     def states(self) -> list[str]:
+        """I-Bug's state name per robot (ROTATE_TO_GOAL, FORWARD, WALL_FOLLOWING)."""
         return [STATE_NAMES[int(v)] for v in self.memory[:, STATE]]
 
     def follower_states(self) -> list[str]:
+        """The wall follower's state name per robot."""
         return [wfm.STATE_NAMES[int(v)] for v in self.follower[:, wfm.STATE]]
 
 
@@ -277,11 +279,13 @@ class IBugPolicy:
         self.last_twist: np.ndarray = np.zeros((0, 2))  # (v, w) of the last act, for inspection
 
     def reset(self, n: int) -> IBugState:
+        """Fresh memory for n robots (a new episode)."""
         state = IBugState(np.zeros((n, N_FIELDS)), wfm.new_memory(n))
         reset_batch(state.memory, state.follower)
         return state
 
     def act(self, pstate: IBugState, obs: Any) -> tuple[IBugState, np.ndarray]:
+        """One tick for every robot: (state, wheel speeds float64 [N, 2] in cm/s, not saturated)."""
         n = pstate.memory.shape[0]
         twist = np.zeros((n, 2))
         ibug_batch(

@@ -184,12 +184,14 @@ class WallFollower:
         self.memory = new_memory(n)
 
     def reset(self, rows: np.ndarray | None = None) -> None:
+        """Restart the follower of every robot, or of `rows` only."""
         if rows is None:
             self.memory[:] = 0.0
         else:
             self.memory[rows] = 0.0
 
     def states(self) -> list[str]:
+        """The follower's state name per robot."""
         return [STATE_NAMES[int(v)] for v in self.memory[:, STATE]]
 
     def step(self, s: np.ndarray, f: np.ndarray, m: np.ndarray, psi: np.ndarray, t: float) -> np.ndarray:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numba
 import numpy as np
@@ -20,6 +21,8 @@ from neatgru_controller.batched_kernel import (
     KIND_GRU,
     KIND_NEURON,
     KIND_SENSOR,
+    State,
+    Topology,
     activate_serial,
     activate_threaded,
 )
@@ -100,16 +103,24 @@ class NetworkBatch:
             expected = (state.n_robots, self.n_inputs)
             raise ValueError(f"inputs must have shape {expected}, got {values.shape}")
         outputs = np.empty((state.n_robots, self.n_outputs))
-        p = self.settled_program
         kernel = activate_threaded if _threaded(state.n_robots) else activate_serial
-        kernel(
-            self.node_start, self.n_nodes, self.node_kind, self.node_gru, self.link_start, self.link_source,
-            self.link_coef, self.gru_params, p.input_nodes, self.output_nodes, p.active, p.op_start,
-            p.op_node, p.op_kind, p.op_gru, p.op_link_start, p.op_link_end, p.neuron_source, p.neuron_weight,
-            p.gru_source, p.gru_coef, p.fire_start, p.fire_node, p.fire_is_neuron, p.passes, state.net_index,
-            state.act, state.count, state.active, state.passes, state.settled, values, skip_mask, outputs,
-        )  # fmt: skip
+        kernel(self.topology, self.settled_program.arrays, state.arrays, (values, skip_mask, outputs))
         return outputs
+
+    @cached_property
+    def topology(self) -> Topology:
+        """The kernel's topology group (batched_kernel.Topology), built once."""
+        return (
+            self.node_start,
+            self.n_nodes,
+            self.node_kind,
+            self.node_gru,
+            self.link_start,
+            self.link_source,
+            self.link_coef,
+            self.gru_params,
+            self.output_nodes,
+        )
 
 
 @dataclass
@@ -126,6 +137,11 @@ class NetworkState:
     @property
     def n_robots(self) -> int:
         return len(self.net_index)
+
+    @property
+    def arrays(self) -> State:
+        """The kernel's state group (batched_kernel.State): the arrays it updates in place."""
+        return (self.net_index, self.act, self.count, self.active, self.passes, self.settled)
 
     @property
     def activation(self) -> np.ndarray:

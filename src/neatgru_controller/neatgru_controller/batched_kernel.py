@@ -37,6 +37,22 @@ ROBOTS_PER_CHUNK = 16  # robots per prange iteration: they share one scratch row
 
 _JIT = {"cache": True, "error_model": "numpy", "boundscheck": False}
 
+# The kernel's argument groups, passed as tuples so that each signature names a group once (numba unpacks
+# them for free), as in footbot_sim._kernels. Built by batched.NetworkBatch / NetworkState.
+# topology (NetworkBatch): node_start [G], n_nodes [G], node_kind, node_gru, link_start, link_source,
+#   link_coef [L, 3], gru_params [n_gru, 6], output_nodes [G, n_outputs]
+Topology = tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray
+]
+# program (batched_program.SettledProgram): input_nodes, active, op_start, op_node, op_kind, op_gru,
+#   op_link_start, op_link_end, neuron_source, neuron_weight, gru_source, gru_coef, fire_start, fire_node,
+#   fire_is_neuron, passes
+Program = tuple[np.ndarray, ...]
+# state (NetworkState, updated in place): net_index [R], act, count, active, passes [R], settled [R]
+State = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+# tick: inputs [R, n_inputs], skip [R], outputs [R, n_outputs] (written)
+Tick = tuple[np.ndarray, np.ndarray, np.ndarray]
+
 
 @njit(inline="always", **_JIT)
 def _sigmoid(s: float) -> float:
@@ -156,17 +172,14 @@ def _settled_tick(
     return n_pass
 
 
-def _activate_all(
-    node_start: np.ndarray, n_nodes: np.ndarray, node_kind: np.ndarray, node_gru: np.ndarray,
-    link_start: np.ndarray, link_source: np.ndarray, link_coef: np.ndarray, gru_params: np.ndarray,
-    input_nodes: np.ndarray, output_nodes: np.ndarray, settled_active: np.ndarray, op_start: np.ndarray,
-    op_node: np.ndarray, op_kind: np.ndarray, op_gru: np.ndarray, op_link_start: np.ndarray,
-    op_link_end: np.ndarray, neuron_source: np.ndarray, neuron_weight: np.ndarray, gru_source: np.ndarray,
-    gru_coef: np.ndarray, fire_start: np.ndarray, fire_node: np.ndarray, fire_is_neuron: np.ndarray,
-    settled_passes: np.ndarray, net_index: np.ndarray, act: np.ndarray, count: np.ndarray,
-    active: np.ndarray, passes: np.ndarray, settled: np.ndarray, inputs: np.ndarray, skip: np.ndarray,
-    outputs: np.ndarray,
-) -> None:  # fmt: skip
+def _activate_all(topology: Topology, program: Program, state: State, tick: Tick) -> None:
+    (node_start, n_nodes, node_kind, node_gru, link_start, link_source, link_coef, gru_params,
+     output_nodes) = topology
+    (input_nodes, settled_active, op_start, op_node, op_kind, op_gru, op_link_start, op_link_end,
+     neuron_source, neuron_weight, gru_source, gru_coef, fire_start, fire_node, fire_is_neuron,
+     settled_passes) = program
+    net_index, act, count, active, passes, settled = state
+    inputs, skip, outputs = tick
     n_robots = net_index.shape[0]
     n_in = input_nodes.shape[1]
     n_out = output_nodes.shape[1]
@@ -225,4 +238,3 @@ def _compiled(body: Callable[..., None], name: str, *, parallel: bool) -> Any:
 
 activate_threaded = _compiled(_activate_all, "activate_threaded", parallel=True)
 activate_serial = _compiled(_activate_all, "activate_serial", parallel=False)
-activate_kernel = activate_threaded  # the historical name (always threaded)

@@ -10,6 +10,7 @@ passes on 0 for good, so links from one read the state's zero column.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -41,6 +42,28 @@ class SettledProgram:
     fire_node: np.ndarray  # uint32[F]: the active non-sensor nodes, in node order
     fire_is_neuron: np.ndarray  # bool[F]: the node is a neuron (sets a = sigmoid(S)); GRUs only count
     passes: np.ndarray  # int32[G]: passes per settled tick: 1, or 19 when some output is never active
+
+    @cached_property
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The kernel's program group (batched_kernel.Program), in its order."""
+        return (
+            self.input_nodes,
+            self.active,
+            self.op_start,
+            self.op_node,
+            self.op_kind,
+            self.op_gru,
+            self.op_link_start,
+            self.op_link_end,
+            self.neuron_source,
+            self.neuron_weight,
+            self.gru_source,
+            self.gru_coef,
+            self.fire_start,
+            self.fire_node,
+            self.fire_is_neuron,
+            self.passes,
+        )
 
 
 def settled_flags(kinds: list[int], incoming: list[list[int]]) -> list[bool]:

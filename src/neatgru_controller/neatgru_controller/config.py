@@ -83,6 +83,7 @@ class Config:
         return config_from_mapping({**self.to_dict(), **changes}, source="Config.replace")
 
     def to_dict(self) -> dict[str, Any]:
+        """Every key and value (what `config_from_mapping` reads back)."""
         return dataclasses.asdict(self)
 
     def to_toml(self, header: str | None = None) -> str:
@@ -250,6 +251,11 @@ def config_from_mapping(
 
 def parse_config_text(text: str, source: str = "<config>") -> Config:
     """Parse a TOML document holding one `[neat]` table."""
+    return config_from_mapping(neat_table(text, source), source=f"{source} [neat]")
+
+
+def neat_table(text: str, source: str = "<config>") -> dict[str, Any]:
+    """The raw `[neat]` table of a TOML document (the keys it sets, unvalidated values)."""
     try:
         document = tomllib.loads(text)
     except RecursionError:
@@ -264,15 +270,20 @@ def parse_config_text(text: str, source: str = "<config>") -> Config:
     table = document.get("neat", {})
     if not isinstance(table, dict):
         raise ConfigError(f"{source}: 'neat' must be a table")
-    return config_from_mapping(table, source=f"{source} [neat]")
+    return table
 
 
 def load_config(path: str | Path) -> Config:
     """Read a TOML configuration file (see config/default.toml)."""
     path = Path(path)
+    return parse_config_text(read_config_text(path), source=str(path))
+
+
+def read_config_text(path: Path) -> str:
+    """The text of a TOML configuration file; FileNotFoundError / ConfigError naming the file."""
     if not path.is_file():
         raise FileNotFoundError(f"config file not found: {path}")
-    return parse_config_text(_read_text(path, "utf-8"), source=str(path))
+    return _read_text(path, "utf-8")
 
 
 def _read_text(path: Path, encoding: str, errors: str = "strict") -> str:

@@ -435,14 +435,26 @@ def write_json(genome: Genome, path: str | Path) -> None:
 # ----------------------------------------------------------------------------------------------- either
 
 
-def load_genome(path: str | Path) -> Genome:
-    """Read a genome in either format, sniffing the first non-blank character."""
+# What `neatnav genome show` calls each format (the keys are those of meta["source_format"]).
+FORMAT_LABELS = {
+    JSON_FORMAT: "neatnav JSON (neatnav-genome)",
+    "original-text": "original NEAT-GRU text (genomestart ... genomeend)",
+}
+
+
+def genome_file_format(path: str | Path) -> str:
+    """`JSON_FORMAT` or "original-text", sniffed from the first non-blank character of the file."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"genome file not found: {path}")
     with path.open("rb") as handle:
         head = handle.read(256).lstrip()
-    return read_json(path) if head.startswith(b"{") else read_original(path)
+    return JSON_FORMAT if head.startswith(b"{") else "original-text"
+
+
+def load_genome(path: str | Path) -> Genome:
+    """Read a genome in either format (original text or neatnav JSON), sniffing the file."""
+    return read_json(path) if genome_file_format(path) == JSON_FORMAT else read_original(path)
 
 
 def save_genome(genome: Genome, path: str | Path) -> None:

@@ -84,6 +84,7 @@ class Genome:
     meta: dict = field(default_factory=dict)
 
     def copy(self) -> Genome:
+        """A deep copy (genes, traits and meta)."""
         return copy.deepcopy(self)
 
     @property
@@ -100,6 +101,7 @@ class Genome:
         return [n for n in self.nodes if n.kind is NodeKind.GRU]
 
     def node(self, node_id: int) -> NodeGene:
+        """The node gene with this id (KeyError if there is none)."""
         for n in self.nodes:
             if n.id == node_id:
                 return n

@@ -6,16 +6,21 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
+from neatgru_controller.formats import FORMAT_LABELS, genome_file_format
 from neatgru_controller.genome import Genome, NodeKind
 
 
 def summary(genome: Genome, path: Path) -> dict[str, Any]:
-    """JSON-able counts of a genome read from `path` (the path is only reported)."""
+    """JSON-able counts of a genome read from `path`; `format` is the file's, `converted_from` its origin."""
     kinds = Counter(n.kind.value for n in genome.nodes)
     enabled = sum(c.enabled for c in genome.connections)
+    file_format = genome_file_format(path)
+    origin = genome.meta.get("source_format", file_format)
+    converted = {"converted_from": FORMAT_LABELS.get(origin, origin)} if origin != file_format else {}
     return {
         "file": str(path),
-        "format": genome.meta.get("source_format", "neatnav-genome v1"),
+        "format": FORMAT_LABELS[file_format],
+        **converted,
         "genome_id": genome.id,
         "nodes": len(genome.nodes),
         "nodes_by_kind": {kind.value: kinds.get(kind.value, 0) for kind in NodeKind},

@@ -103,6 +103,7 @@ class Network:
         return len(self.outputs)
 
     def flush(self) -> None:
+        """Zero every activation and GRU state (a new episode)."""
         n = len(self.nodes)
         self.a, self.c, self.f = [0.0] * n, [0] * n, [False] * n
 

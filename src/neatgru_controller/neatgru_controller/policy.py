@@ -6,7 +6,6 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-
 from footbot_sim.constants import MAX_WHEEL_CM_S
 
 from neatgru_controller.batched import NetworkBatch, NetworkState, compile_networks
@@ -106,7 +105,9 @@ class GenomePolicy:
                 f"these take {network_batch.n_inputs}"
             )
         if network_batch.n_outputs != io.n_outputs:
-            raise ValueError(f"2 wheels need {io.n_outputs} outputs; the networks have {network_batch.n_outputs}")
+            raise ValueError(
+                f"2 wheels need {io.n_outputs} outputs; the networks have {network_batch.n_outputs}"
+            )
         self.batch = network_batch
         self.net_index = np.ascontiguousarray(net_index, dtype=np.int32)
         self.io = io
@@ -124,6 +125,7 @@ class GenomePolicy:
         return self.batch.new_state(self.net_index)
 
     def act(self, pstate: NetworkState, obs: object) -> tuple[NetworkState, np.ndarray]:
+        """One network activation per robot: (state, wheel speeds float64 [N, 2] in cm/s)."""
         inputs = network_inputs(obs, self.io, self.batch.n_inputs)
         # Finished robots no longer move; skipping their networks saves time as episodes end.
         done = getattr(obs, "done", None)

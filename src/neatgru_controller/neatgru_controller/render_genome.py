@@ -13,6 +13,7 @@ from neatgru_controller.genome import Genome, NodeKind
 
 BEARING_INPUT_NAMES = ["bias", "range", "right", "left"] + [f"prox{i}" for i in range(12)]
 NO_BEARING_INPUT_NAMES = ["bias", "range"]
+OUTPUT_NAMES = ["left wheel", "right wheel"]  # outputs in node order (facts §3)
 NODE_STYLE = {  # face colour, marker
     NodeKind.BIAS: ("#9e9e9e", "o"),
     NodeKind.INPUT: ("#8fd18f", "o"),
@@ -136,6 +137,7 @@ def render_genome(
                                     shrinkA=9, shrinkB=9, alpha=0.8)
         ax.add_patch(arrow)
     labels = input_names(genome)
+    outputs = dict(zip(genome.output_ids, OUTPUT_NAMES, strict=False))
     for n in genome.nodes:
         face, marker = NODE_STYLE[n.kind]
         x, y = pos[n.id]
@@ -146,6 +148,8 @@ def render_genome(
             ax.text(x - 0.15, y, text, ha="right", va="center", fontsize=7)
         else:
             ax.text(x, y, str(n.id), ha="center", va="center", fontsize=6, zorder=4)
+        if n.id in outputs:
+            ax.text(x + 0.15, y, outputs[n.id], ha="left", va="center", fontsize=7)
     legend = [
         Line2D([], [], marker=NODE_STYLE[k][1], ls="", markerfacecolor=NODE_STYLE[k][0],
                markeredgecolor="black", markersize=9, label=k.value)
@@ -161,7 +165,7 @@ def render_genome(
     n_enabled = sum(c.enabled for c in genome.connections)
     ax.set_title(title or f"genome {genome.id}: {len(genome.nodes)} nodes ({n_gru} GRU), "
                  f"{n_enabled}/{len(genome.connections)} genes enabled", fontsize=10)
-    ax.set_xlim(-1.2, n_cols - 0.5)
+    ax.set_xlim(-1.2, n_cols + 0.1)  # room for the wheel labels right of the outputs
     ax.set_ylim(-tallest / 2 - 0.5, tallest / 2 + 0.5)
     ax.axis("off")
     fig.tight_layout()

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from footbot_sim import sensors
 from footbot_sim.constants import MAX_WHEEL_CM_S
 from footbot_sim.sensors import SensorConfig
+
+from footbot_sim import sensors
 
 N_BEARING_INPUTS = 4  # bias, range, bearing right, bearing left (then one input per proximity ray)
 

@@ -2,31 +2,37 @@
 
 Backends (the config option `backend`):
 - `inprocess`: every (genome, trial) robot in one batched call in this process;
-- `processes`: the genomes split into contiguous slices over worker processes (spawn context); work
-  and results travel as JSON text (evolution_manager.evaluation.work), never as pickled user files;
-- `ros`: the same JSON work items sent to ROS 2 worker nodes through
+- `processes`: the genomes split into contiguous slices over worker processes (spawn context), one
+  work item each (evolution_manager.evaluation.work: plain JSON-able dicts, rebuilt trials);
+- `ros`: the same work items sent to ROS 2 worker nodes through
   `evolution_manager.ros.evaluation_client.RosEvaluationClient` (owned by the ROS engineer), which
-  must provide `RosEvaluationClient(workers: int)`, `.run(requests: list[str]) -> list[str]` (replies of
-  `work.run_work_json`, in request order) and `.close()`.
+  provides `RosEvaluationClient(workers: int)`, `.run(requests: list[dict]) -> list[dict]` (replies of
+  `work.run_work`, in request order) and `.close()`;
+- `ray`: batches of genomes as Ray tasks on a local Ray or a cluster (evaluation/ray_evaluator.py).
 Results never depend on the backend: each robot's episode depends only on its genome and trial.
 """
 
 from __future__ import annotations
 
+import importlib
 import multiprocessing
 import os
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from neatgru_controller.genome import Genome
 
-from evolution_manager.evaluation.work import decode_outcomes, encode_work, run_work_json
-from evolution_manager.experiment.tasks import Outcomes, SimOptions, TrialSet
+from evolution_manager.evaluation.work import decode_outcomes, encode_trial_source, run_work, work_item
+from evolution_manager.experiment.tasks import Outcomes, SimOptions, Task, TrialSet
 
-BACKENDS = ("inprocess", "processes", "ros")
+BACKENDS = ("inprocess", "processes", "ros", "ray")
+# `Task.simulate`'s defaults: the task's own radius and time limit, no trajectories (training).
+TASK_OPTIONS: SimOptions = {"success_radius_m": None, "time_limit_ticks": None, "record_trajectories": False}
 
 
 @dataclass
@@ -40,28 +46,30 @@ class EvaluationInfo:
 
     @property
     def robot_steps_per_s(self) -> float:
+        """Robot-steps simulated per second of the evaluation (0 when it took no time)."""
         return self.robot_steps / self.seconds if self.seconds > 0 else 0.0
 
 
 class Evaluator(ABC):
+    """One evaluation backend; `evaluate` scores a generation, `run` returns raw outcomes."""
     name = "abstract"
 
     def __init__(self) -> None:
         self.last: EvaluationInfo | None = None
 
-    def evaluate(self, genomes: list[Any], task: Any, generation: int) -> np.ndarray:
+    def evaluate(self, genomes: Sequence[Genome], task: Task, generation: int) -> np.ndarray:
         """Aggregated fitness per genome on the generation's trials."""
         started = time.perf_counter()
-        trials = task.trials(generation)
-        outcomes = self.run(genomes, task, trials)
+        outcomes_of, trials = self._start_generation(genomes, task, generation)
+        outcomes = outcomes_of()
         per_trial = task.score(outcomes, trials)
         self.last = EvaluationInfo(outcomes, per_trial, time.perf_counter() - started, outcomes.robot_steps)
         return task.aggregate(per_trial)
 
     def run(
         self,
-        genomes: list[Any],
-        task: Any,
+        genomes: Sequence[Genome],
+        task: Task,
         trials: TrialSet,
         *,
         success_radius_m: float | None = None,
@@ -77,8 +85,15 @@ class Evaluator(ABC):
         return self._run(genomes, task, trials, options)
 
     @abstractmethod
-    def _run(self, genomes: list[Any], task: Any, trials: TrialSet, options: SimOptions) -> Outcomes:
+    def _run(self, genomes: Sequence[Genome], task: Task, trials: TrialSet, options: SimOptions) -> Outcomes:
         """What a backend implements: `run` with its keyword options gathered, to pass on unchanged."""
+
+    def _start_generation(
+        self, genomes: Sequence[Genome], task: Task, generation: int
+    ) -> tuple[Callable[[], Outcomes], TrialSet]:
+        """Start simulating a generation: (a call that waits for the outcomes, the trials to score with)."""
+        trials = task.trials(generation)
+        return (lambda: self._run(genomes, task, trials, TASK_OPTIONS)), trials
 
     def close(self) -> None:
         """Release workers (nothing to release for the in-process backend)."""
@@ -92,9 +107,10 @@ class Evaluator(ABC):
 
 
 class InProcessEvaluator(Evaluator):
+    """Every (genome, trial) robot in one batched call in this process."""
     name = "inprocess"
 
-    def _run(self, genomes: list[Any], task: Any, trials: TrialSet, options: SimOptions) -> Outcomes:
+    def _run(self, genomes: Sequence[Genome], task: Task, trials: TrialSet, options: SimOptions) -> Outcomes:
         return task.simulate(list(genomes), trials, **options)
 
 
@@ -106,46 +122,67 @@ def split_evenly(n_items: int, n_parts: int) -> list[tuple[int, int]]:
 
 
 class _ChunkedEvaluator(Evaluator):
-    """Shared logic of the backends that ship JSON work items to workers."""
+    """Shared logic of the backends that ship work items (evaluation.work) to workers."""
 
     def __init__(self, workers: int) -> None:
         super().__init__()
         self.workers = max(1, int(workers))
 
-    def _run(self, genomes: list[Any], task: Any, trials: TrialSet, options: SimOptions) -> Outcomes:
-        slices = split_evenly(len(genomes), self.workers)
-        if not slices:
+    def _start_generation(
+        self, genomes: Sequence[Genome], task: Task, generation: int
+    ) -> tuple[Callable[[], Outcomes], TrialSet]:
+        if not task.rebuilds_trials or not genomes:
+            return super()._start_generation(genomes, task, generation)
+        # The workers rebuild the generation's mazes from its number; this process builds its own copy
+        # (with the A* lengths that scoring needs) while they simulate.
+        outcomes_of = self._start(genomes, task, encode_trial_source(generation), TASK_OPTIONS)
+        return outcomes_of, task.trials(generation)
+
+    def _run(self, genomes: Sequence[Genome], task: Task, trials: TrialSet, options: SimOptions) -> Outcomes:
+        if not genomes:
             return InProcessEvaluator().run([], task, trials)
-        requests = [encode_work(task, trials, genomes[a:b], **options) for a, b in slices]
-        return Outcomes.concatenate([decode_outcomes(reply) for reply in self._dispatch(requests)])
+        return self._start(genomes, task, encode_trial_source(trials), options)()
+
+    def _start(
+        self, genomes: Sequence[Genome], task: Task, source: dict[str, Any], options: SimOptions
+    ) -> Callable[[], Outcomes]:
+        # The trial source is encoded once: every worker runs the same trials.
+        slices = split_evenly(len(genomes), self.workers)
+        requests = [work_item(task, source, genomes[a:b], options) for a, b in slices]
+        replies_of = self._submit(requests)
+        return lambda: Outcomes.concatenate([decode_outcomes(reply) for reply in replies_of()])
 
     @abstractmethod
-    def _dispatch(self, requests: list[str]) -> list[str]:
-        """Replies in request order."""
+    def _submit(self, requests: list[dict[str, Any]]) -> Callable[[], list[dict[str, Any]]]:
+        """Send the work items; a call that returns their replies in request order (waiting for them)."""
 
 
 class ProcessEvaluator(_ChunkedEvaluator):
+    """Contiguous genome slices over spawned worker processes, one work item each."""
     name = "processes"
 
     def __init__(self, workers: int | None = None) -> None:
         super().__init__(workers or os.cpu_count() or 2)
         self._pool: ProcessPoolExecutor | None = None
 
-    def _dispatch(self, requests: list[str]) -> list[str]:
+    def _submit(self, requests: list[dict[str, Any]]) -> Callable[[], list[dict[str, Any]]]:
         if self._pool is None:
             # spawn: no forked copy of the parent's numba/threads state, same behaviour on every OS.
             self._pool = ProcessPoolExecutor(
                 max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
             )
-        return list(self._pool.map(run_work_json, requests))
+        futures = [self._pool.submit(run_work, request) for request in requests]
+        return lambda: [future.result() for future in futures]
 
     def close(self) -> None:
+        """Shut the worker processes down."""
         if self._pool is not None:
             self._pool.shutdown(wait=True, cancel_futures=True)
             self._pool = None
 
 
 class RosEvaluator(_ChunkedEvaluator):
+    """Work items sent to ROS 2 `sim_worker_node`s through the evaluation client."""
     name = "ros"
 
     def __init__(self, workers: int | None = None, threads: int | None = None) -> None:
@@ -158,18 +195,25 @@ class RosEvaluator(_ChunkedEvaluator):
         extra = {} if threads is None else {"threads": threads}
         self._client = RosEvaluationClient(workers=self.workers, **extra)
 
-    def _dispatch(self, requests: list[str]) -> list[str]:
-        return list(self._client.run(requests))
+    def _submit(self, requests: list[dict[str, Any]]) -> Callable[[], list[dict[str, Any]]]:
+        replies = list(self._client.run(requests))  # the client spins until every batch is answered
+        return lambda: replies
 
     def close(self) -> None:
+        """Stop the client (and the workers it spawned)."""
         self._client.close()
 
 
 def make_evaluator(backend: str, workers: int | None = None) -> Evaluator:
+    """The backend `backend` (one of BACKENDS) with `workers` processes / nodes (None: the cores)."""
     if backend == "inprocess":
         return InProcessEvaluator()
     if backend == "processes":
         return ProcessEvaluator(workers)
     if backend == "ros":
         return RosEvaluator(workers)
+    if backend == "ray":
+        # Imported by name: ray_evaluator builds on this module, and Ray is loaded only when it is used.
+        ray_evaluator = importlib.import_module("evolution_manager.evaluation.ray_evaluator")
+        return ray_evaluator.RayEvaluator(workers)
     raise ValueError(f"backend: unknown value {backend!r} (expected one of {', '.join(BACKENDS)})")

@@ -36,6 +36,7 @@ _GRU_SCALARS, _GRU_VECTORS = _GRU_FIELDS[:6], _GRU_FIELDS[6:]  # b, b_u, b_r, w,
 
 
 def genome_to_columns(genome: Genome) -> dict[str, Any]:
+    """The column form of a genome (format neatnav-genome-columns): genes as parallel lists."""
     genes = genome.connections
     data = genome_to_dict(dataclasses.replace(genome, connections=[]))  # the genes are added as columns
     floats = [c.weight for c in genes] + [c.mutation_num for c in genes]
@@ -128,7 +129,8 @@ def _node(entry: Any, source: str, path: str) -> model.NodeGene:
                     trait_id=_scalar(entry, "trait_id", "int", source, path), gru=gru)
 
 
-def genome_from_columns(data: Any, source: str = "genome") -> Genome:
+def genome_from_columns(data: Any, source: str = "genome", *, validate: bool = True) -> Genome:
+    """A genome from its column form; `validate=False` checks the structure only (the caller validates)."""
     if _field(data, "format", source, "") != COLUMNS_FORMAT:
         raise GenomeError(f"{source}: field format: must be {COLUMNS_FORMAT!r}, got {data['format']!r}")
     meta = _field(data, "meta", source, "")
@@ -171,7 +173,8 @@ def genome_from_columns(data: Any, source: str = "genome") -> Genome:
     genes = [model.ConnectionGene(*row) for row in zip(*values, strict=True)]
     genome = Genome(id=_scalar(data, "id", "int", source, ""), nodes=nodes, connections=genes, traits=traits,
                     meta=dict(meta))
-    genome.validate(source)
+    if validate:
+        genome.validate(source)
     if [n.id for n in nodes] != sorted(n.id for n in nodes):
         raise GenomeError(f"{source}: field nodes: not sorted by id")
     return genome

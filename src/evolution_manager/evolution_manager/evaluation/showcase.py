@@ -11,43 +11,56 @@ from typing import Any
 
 import numpy as np
 
-from evolution_manager.experiment.tasks import BEARING_TICKS, TEST_RADIUS_M, TrialSet, sensor_config
+from evolution_manager.experiment.tasks import BEARING_TICKS, TEST_RADIUS_M, TrialSet
 
 
 def run_genome(
     genome: Any,
-    task_io: str,
+    experiment: str,
     trials: TrialSet,
     out_dir: Path,
     *,
     label: str,
     success_radius_m: float = TEST_RADIUS_M,
     time_limit_ticks: int = BEARING_TICKS,
+    render: bool = True,
+    write_trajectories: bool = True,
+    grid_title: str | None = None,
 ) -> dict[str, Any]:
+    """`genome` on one environment per trial; `render`/`write_trajectories` off = summary and per_env only."""
     from footbot_sim.engine import EpisodeParams
     from footbot_sim.experiment import run_experiment
     from neatgru_controller.policy import GenomePolicy
+    from neatgru_controller.task_io import task_io
 
     envs = _per_trial_environments(trials)
-    preset = "EVOLVED_12" if task_io == "bearing" else "RANGE_ONLY"
-    params = EpisodeParams(success_radius_m=success_radius_m, time_limit_ticks=time_limit_ticks)
+    io = task_io(experiment)
+    params = EpisodeParams(
+        success_radius_m=success_radius_m, time_limit_ticks=time_limit_ticks, max_wheel_cm_s=io.max_wheel_cm_s
+    )
 
     def make_policy(n: int) -> Any:
-        return GenomePolicy.from_genomes([genome], np.zeros(n, dtype=np.int32), task_io)
+        return GenomePolicy.from_genomes([genome], np.zeros(n, dtype=np.int32), experiment)
 
     return run_experiment(
         envs,
         make_policy,
-        sensor_config(preset),
+        io.sensor_config,
         params,
         out_dir,
         label=label,
         progress=False,
         astar_lengths_m=_reference_lengths(trials, envs),
+        render=render,
+        write_trajectories=write_trajectories,
+        grid_title=grid_title,
     )
 
 
-def run_ibug(trials: TrialSet, out_dir: Path) -> dict[str, Any]:
+def run_ibug(
+    trials: TrialSet, out_dir: Path, *, render: bool = True, write_trajectories: bool = True
+) -> dict[str, Any]:
+    """I-Bug 2 on the trial environments (1 m, 300 s), the same files as `run_genome`."""
     from ibug_controller.runner import run_ibug as run_ibug_envs
 
     return run_ibug_envs(
@@ -56,6 +69,9 @@ def run_ibug(trials: TrialSet, out_dir: Path) -> dict[str, Any]:
         success_radius_m=TEST_RADIUS_M,
         time_limit_ticks=BEARING_TICKS,
         astar_lengths_m=list(trials.astar_m),
+        render=render,
+        write_trajectories=write_trajectories,
+        label="I-Bug 2",
     )
 
 
@@ -80,3 +96,81 @@ def _per_trial_environments(trials: TrialSet) -> list[Any]:
             env = dataclasses.replace(env, start=start, name=f"{env.name}_yaw{start[2]:.2f}")
         envs.append(env)
     return envs
+
+
+def run_genomes(
+    genomes: list[Any],
+    names: list[str],
+    sources: list[str],
+    experiment: str,
+    envs: list[Any],
+    out_dir: Path,
+    *,
+    success_radius_m: float,
+    time_limit_ticks: int,
+    astar_lengths_m: list[float],
+    write_trajectories: bool = True,
+    render: bool = True,
+    progress: bool = False,
+) -> list[tuple[str, dict[str, Any]]]:
+    """Every genome on every environment as one batch (robot r = g * n_envs + e): `neatnav evaluate`.
+
+    Each genome writes its experiment files into `out_dir/<name>/`, however many there are (with several,
+    the batch's wall time in s is `batch_wall_s`). The no-bearing experiment adds its fitness per
+    trial. Returns (name, summary) per genome, in order.
+    """
+    from footbot_sim.engine import EpisodeParams
+    from footbot_sim.experiment import run_experiment, write_experiment_files
+    from neatgru_controller.policy import GenomePolicy
+    from neatgru_controller.task_io import task_io
+
+    from evolution_manager.experiment.fitness import no_bearing_fitness
+
+    io = task_io(experiment)
+    params = EpisodeParams(
+        success_radius_m=success_radius_m, time_limit_ticks=time_limit_ticks, max_wheel_cm_s=io.max_wheel_cm_s
+    )
+    n_envs = len(envs)
+    policy = GenomePolicy.from_genomes(genomes, np.repeat(np.arange(len(genomes)), n_envs), experiment)
+    single = len(genomes) == 1
+    extra = {"experiment": experiment, "sensors": io.sensors.upper()}
+    batch = run_experiment(
+        envs * len(genomes),
+        policy,
+        io.sensor_config,
+        params,
+        None,
+        label=names[0] if single else f"{len(genomes)} genomes",
+        progress=progress,
+        write_trajectories=write_trajectories,
+        astar_lengths_m=list(astar_lengths_m) * len(genomes),
+        render=render,
+    )
+    summaries = []
+    for g, name in enumerate(names):
+        robots = slice(g * n_envs, (g + 1) * n_envs)
+        rows, final = batch["per_env"][robots], batch["final_distance_m"][robots]
+        info: dict[str, Any] = {"genome": sources[g], "final_distance_m": final}
+        if experiment == "no-bearing":
+            collided = np.array([bool(r["collided"]) for r in rows])
+            fitness = no_bearing_fitness(np.asarray(final, dtype=np.float64), collided)
+            info["no_bearing_fitness"] = [float(f) for f in fitness]
+            info["no_bearing_fitness_mean"] = float(np.mean(fitness))
+        if not single:
+            info["batch_wall_s"] = batch["wall_s"]  # the whole batch's time, all genomes together
+        trajectories = batch["trajectories"]
+        written = write_experiment_files(
+            out_dir / name,  # the same layout whatever the genome count: OUT/<name>/ + OUT/genomes.csv
+            envs,
+            rows,
+            trajectories[robots] if trajectories is not None else None,
+            label=name,
+            params=params,
+            wall_s=batch["wall_s"] if single else None,
+            astar_convention=batch["astar_convention"],
+            extra_summary={**extra, **info},
+            write_trajectories=write_trajectories,
+            render=render,
+        )
+        summaries.append((name, {k: v for k, v in written.items() if k not in ("per_env", "trajectories")}))
+    return summaries

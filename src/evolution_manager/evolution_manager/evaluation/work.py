@@ -1,65 +1,78 @@
-"""Evaluation work as JSON text: what the multi-process and ROS 2 backends send to their workers.
+"""Evaluation work items: what the multi-process and ROS 2 backends send to their workers.
 
-A request holds the task, the trial set (environments in neatnav's environment JSON, encoded once per
-trial set) and a slice of genomes (the column form of `genome_columns`: a fraction of the row form's size
-and decoding time, a population per message);
-the reply holds the outcome arrays. JSON floats round-trip exactly, so a worker's results are
-bit-identical to an in-process evaluation. A ROS worker node only has to call
-`run_work_json(request) -> reply` on the text it receives.
+A work item is one JSON-able dict (lists, numbers, strings; no JSON text inside it): the task (its class
+and fields), the trials, a slice of genomes and the simulation options. The reply is another dict with
+the outcome arrays. The transport serialises each once (the process pool pickles it in memory, the ROS
+backend sends it as one JSON message); floats survive both exactly, so a worker's results are
+bit-identical to an in-process evaluation.
+
+Trials travel as their recipe when they have one: a generation's trials are {"generation": g}, and the
+worker rebuilds the same mazes from (seed, generation, trial) with the task (they are deterministic; the
+A* lengths, needed only for scoring, are not recomputed there). Other trial sets (test sets, a toy task's)
+travel inline, their environments in neatnav's environment JSON. Genomes travel in the column form of
+`genome_columns` (a fraction of the row form's size and decoding time) and are validated once, when the
+worker compiles them.
 """
 
 from __future__ import annotations
 
-import json
+import importlib
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict
 from typing import Any
 
 import numpy as np
 
 from evolution_manager.evaluation.genome_columns import genome_from_columns, genome_to_columns
-from evolution_manager.experiment.tasks import Outcomes, Task, TrialSet
+from evolution_manager.experiment.tasks import Outcomes, SimOptions, Task, TrialSet
 
 WORK_FORMAT = "neatnav-eval-work"
 REPLY_FORMAT = "neatnav-eval-reply"
+OUTCOME_FIELDS = ("success", "collided", "steps", "path_length_m", "final_distance_m")
+
+
+def encode_trial_source(trials: TrialSet | int) -> dict[str, Any]:
+    """How a worker gets the trials: a generation number -> {"generation": g} (the worker rebuilds them
+    with the task); an explicit trial set -> {"inline": encoded trials}."""
+    if isinstance(trials, int):
+        return {"generation": int(trials)}
+    return {"inline": encode_trials(trials)}
+
+
+def work_item(
+    task: Task, trial_source: Mapping[str, Any], genomes: Sequence[Any], options: SimOptions
+) -> dict[str, Any]:
+    """One work item from an already encoded trial source (encode it once, send it in every item)."""
+    return {
+        "format": WORK_FORMAT,
+        "task_class": f"{type(task).__module__}:{type(task).__qualname__}",
+        "task": asdict(task),
+        "trials": trial_source,
+        "genomes": [genome_to_columns(g) for g in genomes],
+        "options": dict(options),
+    }
 
 
 def encode_work(
-    task: Any,
-    trials: TrialSet,
-    genomes: list[Any],
+    task: Task,
+    trials: TrialSet | int,
+    genomes: Sequence[Any],
     *,
     success_radius_m: float | None = None,
     time_limit_ticks: int | None = None,
     record_trajectories: bool = False,
-) -> str:
-    head = json.dumps(
-        {
-            "format": WORK_FORMAT,
-            "task_class": f"{type(task).__module__}:{type(task).__qualname__}",
-            "task": asdict(task),
-            "genomes": [genome_to_columns(g) for g in genomes],
-            "success_radius_m": success_radius_m,
-            "time_limit_ticks": time_limit_ticks,
-            "record_trajectories": bool(record_trajectories),
-        }
-    )
-    return f'{head[:-1]}, "trials": {_trials_json(trials)}}}'  # head is an object: splice one more field in
-
-
-# The trial set's JSON, kept for the last trial set seen: a generation sends the same trials in every work
-# item (one per worker), and environments are the dear part to encode.
-_last_trials: list[tuple[TrialSet, str]] = []
-
-
-def _trials_json(trials: TrialSet) -> str:
-    if _last_trials and _last_trials[0][0] is trials:
-        return _last_trials[0][1]
-    text = json.dumps(encode_trials(trials))
-    _last_trials[:] = [(trials, text)]
-    return text
+) -> dict[str, Any]:
+    """The work item of `genomes` on `trials` (a trial set, or a generation number; see `work_item`)."""
+    options: SimOptions = {
+        "success_radius_m": success_radius_m,
+        "time_limit_ticks": time_limit_ticks,
+        "record_trajectories": bool(record_trajectories),
+    }
+    return work_item(task, encode_trial_source(trials), genomes, options)
 
 
 def encode_trials(trials: TrialSet) -> dict[str, Any]:
+    """An explicit trial set as JSON-able data (environments in neatnav's environment JSON)."""
     from footbot_sim.environment import environment_to_dict
 
     envs = [env if isinstance(env, dict) else environment_to_dict(env) for env in trials.environments]
@@ -71,7 +84,8 @@ def encode_trials(trials: TrialSet) -> dict[str, Any]:
     }
 
 
-def decode_trials(data: dict[str, Any], *, raw_environments: bool = False) -> TrialSet:
+def decode_trials(data: Mapping[str, Any], *, raw_environments: bool = False) -> TrialSet:
+    """The inverse of `encode_trials` (a toy task may keep plain dicts as environments)."""
     if raw_environments:
         envs = list(data["environments"])
     else:
@@ -89,9 +103,7 @@ def decode_trials(data: dict[str, Any], *, raw_environments: bool = False) -> Tr
     )
 
 
-def _task_class(name: str) -> type:
-    import importlib
-
+def _task_class(name: str) -> type[Task]:
     module_name, _, qualname = name.partition(":")
     # Only task classes may be named: a work item never makes a worker import arbitrary code paths.
     cls = getattr(importlib.import_module(module_name), qualname, None)
@@ -100,60 +112,76 @@ def _task_class(name: str) -> type:
     return cls
 
 
-def run_work_json(request: str) -> str:
+# The last trial source object seen, its task and its trials: a worker that is handed the same source object
+# for several items (the Ray backend's batches of one generation) rebuilds or decodes the trials once.
+_last_trials: list[tuple[Mapping[str, Any], Task, TrialSet]] = []
+
+
+def _trials(task: Task, source: Mapping[str, Any]) -> TrialSet:
+    if _last_trials and _last_trials[0][0] is source and _last_trials[0][1] == task:
+        return _last_trials[0][2]
+    if "generation" in source:
+        trials = task.trials(int(source["generation"]), with_astar=False)
+    else:
+        trials = decode_trials(source["inline"], raw_environments=task.raw_environments)
+    _last_trials[:] = [(source, task, trials)]
+    return trials
+
+
+def run_work(request: Mapping[str, Any]) -> dict[str, Any]:
     """Run one work item (in a worker process or a ROS worker node) and answer with the outcomes."""
     try:
-        data = json.loads(request)
-        if data.get("format") != WORK_FORMAT:
+        if request.get("format") != WORK_FORMAT:
             raise ValueError(f"field 'format' is not {WORK_FORMAT!r}")
-        task = _task_class(data["task_class"])(**data["task"])
-        trials = decode_trials(data["trials"], raw_environments=task.raw_environments)
-        genomes = [genome_from_columns(g, source="work item genome") for g in data["genomes"]]
-    except (KeyError, TypeError, json.JSONDecodeError) as exc:
+        task = _task_class(str(request["task_class"]))(**request["task"])
+        trials = _trials(task, request["trials"])
+        # Structure only here: compiling the networks validates each genome (once).
+        genomes = [
+            genome_from_columns(g, source="work item genome", validate=False) for g in request["genomes"]
+        ]
+        options = request["options"]
+        success_radius_m, time_limit_ticks = options["success_radius_m"], options["time_limit_ticks"]
+        record = bool(options["record_trajectories"])
+    except (KeyError, TypeError, AttributeError) as exc:
         raise ValueError(f"work item: malformed request ({type(exc).__name__}: {exc})") from None
     outcomes = task.simulate(
         genomes,
         trials,
-        success_radius_m=data["success_radius_m"],
-        time_limit_ticks=data.get("time_limit_ticks"),
-        record_trajectories=data["record_trajectories"],
+        success_radius_m=success_radius_m,
+        time_limit_ticks=time_limit_ticks,
+        record_trajectories=record,
     )
     return encode_outcomes(outcomes)
 
 
-def encode_outcomes(outcomes: Outcomes) -> str:
-    payload: dict[str, Any] = {
-        "format": REPLY_FORMAT,
-        "success": outcomes.success.tolist(),
-        "collided": outcomes.collided.tolist(),
-        "steps": outcomes.steps.tolist(),
-        "path_length_m": outcomes.path_length_m.tolist(),
-        "final_distance_m": outcomes.final_distance_m.tolist(),
-        "n_trials": int(outcomes.success.shape[1]) if outcomes.success.ndim == 2 else 0,
-    }
+def encode_outcomes(outcomes: Outcomes) -> dict[str, Any]:
+    """The reply of a work item: the outcome arrays as lists (JSON-able)."""
+    payload: dict[str, Any] = {"format": REPLY_FORMAT}
+    payload.update({name: getattr(outcomes, name).tolist() for name in OUTCOME_FIELDS})
+    payload["n_trials"] = int(outcomes.success.shape[1]) if outcomes.success.ndim == 2 else 0
     if outcomes.trajectories is not None:
         payload["trajectories"] = [[t.tolist() for t in row] for row in outcomes.trajectories]
-    return json.dumps(payload)
+    return payload
 
 
-def decode_outcomes(reply: str) -> Outcomes:
+def decode_outcomes(reply: Mapping[str, Any]) -> Outcomes:
+    """The inverse of `encode_outcomes` (ValueError naming the problem on a malformed reply)."""
     try:
-        data = json.loads(reply)
-        if data.get("format") != REPLY_FORMAT:
+        if reply.get("format") != REPLY_FORMAT:
             raise ValueError(f"field 'format' is not {REPLY_FORMAT!r}")
-        shape = (-1, int(data["n_trials"]))
+        shape = (-1, int(reply["n_trials"]))
         trajectories = None
-        if "trajectories" in data:
+        if "trajectories" in reply:
             trajectories = [
-                [np.array(t, dtype=np.float64).reshape(-1, 2) for t in row] for row in data["trajectories"]
+                [np.array(t, dtype=np.float64).reshape(-1, 2) for t in row] for row in reply["trajectories"]
             ]
         return Outcomes(
-            success=np.array(data["success"], dtype=bool).reshape(shape),
-            collided=np.array(data["collided"], dtype=bool).reshape(shape),
-            steps=np.array(data["steps"], dtype=np.int32).reshape(shape),
-            path_length_m=np.array(data["path_length_m"], dtype=np.float64).reshape(shape),
-            final_distance_m=np.array(data["final_distance_m"], dtype=np.float64).reshape(shape),
+            success=np.array(reply["success"], dtype=bool).reshape(shape),
+            collided=np.array(reply["collided"], dtype=bool).reshape(shape),
+            steps=np.array(reply["steps"], dtype=np.int32).reshape(shape),
+            path_length_m=np.array(reply["path_length_m"], dtype=np.float64).reshape(shape),
+            final_distance_m=np.array(reply["final_distance_m"], dtype=np.float64).reshape(shape),
             trajectories=trajectories,
         )
-    except (KeyError, TypeError, json.JSONDecodeError) as exc:
+    except (KeyError, TypeError, AttributeError) as exc:
         raise ValueError(f"work reply: malformed ({type(exc).__name__}: {exc})") from None

@@ -6,27 +6,22 @@ All functions work on arrays shaped [..., n_trials] so that a whole generation i
 from __future__ import annotations
 
 import numpy as np
+from footbot_sim.metrics import traj_astar_ratio
 
 # The no-bearing generator's constant sqrt(14^2 + 14^2), kept even in the 10 m arena (facts §7).
 NO_BEARING_L_M = float(np.sqrt(14.0**2 + 14.0**2))
 CRASH_DIVISOR = 10.0
-# The trajectory ratio adds 1 m (the test stop radius) to the path, in training too (facts §6).
-TRAJECTORY_BONUS_M = 1.0
 AGGREGATIONS = ("mean", "median")
-
-
-def trajectory_ratio(path_length_m: np.ndarray, astar_m: np.ndarray) -> np.ndarray:
-    """T = (path + 1 m) / A*  (original A* convention)."""
-    return (np.asarray(path_length_m, dtype=np.float64) + TRAJECTORY_BONUS_M) / np.asarray(
-        astar_m, dtype=np.float64
-    )
 
 
 def bearing_fitness(
     success: np.ndarray, collided: np.ndarray, path_length_m: np.ndarray, astar_m: np.ndarray
 ) -> np.ndarray:
-    """f1 = 1/sqrt(T) if the target was reached else 0; divided by 10 after any crash; >= 0."""
-    ratio = trajectory_ratio(path_length_m, astar_m)
+    """f1 = 1/sqrt(T) if the target was reached else 0; divided by 10 after any crash; >= 0.
+
+    T = (path + 1 m) / A* (footbot_sim.metrics.traj_astar_ratio, original A* convention).
+    """
+    ratio = traj_astar_ratio(path_length_m, astar_m)
     reached = np.asarray(success, dtype=bool)
     # Guard the sqrt only where it is used: a failed robot scores 0 whatever its ratio.
     score = np.where(reached, 1.0 / np.sqrt(np.where(reached, ratio, 1.0)), 0.0)

@@ -1,13 +1,15 @@
 """The two experiments of the paper as tasks: which trials a generation runs and how they are scored.
 
-A task is plain data (picklable, so worker processes rebuild nothing): `trials(generation)` gives the
-`TrialSet` that every genome of that generation runs, `simulate(genomes, trials)` runs one robot per
-(genome, trial) pair in one batch, and `score(outcomes, trials)` turns the outcomes into per-trial
-fitness. Simulator and network imports are lazy: building a task costs nothing.
+A task is plain data (its fields travel in work items; a worker rebuilds a generation's trials from the
+seed): `trials(generation)` gives the `TrialSet` that every genome of that generation runs,
+`simulate(genomes, trials)` runs one robot per (genome, trial) pair in one batch, and
+`score(outcomes, trials)` turns the outcomes into per-trial fitness. Simulator and network imports are
+lazy: building a task costs nothing.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -15,10 +17,12 @@ from pathlib import Path
 from typing import Any, TypedDict
 
 import numpy as np
+from footbot_sim.constants import MAX_WHEEL_CM_S, TICKS_PER_S
+from footbot_sim.metrics import traj_astar_ratio
+from neatgru_controller.task_io import TaskIO, task_io
 
 from evolution_manager.experiment.fitness import aggregate_trials, bearing_fitness, no_bearing_fitness
 
-EXPERIMENTS = ("bearing", "no-bearing")
 TRAINING_RADIUS_M = 0.32  # facts §7
 TEST_RADIUS_M = 1.0
 BEARING_TRIALS = 10
@@ -47,10 +51,12 @@ class TrialSet:
 
     @property
     def n_trials(self) -> int:
+        """Number of trials."""
         return int(self.world_index.shape[0])
 
     @property
     def names(self) -> list[str]:
+        """Environment name of each trial."""
         return [self.environments[int(w)].name for w in self.world_index]
 
 
@@ -67,6 +73,7 @@ class Outcomes:
 
     @property
     def robot_steps(self) -> int:
+        """Robot-steps (ticks) simulated over all episodes."""
         return int(np.asarray(self.steps, dtype=np.int64).sum())
 
     @staticmethod
@@ -90,19 +97,18 @@ class Task:
     time_limit_ticks: int
     success_radius_m: float = TRAINING_RADIUS_M
     aggregation: str = "mean"
-    max_wheel_cm_s: float | None = 34.35
+    max_wheel_cm_s: float | None = MAX_WHEEL_CM_S
     extra: dict[str, Any] = field(default_factory=dict)
 
-    # Environments travel to workers as environment JSON (a toy task may keep plain dicts).
+    # Inline trials travel to workers as environment JSON (a toy task may keep plain dicts).
     raw_environments = False
+    # trials(g) depends on the fields alone: a worker rebuilds a generation's trials from g.
+    rebuilds_trials = True
 
     @property
-    def task_io(self) -> str:
-        return self.experiment
-
-    @property
-    def sensor_preset(self) -> str:
-        return "EVOLVED_12" if self.experiment == "bearing" else "RANGE_ONLY"
+    def io(self) -> TaskIO:
+        """The controller I/O of the experiment (sensors, inputs, outputs)."""
+        return task_io(self.experiment)
 
     # ---- trials --------------------------------------------------------------------------------------
     def environment_seed(self, generation: int, trial: int) -> int:
@@ -110,18 +116,25 @@ class Task:
         sequence = np.random.SeedSequence([int(self.seed), int(generation), int(trial), 0x6E6176])
         return int(sequence.generate_state(1, dtype=np.uint32)[0])
 
-    def trials(self, generation: int) -> TrialSet:
+    def trials(self, generation: int, *, with_astar: bool = True) -> TrialSet:
+        """The trials every genome of `generation` runs (deterministic given seed and generation).
+
+        `with_astar=False` skips the A* lengths (NaN), which only scoring needs: what a worker rebuilds.
+        """
         if self.experiment == "bearing":
-            return self._bearing_trials(generation)
+            return self._bearing_trials(generation, with_astar)
         return self._no_bearing_trials
 
-    def _bearing_trials(self, generation: int) -> TrialSet:
+    def _bearing_trials(self, generation: int, with_astar: bool) -> TrialSet:
         from footbot_sim.astar import astar_original_m
         from footbot_sim.environment import generate_environment
 
         envs = [generate_environment(self.environment_seed(generation, t)) for t in range(self.n_trials)]
         # Only the original convention is needed (the fitness and the test metrics use it).
-        astar = np.array([astar_original_m(env) for env in envs], dtype=np.float64)
+        if with_astar:
+            astar = np.array([astar_original_m(env) for env in envs], dtype=np.float64)
+        else:
+            astar = np.full(self.n_trials, np.nan)
         return TrialSet(
             environments=envs,
             world_index=np.arange(self.n_trials, dtype=np.int32),
@@ -169,8 +182,7 @@ class Task:
         return simulate_genomes(
             genomes,
             trials,
-            task_io=self.task_io,
-            sensor_preset=self.sensor_preset,
+            experiment=self.experiment,
             success_radius_m=radius_m,
             time_limit_ticks=limit_ticks,
             max_wheel_cm_s=self.max_wheel_cm_s,
@@ -186,7 +198,26 @@ class Task:
         return no_bearing_fitness(outcomes.final_distance_m, outcomes.collided)
 
     def aggregate(self, per_trial: np.ndarray) -> np.ndarray:
+        """One fitness per genome from the per-trial fitness (the task's aggregation)."""
         return aggregate_trials(per_trial, self.aggregation)
+
+
+def no_bearing_environments() -> list[Any]:
+    """The no-bearing trials as environments: the 10 m arena, one per start yaw (named yaw_<degrees>)."""
+    from footbot_sim.environment import empty_arena
+
+    arena = empty_arena(NO_BEARING_ARENA_M)
+    x, y, _ = arena.start
+    return [
+        dataclasses.replace(arena, start=(x, y, yaw), name=f"yaw_{round(math.degrees(yaw))}")
+        for yaw in NO_BEARING_YAWS
+    ]
+
+
+def default_time_limit_ticks(experiment: str) -> int:
+    """The experiment's episode limit: 3000 ticks (300 s) bearing, 800 (80 s) no-bearing."""
+    task_io(experiment)  # validates the name
+    return BEARING_TICKS if experiment == "bearing" else NO_BEARING_TICKS
 
 
 def make_task(
@@ -197,9 +228,8 @@ def make_task(
     n_trials: int | None = None,
     time_limit_s: float | None = None,
 ) -> Task:
-    if experiment not in EXPERIMENTS:
-        expected = ", ".join(EXPERIMENTS)
-        raise ValueError(f"experiment: unknown value {experiment!r} (expected one of {expected})")
+    """The training set-up of an experiment (defaults: 10 trials x 300 s bearing, 5 x 80 s no-bearing)."""
+    task_io(experiment)  # validates the name
     default_trials, default_ticks = (
         (BEARING_TRIALS, BEARING_TICKS)
         if experiment == "bearing"
@@ -208,7 +238,7 @@ def make_task(
     trials = default_trials if n_trials is None else int(n_trials)
     if trials < 1:
         raise ValueError(f"trials: must be >= 1, got {trials}")
-    ticks = default_ticks if time_limit_s is None else int(round(float(time_limit_s) * 10))
+    ticks = default_ticks if time_limit_s is None else int(round(float(time_limit_s) * TICKS_PER_S))
     if ticks < 1:
         raise ValueError(f"time_limit_s: must be > 0, got {time_limit_s}")
     aggregate_trials(np.zeros((1, 1)), aggregation)  # validates the name
@@ -221,21 +251,14 @@ def make_task(
     )
 
 
-def sensor_config(preset: str) -> Any:
-    from footbot_sim import sensors
-
-    return getattr(sensors, preset)
-
-
 def simulate_genomes(
     genomes: list[Any],
     trials: TrialSet,
     *,
-    task_io: str,
-    sensor_preset: str,
+    experiment: str,
     success_radius_m: float,
     time_limit_ticks: int,
-    max_wheel_cm_s: float | None = 34.35,
+    max_wheel_cm_s: float | None = MAX_WHEEL_CM_S,
     record_trajectories: bool = False,
 ) -> Outcomes:
     """All (genome, trial) pairs as one batch: robot r = g * n_trials + t."""
@@ -256,10 +279,10 @@ def simulate_genomes(
     net_index = np.repeat(np.arange(n_genomes, dtype=np.int32), n_trials)
     world_index = np.tile(trials.world_index.astype(np.int32), n_genomes)
     start = np.tile(trials.start, (n_genomes, 1))
-    policy = GenomePolicy(compile_networks(list(genomes)), net_index, task_io)
+    policy = GenomePolicy(compile_networks(list(genomes)), net_index, experiment)
     results = run_episodes(
         worlds,
-        sensor_config(sensor_preset),
+        task_io(experiment).sensor_config,
         params,
         policy,
         world_index,
@@ -348,8 +371,8 @@ def _astar_for(directory: Path, paths: list[Path], envs: list[Any]) -> np.ndarra
 
 def ibug_metrics(outcomes: Outcomes, trials: TrialSet) -> dict[str, np.ndarray]:
     """The I-Bug metrics per genome, over all environments (failures included, as facts §7 / I-Bug do)."""
-    ratio = (outcomes.path_length_m + 1.0) / trials.astar_m[None, :]
     astar = trials.astar_m[None, :]
+    ratio = traj_astar_ratio(outcomes.path_length_m, astar)
     fitness = bearing_fitness(outcomes.success, outcomes.collided, outcomes.path_length_m, astar)
     return {
         "finishes": outcomes.success.sum(axis=1),

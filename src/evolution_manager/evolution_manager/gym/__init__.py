@@ -4,7 +4,9 @@
     import evolution_manager.gym  # registers the ids below
 
     env = gymnasium.make("neatnav/FootbotMaze-v0", maze="maze.png")
-    envs = gymnasium.make_vec("neatnav/FootbotMaze-v0", num_envs=1000, vectorization_mode="vector_entry_point")
+    envs = gymnasium.make_vec(
+        "neatnav/FootbotMaze-v0", num_envs=1000, vectorization_mode="vector_entry_point"
+    )
 
 - `neatnav/FootbotMaze-v0`: the bearing task (goal range and bearing, 12 proximity rays of 0.1 m);
 - `neatnav/FootbotArena-v0`: the no-bearing task (goal range only, the empty 10 m arena).

@@ -17,7 +17,9 @@ run this class, so they behave identically. One step = one 0.1 s tick of footbot
   A crash is recorded (`info["collided"]`) and divides the fitness but does not end the episode.
 - Reset: the robot starts at the maze's start pose (arena: (−2.5, −2.5) facing one of 0, π/2, π, 3π/2,
   5π/4 rad, drawn from the environment's RNG), and the first tick runs with both wheels at 0, as in
-  ARGoS and `footbot_sim.run_episodes`, so a controller sees the same observations in both.
+  ARGoS and `footbot_sim.run_episodes`, so a controller sees the same observations in both. Reset
+  options: `maze_index` (which maze of the pool, or one per robot of a vector env; default random) and
+  `yaw` (start heading in rad).
 """
 
 from __future__ import annotations
@@ -45,6 +47,8 @@ TICKS_PER_S = 10
 MAZE_TIME_LIMIT_S = 300.0
 ARENA_TIME_LIMIT_S = NO_BEARING_TICKS / TICKS_PER_S
 SENSOR_PRESETS = ("evolved_12", "ibug_24")
+# (observations, rewards, terminated, truncated, info) of N robots
+StepResult = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]
 
 
 class EnvOptionError(ValueError):
@@ -66,10 +70,12 @@ class EnvSettings:
 
     @property
     def task_io(self) -> str:
+        """The controller I/O of the task: "bearing" (maze) or "no-bearing" (arena)."""
         return "bearing" if self.task == "maze" else "no-bearing"
 
     @property
     def n_inputs(self) -> int:
+        """Length of the observation vector (bias included)."""
         return 2 if self.task == "arena" else 4 + self.sensors.n_rays
 
 
@@ -175,7 +181,8 @@ def check_actions(action: Any, n: int, single: bool) -> np.ndarray:
     except (TypeError, ValueError):
         raise ValueError(f"action: expected a float array of shape {expected}, got {action!r}") from None
     if values.shape != expected:
-        raise ValueError(f"action: expected shape {expected} (left, right wheel in [-1, 1]), got {values.shape}")
+        raise ValueError(f"action: expected shape {expected} (left, right wheel in [-1, 1]), "
+                         f"got {values.shape}")  # fmt: skip
     if not np.isfinite(values).all():
         raise ValueError("action: wheel commands must be finite numbers (got NaN or inf)")
     return np.clip(values.reshape(n, 2), -1.0, 1.0)
@@ -213,22 +220,30 @@ class FootbotBatch:
         self.distance_m = np.zeros(self.n)
 
     # ---- episodes --------------------------------------------------------------------------------------
-    def _draw_starts(self, rng: np.random.Generator, count: int, options: dict[str, Any] | None) -> tuple[
-        np.ndarray, np.ndarray
-    ]:
+    def _draw_starts(
+        self, rng: np.random.Generator, count: int, options: dict[str, Any] | None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(world index int32 [count], start pose float64 [count, 3]) for `count` new episodes."""
         options = options or {}
         n_worlds = self.worlds.n
         index = options.get("maze_index")
+        world: np.ndarray
         if index is None:
             world = rng.integers(0, n_worlds, size=count) if n_worlds > 1 else np.zeros(count, dtype=np.int64)
-        elif isinstance(index, int) and not isinstance(index, bool) and 0 <= index < n_worlds:
-            world = np.full(count, index)
-        else:
-            raise ValueError(f"reset: option 'maze_index' must be an integer in [0, {n_worlds}), got {index!r}")
+        else:  # one maze for every robot, or one per robot (vector env: a sequence of num_envs indices)
+            given = np.asarray(index)
+            shape_ok = given.ndim == 0 or given.shape == (count,)
+            world = np.broadcast_to(given, (count,)) if shape_ok else np.zeros(0)
+            integral = not isinstance(index, bool) and np.issubdtype(world.dtype, np.integer)
+            if not integral or world.min() < 0 or world.max() >= n_worlds:
+                raise ValueError(f"reset: option 'maze_index' must be an integer in [0, {n_worlds}) or "
+                                 f"{count} of them, got {index!r}")  # fmt: skip
         start = self.worlds.start[world].copy()
         yaws = self.settings.start_yaws
-        if yaws is not None:
+        yaw = options.get("yaw")
+        if yaw is not None:
+            start[:, 2] = _finite_number("reset", "yaw", yaw, minimum=-math.inf, strict=True)
+        elif yaws is not None:
             start[:, 2] = np.asarray(yaws)[rng.integers(0, len(yaws), size=count)]
         return world.astype(np.int32), start
 
@@ -256,8 +271,8 @@ class FootbotBatch:
         for f in dataclasses.fields(RobotState):  # every field, whatever the engine keeps per robot
             getattr(state, f.name)[robots] = getattr(fresh, f.name)
 
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        """One tick; `action` float64 [n, 2] in [−1, 1] (already checked). Returns obs, reward, term, trunc, info."""
+    def step(self, action: np.ndarray) -> StepResult:
+        """One tick with `action` float64 [n, 2] in [−1, 1] (checked); (obs, reward, term, trunc, info)."""
         if self.stepper is None:
             raise RuntimeError("call reset() before step()")
         state = self.stepper.state

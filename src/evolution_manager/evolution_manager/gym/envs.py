@@ -113,7 +113,7 @@ class _FootbotVectorEnv(VectorEnv):
 
 
 class FootbotMazeVectorEnv(_FootbotVectorEnv):
-    """The vector form of `FootbotMaze-v0` (`gymnasium.make_vec(..., vectorization_mode="vector_entry_point")`)."""
+    """The vector form of `FootbotMaze-v0` (`make_vec(..., vectorization_mode="vector_entry_point")`)."""
 
     task = "maze"
 

@@ -1,19 +1,20 @@
 """evolution_manager node: evaluate genomes through ROS workers, and start / monitor / stop evolution runs.
 
-Services (std_srvs/Trigger; inputs are parameters, the answer is JSON in `message`):
-- `~/evaluate`: the genome files in `genomes` (string array) on generation `generation` of the task
-  (`experiment`, `seed`, `trials`, `time_limit_s`), through `workers` sim_worker_node processes (spawned
-  here unless `spawn_workers` is false) -> {"fitness": [...], "seconds": s}.
-- `~/start_run`: `neatnav evolve --out <run_dir> <run_args>` as a child process (for example
-  run_args "--experiment bearing --method neat-gru --seed 1 --backend ros --workers 2");
-- `~/run_status`: {"running", "returncode", "run_dir", "generations_logged"};
-- `~/stop_run`: SIGINT to the run (it checkpoints and stops).
+Services (neatnav_interfaces/srv, typed: see the .srv files for every field and unit):
+- `~/evaluate` (Evaluate): the request's genome files on generation `generation` of the task
+  (`experiment`, `seed`, `trials`, `time_limit_s`; 0 = the experiment's default), through `workers`
+  sim_worker_node processes (node parameter; spawned here unless `spawn_workers` is false) -> `fitness`
+  (one per genome, exactly the in-process evaluator's numbers) and `seconds`.
+- `~/start_run` (StartRun): `neatnav evolve --out <run_dir> <args...>` as a child process (for example
+  args ["--experiment", "bearing", "--method", "neat-gru", "--seed", "1", "--backend", "ros"]);
+- `~/run_status` (RunStatus): started, running, finished + returncode, run_dir, generations_logged;
+- `~/stop_run` (StopRun): SIGINT to the run (it checkpoints and stops).
+Failures answer `success = false` with a one-line `message`; the node keeps serving.
 """
 
 from __future__ import annotations
 
-import json
-import shlex
+import os
 import signal
 import subprocess
 import sys
@@ -23,99 +24,102 @@ from typing import Any
 
 from footbot_sim.nodes import common
 from rclpy.node import Node
-from std_srvs.srv import Trigger
+
+from neatnav_interfaces.srv import Evaluate, RunStatus, StartRun, StopRun
 
 
 class ManagerNode(Node):
+    """Evaluate genomes through ROS workers; start, watch and stop evolution runs (services)."""
     def __init__(self) -> None:
         super().__init__("evolution_manager")
-        declare = self.declare_parameter
-        declare("workers", 2)
-        declare("spawn_workers", True)
-        declare("experiment", "bearing")
-        declare("seed", 0)
-        declare("trials", 0)            # 0 = the experiment's default
-        declare("time_limit_s", 0.0)    # 0 = the experiment's default
-        declare("generation", 0)
-        declare("genomes", [""])
-        declare("run_dir", "")
-        declare("run_args", "")
+        self.declare_parameter("workers", 2)
+        self.declare_parameter("spawn_workers", True)
         self.run: subprocess.Popen[bytes] | None = None
+        self.run_dir = ""
         self.evaluator: Any = None
-        for name, handler in (("evaluate", self._on_evaluate), ("start_run", self._on_start),
-                              ("run_status", self._on_status), ("stop_run", self._on_stop)):
-            self.create_service(Trigger, f"~/{name}", handler)
+        self.create_service(Evaluate, "~/evaluate", self._on_evaluate)
+        self.create_service(StartRun, "~/start_run", self._on_start)
+        self.create_service(RunStatus, "~/run_status", self._on_status)
+        self.create_service(StopRun, "~/stop_run", self._on_stop)
         self.get_logger().info("evolution manager ready")
 
     def _value(self, name: str) -> Any:
         return self.get_parameter(name).value
 
-    def _answer(self, response: Trigger.Response, ok: bool, payload: dict[str, Any]) -> Trigger.Response:
-        response.success, response.message = ok, json.dumps(payload)
-        return response
-
-    def _on_evaluate(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+    def _on_evaluate(self, request: Evaluate.Request, response: Evaluate.Response) -> Evaluate.Response:
         from neatgru_controller.formats import load_genome
 
         from evolution_manager.evaluation.evaluator import RosEvaluator
         from evolution_manager.experiment.tasks import make_task
 
         try:
-            paths = [p for p in self._value("genomes") if p]
+            paths = [p for p in request.genomes if p]
             if not paths:
-                raise ValueError("parameter 'genomes': no genome files given")
+                raise ValueError("evaluate: 'genomes' lists no genome file")
             genomes = [load_genome(p) for p in paths]
-            trials, limit = int(self._value("trials")), float(self._value("time_limit_s"))
-            task = make_task(str(self._value("experiment")), int(self._value("seed")),
-                             n_trials=trials or None, time_limit_s=limit or None)
+            limit = float(request.time_limit_s) or None
+            task = make_task(request.experiment or "bearing", int(request.seed),
+                             n_trials=int(request.trials) or None, time_limit_s=limit)
             if self.evaluator is None:
-                import os
-
                 os.environ["NEATNAV_ROS_SPAWN_WORKERS"] = "1" if self._value("spawn_workers") else "0"
                 self.evaluator = RosEvaluator(int(self._value("workers")))
             started = time.perf_counter()
-            fitness = self.evaluator.evaluate(genomes, task, int(self._value("generation")))
+            fitness = self.evaluator.evaluate(genomes, task, int(request.generation))
         except (ValueError, FileNotFoundError, OSError) as exc:
             self.get_logger().warning(f"evaluate: {exc}")
-            return self._answer(response, False, {"error": str(exc)})
-        return self._answer(response, True, {"fitness": [float(f) for f in fitness], "genomes": paths,
-                                             "seconds": round(time.perf_counter() - started, 3)})
+            response.success, response.message = False, str(exc)
+            return response
+        response.success, response.message = True, f"{len(paths)} genomes evaluated"
+        response.fitness = [float(f) for f in fitness]
+        response.seconds = time.perf_counter() - started
+        return response
 
-    def _on_start(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        if self.run is not None and self.run.poll() is None:
-            return self._answer(response, False, {"error": "a run is already going"})
-        run_dir = str(self._value("run_dir"))
-        if not run_dir:
-            return self._answer(response, False, {"error": "parameter 'run_dir' is empty"})
-        args = [sys.executable, "-m", "neatnav.cli", "evolve", "--out", run_dir,
-                *shlex.split(str(self._value("run_args")))]
-        self.run = subprocess.Popen(args)
-        return self._answer(response, True, {"pid": self.run.pid, "command": args})
+    def _running(self) -> bool:
+        return self.run is not None and self.run.poll() is None
 
-    def _on_status(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        run_dir = Path(str(self._value("run_dir")))
-        table = run_dir / "generations.csv"
-        logged = max(0, len(table.read_text().splitlines()) - 1) if table.is_file() else 0
-        running = self.run is not None and self.run.poll() is None
-        code = None if self.run is None or running else self.run.returncode
-        return self._answer(response, True, {"running": running, "returncode": code, "run_dir": str(run_dir),
-                                             "generations_logged": logged})
+    def _on_start(self, request: StartRun.Request, response: StartRun.Response) -> StartRun.Response:
+        if self._running():
+            response.success, response.message = False, "a run is already going"
+        elif not request.run_dir:
+            response.success, response.message = False, "start_run: 'run_dir' is empty"
+        else:
+            args = [sys.executable, "-m", "neatnav.cli", "evolve", "--out", request.run_dir, *request.args]
+            self.run, self.run_dir = subprocess.Popen(args), request.run_dir
+            response.success, response.pid = True, self.run.pid
+            response.message = " ".join(args)
+        return response
 
-    def _on_stop(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        if self.run is None or self.run.poll() is not None:
-            return self._answer(response, False, {"error": "no run is going"})
+    def _on_status(self, request: RunStatus.Request, response: RunStatus.Response) -> RunStatus.Response:
+        table = Path(self.run_dir) / "generations.csv"
+        response.started, response.running = self.run is not None, self._running()
+        response.run_dir = self.run_dir
+        response.finished = self.run is not None and not response.running
+        response.returncode = int(self.run.returncode) if response.finished else 0   # type: ignore[union-attr]
+        if self.run_dir and table.is_file():
+            response.generations_logged = max(0, len(table.read_text().splitlines()) - 1)
+        return response
+
+    def _on_stop(self, request: StopRun.Request, response: StopRun.Response) -> StopRun.Response:
+        if not self._running():
+            response.success, response.message = False, "no run is going"
+            return response
+        assert self.run is not None
         self.run.send_signal(signal.SIGINT)
-        return self._answer(response, True, {"stopping": self.run.pid})
+        response.success, response.pid, response.message = True, self.run.pid, "SIGINT sent"
+        return response
 
     def close(self) -> None:
+        """Close the evaluator and stop a run that is still going (SIGINT, then wait)."""
         if self.evaluator is not None:
             self.evaluator.close()
-        if self.run is not None and self.run.poll() is None:
+        if self._running():
+            assert self.run is not None
             self.run.send_signal(signal.SIGINT)
             self.run.wait(timeout=30)
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The `manager_node` console script."""
     return common.run_node(ManagerNode, argv)
 
 

@@ -11,6 +11,7 @@ import json
 import os
 import queue
 import threading
+from typing import Any
 
 from footbot_sim.nodes import common
 from rclpy.node import Node
@@ -21,6 +22,7 @@ from evolution_manager.ros.qos import WORK_QOS
 
 
 class SimWorkerNode(Node):
+    """Runs the work items addressed to it on a thread of its own; beats while it works."""
     def __init__(self) -> None:
         super().__init__(f"sim_worker_{os.getpid()}")
         self.worker = str(self.declare_parameter("worker_name", f"worker_{os.getpid()}").value)
@@ -29,7 +31,7 @@ class SimWorkerNode(Node):
         self.threads = int(self.declare_parameter("threads", 1).value)
         self.busy = False
         self.batches_done = 0
-        self.jobs: queue.Queue[tuple[int, str, str] | None] = queue.Queue()
+        self.jobs: queue.Queue[tuple[int, str, dict[str, Any]] | None] = queue.Queue()
         self.pub_result = self.create_publisher(String, RESULT_TOPIC, WORK_QOS)
         self.pub_heartbeat = self.create_publisher(String, HEARTBEAT_TOPIC, WORK_QOS)
         self.create_subscription(String, WORK_TOPIC, self._on_work, WORK_QOS)
@@ -49,13 +51,17 @@ class SimWorkerNode(Node):
         except ValueError as exc:
             self.get_logger().warning(f"ignored work message: {exc}")
             return
-        if job["worker"] == self.worker:
-            self.jobs.put((int(job["batch"]), str(job.get("client", "")), str(job["request"])))
+        if job["worker"] != self.worker:
+            return
+        if not isinstance(job["request"], dict):
+            self.get_logger().warning(f"ignored work message: batch {job['batch']}: request not an object")
+            return
+        self.jobs.put((int(job["batch"]), str(job.get("client", "")), job["request"]))
 
     def _work_loop(self) -> None:
         import numba
 
-        from evolution_manager.evaluation.work import run_work_json
+        from evolution_manager.evaluation.work import run_work
 
         numba.set_num_threads(max(1, min(self.threads, numba.config.NUMBA_NUM_THREADS)))  # per thread
         while (job := self.jobs.get()) is not None:
@@ -63,7 +69,7 @@ class SimWorkerNode(Node):
             self.busy = True
             result: dict[str, object] = {"batch": batch, "worker": self.worker, "client": client}
             try:
-                result.update(ok=True, reply=run_work_json(request))
+                result.update(ok=True, reply=run_work(request))
             except (ValueError, FileNotFoundError, KeyError, TypeError) as exc:
                 result.update(ok=False, error=f"{type(exc).__name__}: {exc}")
             self.busy = False
@@ -71,10 +77,12 @@ class SimWorkerNode(Node):
             self.pub_result.publish(String(data=json.dumps(result)))
 
     def close(self) -> None:
+        """Stop the work thread after the batch it is running."""
         self.jobs.put(None)
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The `sim_worker_node` console script."""
     return common.run_node(SimWorkerNode, argv)
 
 

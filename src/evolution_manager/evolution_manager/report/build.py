@@ -1,23 +1,103 @@
-"""Reports of runs and campaigns: the paper's figures and tables from the run directories' CSVs.
+"""The report of runs and campaigns: `build_report(root, out)` writes the paper's figures and tables.
 
-`build_report(root, out)` finds every run under `root` (a directory holding config.toml and
-generations.csv) and writes into `out`:
-- `fitness_<experiment>.png/.csv`: average and maximum fitness per generation, averaged over runs;
-- bearing: `test_genomes.csv`, `test_vs_ibug_mean.png`, `test_vs_ibug_median.png` (tested genomes
-  against I-Bug: an `neatnav ibug` summary.json when given, else the paper's 93.3 % / 2.4174 / 1.69);
-- `runs.csv` / `runs.md`: one row per run with its 2-metric and 3-metric winners (bearing) or whether
-  it solved the task (no-bearing), and `summary.md` with the per-method counts;
-- no-bearing: `max_so_far_no-bearing.png/.csv` (maximum fitness so far, averaged over runs);
-- `renders/<method>/grid.png`: trajectories of each method's best genome on a few test environments.
+Into `out`: `index.html` (one self-contained page: every table and figure, the command lines and config
+that produced them, the neatnav version) and `summary.md` (the same, images linked); per figure a PNG and
+the CSV of its numbers; per table a CSV; `controllers/` (summary.json + per_env.csv of every controller
+on the test mazes), `renders/` (trajectory grids), `genomes/` (each run's best genome, JSON).
+
+Per experiment:
+- training fitness and species per generation (median and interquartile band over runs, per method);
+- bearing: test success per test generation (median, IQR; I-Bug as a line), the scatter plots of every
+  tested genome (2- and 3-metric winners coloured, a marker per method), the winners table (Fisher's exact
+  test, Wilson intervals), the test-success table (Mann–Whitney U), and on the runs' test mazes: I-Bug 2,
+  each method's best genome and the paper's genomes (`paper_genomes`): the controllers table (over all
+  episodes, the paper's convention, and over successes only), a box plot of traj/A* over successes and
+  the per-maze head-to-head against I-Bug;
+- no-bearing: maximum fitness so far per run and the solved-runs table;
+- each method's best genome: its network drawing and a trajectory grid.
+Incomplete runs (still running, killed, cut tables) are listed; the statistics tables leave them out and
+each figure that includes them says so under its title.
 """
 
 from __future__ import annotations
 
+import json
+import shutil
+import time
 from pathlib import Path
+from typing import Any
 
-from evolution_manager.report.discovery import find_runs, load_ibug
-from evolution_manager.report.figures import fitness_figure, max_so_far_figure, render_best, scatter_figures
-from evolution_manager.report.tables import markdown_table, run_rows, summary_rows, write_csv
+from evolution_manager.report import figures as fig
+from evolution_manager.report.controllers import (
+    Controller,
+    compare_on_test_set,
+    paper_genome_files,
+    render_controllers,
+    render_no_bearing,
+    slug,
+    test_set_of,
+)
+from evolution_manager.report.discovery import PAPER_IBUG, RunData, best_genome_path, find_runs, load_ibug
+from evolution_manager.report.page import H2, Block, Figure, Para, Pre, TableBlock, write_html, write_markdown
+from evolution_manager.report.provenance import commands, neat_configs, version
+from evolution_manager.report.series import by_method, test_success
+from evolution_manager.report.tables import (
+    Table,
+    controllers_table,
+    runs_table,
+    solved_table,
+    test_success_table,
+    winners_table,
+)
+
+TITLE = "neatnav replication report"
+MARKER = ".neatnav-report"
+
+
+class _Writer:
+    """Collects the page blocks and the files written."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self.blocks: list[Block] = []
+        self.files: list[Path] = []
+
+    def figure(self, paths: list[Path], caption: str, note: str = "") -> None:
+        """A figure block; `note` (incomplete runs it includes) goes in front of the caption too."""
+        self.files += paths
+        caption = f"Note: this figure {note}. {caption}" if note else caption
+        png = next(p for p in paths if p.suffix == ".png")
+        data = [p.name for p in paths if p.suffix == ".csv"]
+        self.blocks.append(
+            Figure(
+                png.relative_to(self.out).as_posix(), caption + (f" Data: {', '.join(data)}." if data else "")
+            )
+        )
+
+    def table(self, table: Table) -> None:
+        self.files.append(table.write(self.out))
+        self.blocks.append(TableBlock(table))
+
+    def say(self, text: str) -> None:
+        self.blocks.append(Para(text))
+
+
+def _prepare_output(out: Path) -> None:
+    """A previous report (marked by MARKER) is replaced whole; any other non-empty directory is refused."""
+    if out.exists() and any(out.iterdir()):
+        if not (out / MARKER).exists():
+            raise ValueError(f"{out}: not empty and not a neatnav report (choose another --out)")
+        shutil.rmtree(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / MARKER).write_text("written by `neatnav report`; the next report here replaces this directory\n")
+
+
+def _incomplete_note(runs: list[RunData]) -> str:
+    bad = [r.name for r in runs if not r.complete]
+    if not bad:
+        return ""
+    shown = ", ".join(bad[:4]) + (f" and {len(bad) - 4} more" if len(bad) > 4 else "")
+    return f"includes {len(bad)} incomplete run(s): {shown}"
 
 
 def build_report(
@@ -26,44 +106,205 @@ def build_report(
     *,
     ibug_dir: Path | None = None,
     test_envs: Path | None = None,
-    render_envs: int = 4,
+    render_envs: int = 6,
+    paper_genomes: Path | None = None,
+    command: str | None = None,
+    intro: list[str] | None = None,
 ) -> list[Path]:
+    """Write the report of every run under `root` into `out`; returns the files written."""
+    started = time.perf_counter()
+    root, out = Path(root), Path(out)
     runs = find_runs(root)
-    ibug = load_ibug(ibug_dir)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    written: list[Path] = []
+    paper_files = paper_genome_files(paper_genomes)
+    _prepare_output(out)
+    w = _Writer(out)
+    for line in intro or []:
+        w.say(line)
+    _provenance(w, root, runs, command)
+    incomplete = [r for r in runs if not r.complete]
+    if incomplete:
+        w.blocks.append(H2("Incomplete runs"))
+        w.say(
+            f"{len(incomplete)} of {len(runs)} runs are incomplete. Figures include what they finished (and "
+            "say so); the statistics tables use complete runs only."
+        )
+        w.blocks.append(Pre("\n".join(f"{r.name}: {r.status}" for r in incomplete)))
+    reference = None
     for experiment in sorted({r.config.experiment for r in runs}):
         subset = [r for r in runs if r.config.experiment == experiment]
-        written += fitness_figure(subset, experiment, out)
-        if experiment == "no-bearing":
-            written += max_so_far_figure(subset, out)
-        elif any(r.tests for r in subset):
-            written += scatter_figures(subset, ibug, out)
-            test_columns = (
-                "generation",
-                "label",
-                "success_rate",
-                "traj_astar_mean",
-                "traj_astar_median",
-                "genome_file",
+        w.blocks.append(H2(f"{experiment} experiment: {len(subset)} runs"))
+        note = _incomplete_note(subset)
+        w.figure(
+            fig.fitness_figure(subset, experiment, out, note),
+            "Training fitness (left: best genome of each generation; right: population mean), median over "
+            "runs with the interquartile band. The trial mazes are new every generation, so it is noisy.",
+            note,
+        )
+        w.figure(
+            fig.species_figure(subset, experiment, out, note), "Species per generation, median and IQR.", note
+        )
+        if experiment == "bearing":
+            reference = _bearing(
+                w,
+                subset,
+                out,
+                ibug_dir=ibug_dir,
+                test_envs=test_envs,
+                render_envs=render_envs,
+                paper_files=paper_files,
             )
-            rows = [
-                [r.config.method, r.config.seed, *(t[c] for c in test_columns)]
-                for r in subset
-                for t in r.tests
-            ]
-            write_csv(out / "test_genomes.csv", ["method", "seed", *test_columns], rows)
-            written.append(out / "test_genomes.csv")
-    header, rows = run_rows(runs, ibug)
-    write_csv(out / "runs.csv", header, rows)
-    (out / "runs.md").write_text(markdown_table(header, rows))
-    s_header, s_rows = summary_rows(runs, ibug)
-    ibug_line = (
-        f"I-Bug 2 reference ({ibug['label']}): success {100 * ibug['success_rate']:.1f} %, "
-        f"traj/A* mean {ibug['traj_astar_mean']:.4f}, median {ibug['traj_astar_median']:.4f}\n\n"
+        else:
+            _no_bearing(w, subset, out, render_envs=render_envs)
+    w.blocks.append(H2("Every run"))
+    w.table(runs_table(runs, reference))
+    w.files += _copy_best_genomes(runs, out)
+    w.say(f"Report written in {time.perf_counter() - started:.0f} s.")
+    w.files.append(write_html(out / "index.html", TITLE, w.blocks))
+    w.files.append(write_markdown(out / "summary.md", TITLE, w.blocks))
+    return w.files
+
+
+def _provenance(w: _Writer, root: Path, runs: list[RunData], command: str | None) -> None:
+    lines, specs = commands(root, runs)
+    w.say(f"{version()}; written {time.strftime('%Y-%m-%d %H:%M %Z')} from {root}.")
+    w.blocks.append(H2("How this was made"))
+    w.blocks.append(Pre("\n".join(lines + ([command] if command else [])), ""))
+    for name, text in specs:
+        w.blocks.append(Pre(text, f"campaign file {name}"))
+    for title, text in neat_configs(runs):
+        w.blocks.append(Pre(text, f"run configuration {title}"))
+
+
+def _bearing(
+    w: _Writer,
+    runs: list[RunData],
+    out: Path,
+    *,
+    ibug_dir: Path | None,
+    test_envs: Path | None,
+    render_envs: int,
+    paper_files: list[Path],
+) -> dict[str, Any]:
+    """The bearing sections; returns the I-Bug reference the winners are counted against."""
+    complete = [r for r in runs if r.complete]
+    note = _incomplete_note(runs)
+    test = test_set_of(runs, test_envs)
+    controllers: list[Controller] = []
+    if test is not None:
+        controllers = compare_on_test_set(
+            runs, test, out / "controllers", ibug_dir=ibug_dir, paper_genomes=paper_files
+        )
+        ibug = controllers[0]
+        s = ibug.summary()
+        reference = {
+            "success_rate": s["success_rate"],
+            "traj_astar_mean": s["traj_astar_mean"],
+            "traj_astar_median": s["traj_astar_median"],
+            "label": f"{ibug.label} on the same mazes",
+        }
+    else:
+        reference = load_ibug(ibug_dir)
+        w.say(
+            f"The runs' test mazes are not on this machine: no controller comparison; winners are counted "
+            f"against {reference['label']}."
+        )
+    if test is not None and test.note:
+        w.say(test.note)
+    tests = {m: [t for r in group for t in r.tests] for m, group in by_method(runs).items()}
+    if any(tests.values()):
+        methods = {m: [r.name for r in group] for m, group in by_method(runs).items()}
+        w.figure(
+            fig.test_success_figure(
+                test_success(runs), methods, ibug if controllers else reference, out, note
+            ),
+            "Test success of each run's best genome tested at each test generation: median over runs and "
+            "interquartile band; the dashed line is I-Bug 2 on the same mazes. This is the signal that "
+            "matters: the training fitness is measured on new mazes every generation.",
+            note,
+        )
+        complete_methods = {m: [r.name for r in group] for m, group in by_method(complete).items()}
+        w.table(test_success_table(test_success(complete), complete_methods))
+        w.table(winners_table(by_method(complete), reference))
+        mean_png, median_png = fig.scatter_figures(
+            {m: t for m, t in tests.items() if t}, reference, out, note
+        )
+        w.figure(
+            [mean_png],
+            "The paper's scatter plot: every tested genome, success rate against traj/A* mean; green = "
+            "2-metric winners (beat I-Bug on success and mean), purple = 3-metric winners (median too).",
+            note,
+        )
+        w.figure([median_png], "The same against the traj/A* median.", note)
+    else:
+        w.say("No run has a test evaluation yet (tests run every --test-every generations).")
+    if controllers:
+        w.blocks.append(H2(f"bearing: controllers on the same {test.description}"))
+        w.table(controllers_table(controllers, test.description, PAPER_IBUG))
+        w.figure(
+            fig.box_figure(controllers, out),
+            "traj/A* of each controller over its successful episodes only.",
+        )
+        if len(controllers) > 1:
+            w.figure(
+                fig.head_to_head_figure(controllers[0], controllers[1:], out),
+                "Per maze, each genome against I-Bug 2: who reaches the goal, and who has the shorter path "
+                "when both do.",
+            )
+        for path in render_controllers(controllers, test, out / "renders", render_envs):
+            w.figure([path], f"Trajectories: {path.parent.name.replace('_', ' ')}.")
+    _networks(w, runs, out, "bearing")
+    return reference
+
+
+def _no_bearing(w: _Writer, runs: list[RunData], out: Path, *, render_envs: int) -> None:
+    note = _incomplete_note(runs)
+    w.figure(
+        fig.max_so_far_figure(runs, out, note),
+        "Maximum fitness so far of every run (a star where a run first solved the task: one genome "
+        "reached the goal in all 5 trials of a generation).",
+        note,
     )
-    (out / "summary.md").write_text("# neatnav report\n\n" + ibug_line + markdown_table(s_header, s_rows))
-    written += [out / "runs.csv", out / "runs.md", out / "summary.md"]
-    written += render_best(runs, out, test_envs=test_envs, n_envs=render_envs)
+    w.table(solved_table(by_method([r for r in runs if r.complete])))
+    if render_envs > 0:
+        for method, genome, grid in render_no_bearing(runs, out / "renders"):
+            w.figure([grid], f"Trajectories of the {method} best genome ({genome.name}) on the 5 trials.")
+    _networks(w, runs, out, "no-bearing")
+
+
+def _networks(w: _Writer, runs: list[RunData], out: Path, experiment: str) -> None:
+    for method, group in by_method(runs).items():
+        path = best_genome_path(group)
+        if path is None:
+            continue
+        title = f"{experiment}, {method} best genome: {path.parent.parent.name}/{path.name}"
+        png = fig.network_figure(path, title, out / f"network_{slug(experiment)}_{slug(method)}.png")
+        w.figure(
+            [png],
+            f"Network of the {experiment} {method} best genome ({path}); inputs left, wheels "
+            "right; orange squares are GRU nodes.",
+        )
+
+
+def _copy_best_genomes(runs: list[RunData], out: Path) -> list[Path]:
+    """Each run's all-time best genome (JSON) into out/genomes/<run>_best.json."""
+    target = out / "genomes"
+    written = []
+    for run in runs:
+        source = run.path / "genomes" / "best.json"
+        if source.exists():
+            target.mkdir(exist_ok=True)
+            path = target / f"{slug(run.name.replace('/', '__'))}_best.json"
+            shutil.copyfile(source, path)
+            written.append(path)
+    if written:
+        (target / "README.json").write_text(
+            json.dumps(
+                {
+                    "what": "the all-time best genome (training fitness) of each run, neatnav genome JSON",
+                    "files": [p.name for p in written],
+                },
+                indent=1,
+            )
+            + "\n"
+        )
     return written

@@ -36,6 +36,8 @@ TEST_NUMERIC = ("generation", "success_rate", "traj_astar_mean", "traj_astar_med
 
 @dataclass
 class RunData:
+    """One run directory as read for a report (rows up to the first damaged one)."""
+
     path: Path
     config: RunConfig
     generations: list[dict[str, str]]
@@ -45,25 +47,32 @@ class RunData:
 
     @property
     def key(self) -> tuple[str, str]:
+        """(experiment, method)."""
         return self.config.experiment, self.config.method
 
     @property
     def complete(self) -> bool:
+        """DONE, every planned generation and no damaged table."""
         return not self.notes
 
     @property
     def status(self) -> str:
+        """ "complete" or "incomplete: <why>"."""
         return "complete" if self.complete else "incomplete: " + "; ".join(self.notes)
 
     def column(self, name: str) -> np.ndarray:
+        """A generations.csv column as floats."""
         return np.array([float(r[name]) for r in self.generations], dtype=np.float64)
 
 
-def read_table(path: Path, numeric: tuple[str, ...]) -> tuple[list[dict[str, str]], list[str]]:
+def read_table(
+    path: Path, numeric: tuple[str, ...], *, sequential: bool = False
+) -> tuple[list[dict[str, str]], list[str]]:
     """Rows of a run CSV up to the first damaged one, and notes on what was dropped (file and line).
 
     Damage: a last line without its newline (cut by a kill), a row with the wrong number of fields, a
-    value of a `numeric` column that is not a number, or a generation out of sequence.
+    value of a `numeric` column that is not a number, or (`sequential`: one row per generation) a
+    generation out of sequence.
     """
     path = Path(path)
     try:
@@ -93,14 +102,13 @@ def read_table(path: Path, numeric: tuple[str, ...]) -> tuple[list[dict[str, str
             bad = [c for c in numeric if not _is_number(row[c])]
             if bad:
                 problem = f"{bad[0]} = {row[bad[0]]!r} is not a number"
-            elif "generation" in numeric and not previous <= int(float(row["generation"])) <= previous + 1:
+            elif sequential and int(float(row["generation"])) != previous + 1:
                 problem = f"generation {row['generation']} after {previous}"
         if problem:
             notes.append(f"{path.name}: line {line_no}: {problem} (this and later rows ignored)")
             break
         rows.append(row)
-        if "generation" in numeric:
-            previous = int(float(row["generation"]))
+        previous = int(float(row["generation"])) if sequential else previous
     return rows, notes
 
 
@@ -119,7 +127,7 @@ def load_run(run_dir: Path, root: Path) -> RunData:
     notes: list[str] = []
     gens_path = run_dir / "generations.csv"
     if gens_path.exists():
-        generations, notes = read_table(gens_path, GENERATION_NUMERIC)
+        generations, notes = read_table(gens_path, GENERATION_NUMERIC, sequential=True)
         # a generation row is written once per generation: more of them than planned is damage too
         if len(generations) > config.generations:
             notes.append(f"generations.csv: {len(generations)} rows for {config.generations} generations")

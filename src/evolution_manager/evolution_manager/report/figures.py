@@ -1,174 +1,386 @@
-"""Report figures: fitness curves averaged over runs, tested genomes against I-Bug, trajectory renders."""
+"""Report figures (PNG, each with a title, axis labels with units and a legend) and their CSV data.
+
+Every function returns the files it wrote. `note` (when not empty) is added under the title: the report
+passes the list of incomplete runs a figure includes, so no figure hides half-finished data.
+"""
 
 from __future__ import annotations
 
-from collections import defaultdict
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from evolution_manager.report.discovery import RunData, best_genome_path
-from evolution_manager.report.tables import write_csv
+from evolution_manager.report.controllers import Controller
+from evolution_manager.report.discovery import RunData
+from evolution_manager.report.series import band, by_method, quartiles
+from evolution_manager.report.tables import beats, write_csv
 
 METHOD_COLORS = {"neat": "tab:blue", "neat-gru": "tab:orange"}
+METHOD_MARKERS = {"neat": "o", "neat-gru": "^"}
+WINNER_COLORS = {0: "#b0b0b0", 2: "tab:green", 3: "tab:purple"}  # not a winner / 2-metric / 3-metric
+FITNESS_UNITS = {
+    "bearing": "fitness (1/√(traj/A*), trial mean; dimensionless)",
+    "no-bearing": "fitness ((L − d)³, m³)",
+}
+RATIO_LABEL = "trajectory length / A* length (ratio, 1 = A*)"
 
 
-def curves(runs: list[RunData], column: str, *, cumulative_max: bool = False) -> dict[str, np.ndarray]:
-    """Per method: [generation, average over runs] of a column (runs of unequal length are aligned)."""
-    by_method: dict[str, list[np.ndarray]] = defaultdict(list)
-    for run in runs:
-        values = run.column(column)
-        by_method[run.config.method].append(np.maximum.accumulate(values) if cumulative_max else values)
-    out = {}
-    for method, series in sorted(by_method.items()):
-        length = max(len(s) for s in series)
-        padded = np.full((len(series), length), np.nan)
-        for i, s in enumerate(series):
-            padded[i, : len(s)] = s
-        out[method] = np.nanmean(padded, axis=0)
-    return out
+def _figure(width: float = 7.0, height: float = 4.5, ncols: int = 1) -> Any:
+    from footbot_sim.render import new_figure
+
+    figure = new_figure(1, ncols, panel_in=1.0)
+    figure.set_size_inches(width, height)
+    return figure
 
 
-def _plot_lines(path: Path, title: str, ylabel: str, lines: list[tuple[str, np.ndarray, str, str]]) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=110)
-    for label, values, color, style in lines:
-        ax.plot(np.arange(1, len(values) + 1), values, style, color=color, label=label, linewidth=1.4)
-    ax.set_xlabel("generation")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+def _save(figure: Any, path: Path, title: str, note: str) -> Path:
+    figure.suptitle(title + (f"\n{note}" if note else ""), fontsize=11 if not note else 10)
+    figure.savefig(path, dpi=100)
+    return path
 
 
-def fitness_figure(runs: list[RunData], experiment: str, out: Path) -> list[Path]:
-    mean_curves, max_curves = curves(runs, "mean"), curves(runs, "best")
-    lines = []
-    rows: list[list[Any]] = []
-    for method in mean_curves:
+def _band_plot(
+    ax: Any,
+    runs: list[RunData],
+    column: str,
+    *,
+    cumulative_max: bool = False,
+    style: str = "-",
+    suffix: str = "",
+) -> list[list[Any]]:
+    rows = []
+    for method, group in by_method(runs).items():
+        b = band(group, column, cumulative_max=cumulative_max)
+        if b.generation.size == 0:
+            continue
         color = METHOD_COLORS.get(method, "tab:gray")
-        n = sum(1 for r in runs if r.config.method == method)
-        lines.append((f"{method} max (avg of {n} runs)", max_curves[method], color, "-"))
-        lines.append((f"{method} mean (avg of {n} runs)", mean_curves[method], color, "--"))
-        rows += [
-            [g + 1, method, float(mean_curves[method][g]), float(max_curves[method][g]), n]
-            for g in range(len(mean_curves[method]))
-        ]
-    png = out / f"fitness_{experiment}.png"
-    _plot_lines(png, f"{experiment}: population fitness per generation", "fitness", lines)
-    csv_path = out / f"fitness_{experiment}.csv"
-    write_csv(csv_path, ["generation", "method", "avg_mean_fitness", "avg_max_fitness", "runs"], rows)
-    return [png, csv_path]
-
-
-def max_so_far_figure(runs: list[RunData], out: Path) -> list[Path]:
-    best = curves(runs, "best", cumulative_max=True)
-    lines = [
-        (
-            f"{m} (avg of {sum(1 for r in runs if r.config.method == m)} runs)",
-            v,
-            METHOD_COLORS.get(m, "tab:gray"),
-            "-",
+        ax.plot(
+            b.generation,
+            b.median,
+            style,
+            color=color,
+            lw=1.5,
+            label=f"{method}{suffix}: median of {len(group)} runs",
         )
-        for m, v in best.items()
-    ]
-    png = out / "max_so_far_no-bearing.png"
-    _plot_lines(png, "no-bearing: maximum fitness so far", "max fitness so far", lines)
-    csv_path = out / "max_so_far_no-bearing.csv"
-    rows = [[g + 1, m, float(v[g])] for m, v in best.items() for g in range(len(v))]
-    write_csv(csv_path, ["generation", "method", "avg_max_fitness_so_far"], rows)
+        ax.fill_between(
+            b.generation,
+            b.q25,
+            b.q75,
+            color=color,
+            alpha=0.2,
+            lw=0,
+            label=f"{method}{suffix}: interquartile range",
+        )
+        rows += b.rows(method)
+    return rows
+
+
+def fitness_figure(runs: list[RunData], experiment: str, out: Path, note: str = "") -> list[Path]:
+    """Generation best and population mean fitness: median and interquartile band over runs."""
+    figure = _figure(11, 4.5)
+    left, right = figure.subplots(1, 2)
+    best_rows = _band_plot(left, runs, "best")
+    mean_rows = _band_plot(right, runs, "mean")
+    for ax, what in ((left, "best genome of the generation"), (right, "population mean")):
+        ax.set_xlabel("generation")
+        ax.set_ylabel(FITNESS_UNITS.get(experiment, "fitness"))
+        ax.set_title(what, fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    png = _save(
+        figure,
+        out / f"fitness_{experiment}.png",
+        f"{experiment}: training fitness per generation (fresh trial mazes every generation)",
+        note,
+    )
+    csv_path = out / f"fitness_{experiment}.csv"
+    header = ["generation", "method", "runs", "median", "q25", "q75"]
+    write_csv(
+        csv_path,
+        ["statistic", *header],
+        [["best", *r] for r in best_rows] + [["mean", *r] for r in mean_rows],
+    )
     return [png, csv_path]
 
 
-def scatter_figures(runs: list[RunData], ibug: dict[str, Any], out: Path) -> list[Path]:
-    import matplotlib
+def species_figure(runs: list[RunData], experiment: str, out: Path, note: str = "") -> list[Path]:
+    """Species per generation: median and interquartile band over runs."""
+    figure = _figure()
+    ax = figure.subplots()
+    rows = _band_plot(ax, runs, "species")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("species (count)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    png = _save(
+        figure, out / f"species_{experiment}.png", f"{experiment}: number of species per generation", note
+    )
+    csv_path = out / f"species_{experiment}.csv"
+    write_csv(csv_path, ["generation", "method", "runs", "median", "q25", "q75"], rows)
+    return [png, csv_path]
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
+def max_so_far_figure(runs: list[RunData], out: Path, note: str = "") -> list[Path]:
+    """No-bearing: each run's maximum fitness so far (one line per run), solved runs marked."""
+    figure = _figure()
+    ax = figure.subplots()
+    rows = []
+    labelled: set[str] = set()
+    for run in runs:
+        if not run.generations:
+            continue
+        method = run.config.method
+        so_far = np.maximum.accumulate(run.column("best"))
+        generations = np.arange(1, so_far.size + 1)
+        color = METHOD_COLORS.get(method, "tab:gray")
+        label = (
+            f"{method} ({sum(r.config.method == method for r in runs)} runs)"
+            if method not in labelled
+            else None
+        )
+        labelled.add(method)
+        ax.plot(generations, so_far, color=color, lw=1.0, alpha=0.8, label=label)
+        solved = [int(g["generation"]) for g in run.generations if g.get("solved") == "1"]
+        if solved:
+            ax.plot(solved[0], so_far[solved[0] - 1], marker="*", ms=11, color=color, mec="k", ls="")
+        rows += [[run.name, method, int(g), float(v)] for g, v in zip(generations, so_far, strict=True)]
+    ax.plot(
+        [], [], marker="*", ms=11, color="white", mec="k", ls="", label="first generation solved (5/5 trials)"
+    )
+    ax.set_xlabel("generation")
+    ax.set_ylabel(FITNESS_UNITS["no-bearing"].replace("fitness", "maximum fitness so far"))
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    png = _save(
+        figure, out / "max_so_far_no-bearing.png", "no-bearing: maximum fitness so far, per run", note
+    )
+    csv_path = out / "max_so_far_no-bearing.csv"
+    write_csv(csv_path, ["run", "method", "generation", "max_fitness_so_far"], rows)
+    return [png, csv_path]
+
+
+def test_success_figure(
+    success: dict[int, dict[str, float]],
+    methods: dict[str, list[str]],
+    ibug: Controller | dict[str, Any],
+    out: Path,
+    note: str = "",
+) -> list[Path]:
+    """Test success per test generation: median and interquartile band over runs, I-Bug as a line.
+
+    `success`: {generation: {run name: best success 0..1}}; `methods`: {method: [run names]}.
+    """
+    figure = _figure()
+    ax = figure.subplots()
+    rows = []
+    for method, names in methods.items():
+        gens, med, lo, hi = [], [], [], []
+        for generation, per_run in success.items():
+            values = [100 * per_run[n] for n in names if n in per_run]
+            if values:
+                q25, median, q75 = quartiles(values)
+                gens.append(generation)
+                med.append(median)
+                lo.append(q25)
+                hi.append(q75)
+                rows.append([generation, method, len(values), median, q25, q75])
+        if not gens:
+            continue
+        color = METHOD_COLORS.get(method, "tab:gray")
+        ax.plot(gens, med, "-o", ms=3, color=color, label=f"{method}: median of {len(names)} runs")
+        ax.fill_between(gens, lo, hi, color=color, alpha=0.2, lw=0, label=f"{method}: interquartile range")
+    label, rate = _ibug_rate(ibug)
+    ax.axhline(100 * rate, color="black", ls="--", lw=1.0, label=f"{label}: {100 * rate:.1f} %")
+    ax.set_xlabel("generation (test every 25 generations)")
+    ax.set_ylabel("success rate on the test mazes (%)")
+    ax.set_ylim(-2, 102)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right")
+    png = _save(
+        figure,
+        out / "test_success_bearing.png",
+        "bearing: test success of the best genome tested at each test generation",
+        note,
+    )
+    csv_path = out / "test_success_bearing.csv"
+    write_csv(csv_path, ["generation", "method", "runs", "median_%", "q25_%", "q75_%"], rows)
+    return [png, csv_path]
+
+
+def _ibug_rate(ibug: Controller | dict[str, Any]) -> tuple[str, float]:
+    if isinstance(ibug, Controller):
+        return ibug.label, float(ibug.success.mean())
+    return str(ibug["label"]), float(ibug["success_rate"])
+
+
+def winner_class(test: dict[str, str], reference: dict[str, Any]) -> int:
+    """3 when a tested genome beats I-Bug on all three metrics, 2 on success and mean only, else 0."""
+    return 3 if beats(test, reference, 3) else 2 if beats(test, reference, 2) else 0
+
+
+def scatter_figures(
+    tests: dict[str, list[dict[str, str]]], reference: dict[str, Any], out: Path, note: str = ""
+) -> list[Path]:
+    """The paper's scatter plots: tested genomes, success vs traj/A* mean and vs median, I-Bug's lines."""
     paths = []
     for metric, name in (("traj_astar_mean", "mean"), ("traj_astar_median", "median")):
-        fig, ax = plt.subplots(figsize=(6.5, 5), dpi=110)
-        for method in sorted({r.config.method for r in runs}):
-            tests = [t for r in runs if r.config.method == method for t in r.tests]
-            if tests:
-                ax.scatter(
-                    [100 * float(t["success_rate"]) for t in tests],
-                    [float(t[metric]) for t in tests],
-                    s=14,
-                    alpha=0.6,
-                    color=METHOD_COLORS.get(method, "tab:gray"),
-                    label=method,
-                )
-        ax.scatter(
-            [100 * ibug["success_rate"]],
-            [ibug[metric]],
-            marker="*",
-            s=220,
+        figure = _figure(7, 5.2)
+        ax = figure.subplots()
+        for method, rows in tests.items():
+            marker = METHOD_MARKERS.get(method, "s")
+            for cls, what in ((0, "not a winner"), (2, "2-metric winner"), (3, "3-metric winner")):
+                chosen = [t for t in rows if winner_class(t, reference) == cls]
+                if chosen:
+                    ax.scatter(
+                        [100 * float(t["success_rate"]) for t in chosen],
+                        [float(t[metric]) for t in chosen],
+                        s=22 if cls else 12,
+                        marker=marker,
+                        color=WINNER_COLORS[cls],
+                        alpha=0.8 if cls else 0.5,
+                        edgecolors="k" if cls else "none",
+                        linewidths=0.4,
+                        label=f"{method} ({marker}), {what}: {len(chosen)}",
+                    )
+        ax.axvline(
+            100 * reference["success_rate"],
             color="black",
-            label=f"I-Bug 2 ({ibug['label']})",
-            zorder=5,
+            ls=":",
+            lw=1.0,
+            label=f"{reference['label']}: {100 * reference['success_rate']:.1f} %, "
+            f"{name} {reference[metric]:.3f}",
         )
-        ax.axvline(100 * ibug["success_rate"], color="black", linestyle=":", linewidth=0.8)
-        ax.axhline(ibug[metric], color="black", linestyle=":", linewidth=0.8)
-        ax.set_xlabel("success rate on the test set (%)")
-        ax.set_ylabel(f"trajectory / A* ({name})")
-        ax.set_title(f"tested genomes vs I-Bug: success vs {name} (better = lower right)")
+        ax.axhline(reference[metric], color="black", ls=":", lw=1.0)
+        ax.set_xlabel("success rate on the test mazes (%)")
+        ax.set_ylabel(f"traj/A* {name} over all test mazes (ratio)")
         ax.grid(alpha=0.3)
-        ax.legend()
-        fig.tight_layout()
-        path = out / f"test_vs_ibug_{name}.png"
-        fig.savefig(path)
-        plt.close(fig)
-        paths.append(path)
+        ax.legend(fontsize=7, loc="upper left")
+        title = f"tested genomes against I-Bug: success vs traj/A* {name} (winners: lower right of the lines)"
+        paths.append(_save(figure, out / f"test_vs_ibug_{name}.png", title, note))
     return paths
 
 
-# ---- trajectory renders ------------------------------------------------------------------------------------
-def render_best(runs: list[RunData], out: Path, *, test_envs: Path | None, n_envs: int) -> list[Path]:
-    """Each method's best genome on the first `n_envs` test environments (no-bearing: its 5 trials)."""
+def box_figure(controllers: Sequence[Controller], out: Path) -> list[Path]:
+    """traj/A* per controller over its successful episodes only."""
+    figure = _figure(max(7.0, 1.3 * len(controllers) + 2), 5)
+    ax = figure.subplots()
+    data = [c.ratio[c.success] for c in controllers]
+    positions = np.arange(1, len(controllers) + 1)
+    kept = [i for i, d in enumerate(data) if d.size]
+    if kept:
+        ax.boxplot(
+            [data[i] for i in kept],
+            positions=positions[kept],
+            widths=0.6,
+            showfliers=True,
+            medianprops={"color": "tab:red"},
+            showmeans=True,
+            meanprops={"marker": "D", "markerfacecolor": "white", "markeredgecolor": "k", "ms": 5},
+        )
+    ax.set_xticks(
+        positions,
+        [f"{c.label}\n{int(c.success.sum())}/{c.success.size} succeeded" for c in controllers],
+        fontsize=7,
+        rotation=20,
+        ha="right",
+    )
+    ax.set_ylabel(f"{RATIO_LABEL}, successes only")
+    ax.grid(alpha=0.3, axis="y")
+    from matplotlib.lines import Line2D
+
+    ax.legend(
+        handles=[
+            Line2D([], [], color="tab:red", label="median"),
+            Line2D([], [], marker="D", ls="", markerfacecolor="white", markeredgecolor="k", label="mean"),
+            Line2D(
+                [], [], marker="o", ls="", markerfacecolor="none", markeredgecolor="k", label="beyond 1.5 IQR"
+            ),
+        ],
+        fontsize=8,
+        loc="upper right",
+    )
+    png = _save(figure, out / "traj_astar_box.png", "traj/A* per controller over its successful episodes", "")
+    csv_path = out / "traj_astar_box.csv"
+    rows = [[c.label, r["env"], float(r["ratio"])] for c in controllers for r in c.rows if r["success"]]
+    write_csv(csv_path, ["controller", "env", "traj_astar"], rows)
+    return [png, csv_path]
+
+
+HEAD_TO_HEAD = {  # outcome -> (colour, legend text)
+    "genome": ("tab:green", "genome wins (only it succeeds, or a shorter path)"),
+    "tie": ("#d8d8d8", "same traj/A*"),
+    "ibug": ("tab:red", "I-Bug wins (only it succeeds, or a shorter path)"),
+    "both_fail": ("#404040", "both fail"),
+}
+
+
+def head_to_head_outcome(genome: dict[str, Any], ibug: dict[str, Any]) -> str:
+    """Who wins one maze: "genome", "ibug", "tie" (same traj/A*) or "both_fail"."""
+    g_ok, i_ok = bool(genome["success"]), bool(ibug["success"])
+    if not (g_ok or i_ok):
+        return "both_fail"
+    if g_ok != i_ok:
+        return "genome" if g_ok else "ibug"
+    g, i = float(genome["ratio"]), float(ibug["ratio"])
+    return "tie" if g == i else "genome" if g < i else "ibug"
+
+
+def head_to_head_figure(ibug: Controller, others: Sequence[Controller], out: Path) -> list[Path]:
+    """Per maze: which of each genome and I-Bug wins (a strip per genome, mazes in test-set order)."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    kinds = list(HEAD_TO_HEAD)
+    outcomes = [[head_to_head_outcome(g, i) for g, i in zip(c.rows, ibug.rows, strict=True)] for c in others]
+    n_mazes = len(ibug.rows)
+    figure = _figure(11, 1.2 + 0.55 * len(others))
+    ax = figure.subplots()
+    matrix = np.array([[kinds.index(o) for o in row] for row in outcomes], dtype=float)
+    ax.imshow(
+        matrix,
+        aspect="auto",
+        interpolation="nearest",
+        vmin=-0.5,
+        vmax=len(kinds) - 0.5,
+        cmap=ListedColormap([HEAD_TO_HEAD[k][0] for k in kinds]),
+        extent=(0.5, n_mazes + 0.5, len(others) - 0.5, -0.5),
+    )
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    labels = []
+    for c, row in zip(others, outcomes, strict=True):
+        labels.append(f"{c.label}\n{row.count('genome')} won, {row.count('ibug')} lost")
+    ax.set_yticks(range(len(others)), labels, fontsize=7)
+    ax.set_xlabel(f"test maze (number in test-set order, 1..{n_mazes})")
+    ax.legend(
+        handles=[Patch(color=HEAD_TO_HEAD[k][0], label=HEAD_TO_HEAD[k][1]) for k in kinds],
+        fontsize=7,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.35 if len(others) < 3 else -0.15),
+        ncols=2,
+    )
+    png = _save(figure, out / "head_to_head.png", f"per maze: each genome against {ibug.label}", "")
+    csv_path = out / "head_to_head.csv"
+    header = ["env", "ibug_success", "ibug_traj_astar"]
+    for c in others:
+        header += [f"{c.label}: success", f"{c.label}: traj_astar", f"{c.label}: winner"]
+    rows = []
+    for m, base in enumerate(ibug.rows):
+        row: list[Any] = [base["env"], int(bool(base["success"])), float(base["ratio"])]
+        for c, outcome in zip(others, outcomes, strict=True):
+            row += [int(bool(c.rows[m]["success"])), float(c.rows[m]["ratio"]), outcome[m]]
+        rows.append(row)
+    write_csv(csv_path, header, rows)
+    return [png, csv_path]
+
+
+def network_figure(genome_path: Path, title: str, out_png: Path) -> Path:
+    """The genome's network drawing (outputs labelled left / right wheel)."""
     from neatgru_controller.formats import load_genome
+    from neatgru_controller.render_genome import render_genome
 
-    from evolution_manager.evaluation.showcase import run_genome
-    from evolution_manager.experiment.tasks import default_test_envs_dir, load_test_set, make_task
-
-    groups: dict[tuple[str, str], list[RunData]] = defaultdict(list)
-    for run in runs:
-        groups[run.key].append(run)
-    written = []
-    for (experiment, method), group in sorted(groups.items()):
-        genome_path = best_genome_path(group)
-        if genome_path is None or n_envs <= 0:
-            continue
-        target = out / "renders" / f"{experiment}_{method}"
-        label = f"{method} best ({genome_path.parent.parent.name}/{genome_path.name})"
-        if experiment == "bearing":
-            configured = group[0].config.test_envs
-            directory = test_envs or (
-                Path(configured) if configured and configured != "none" else default_test_envs_dir()
-            )
-            run_genome(
-                load_genome(genome_path), experiment, load_test_set(directory, n_envs), target, label=label
-            )
-        else:
-            task = make_task(experiment, group[0].config.seed)
-            run_genome(
-                load_genome(genome_path),
-                experiment,
-                task.trials(1),
-                target,
-                label=label,
-                success_radius_m=task.success_radius_m,
-                time_limit_ticks=task.time_limit_ticks,
-            )
-        (target / "genome.txt").write_text(f"{genome_path}\n")
-        written.append(target / "grid.png")
-    return written
+    render_genome(load_genome(genome_path), out_png, title=title)
+    return out_png

@@ -8,7 +8,8 @@
   two-sided p of the permutation null, P(|U − n1·n2/2| >= |u − n1·n2/2|) over every split of the pooled
   values into groups of n1 and n2 (mid-ranks for ties, so ties are handled exactly). The permutation
   distribution is counted up to `EXACT_MAX_N` pooled values (a dynamic programme over doubled rank
-  sums, exact integers below 2**53); beyond that the normal approximation with tie and continuity corrections is used.
+  sums, exact integers below 2**53); beyond that the normal approximation with tie and continuity
+  corrections is used.
 - `wilson_interval(k, n)`: the Wilson score interval of a proportion (95 % by default).
 """
 

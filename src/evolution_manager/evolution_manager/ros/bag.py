@@ -8,17 +8,25 @@ the environment file's bytes (`environment.json` or `environment.png`).
 
 Writes go straight to an unbuffered file in small chunks, so a recording process killed mid-episode leaves a
 file that `read_bag` (and any linear MCAP reader) decodes up to the last complete chunk.
+
+Time: log (and publish) times are sim time, as `ros2 bag record --use-sim-time` writes them, so a viewer's
+timeline spans the episode's true length: a message's own header stamp, else the latest `/clock`
+(`SimTimeLog`). Each channel carries the `offered_qos_profiles` metadata that rosbag2 writes (the
+publishers' QoS as rosbag2's version-9 YAML, `qos_profiles_yaml`), which rosbag2-aware readers (rosbags,
+`ros2 bag`) use to replay latched topics such as /tf_static and /map correctly.
 """
 
 from __future__ import annotations
 
 import os
 import re
+import struct
 import sys
 import tempfile
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -115,6 +123,90 @@ def _schema_name(datatype: str) -> str:
     return f"{package}/msg/{name}"
 
 
+# ---------------------------------------------------------------------------------------------- sim time
+_TIME_TYPES = ("std_msgs/Header", "Header", "builtin_interfaces/Time")
+_CLOCK = "rosgraph_msgs/msg/Clock"
+
+
+def _first_field_type(text: str) -> str | None:
+    for raw_line in text.splitlines():
+        line = raw_line.split("#", 1)[0].strip()
+        if line and not re.match(r"^\S+\s+[A-Z0-9_]+\s*=", line):
+            return line.split()[0]
+    return None
+
+
+@lru_cache(maxsize=64)
+def stamp_layout(datatype: str) -> str | None:
+    """Where a type's time stamp sits: "first" (a Header or Time first field), "element" (an array whose
+    elements start with one: tf2_msgs/TFMessage), or None (Float64, Twist... carry no time)."""
+    package, name = _split_datatype(datatype)
+    first = _first_field_type(msg_file(package, name).read_text())
+    if first is None:
+        return None
+    if first in _TIME_TYPES:
+        return "first"
+    element = re.sub(r"\[\]$", "", first)
+    if element != first and "/" in element:
+        inner = _first_field_type(msg_file(*_split_datatype(element)).read_text())
+        return "element" if inner in _TIME_TYPES else None
+    return None
+
+
+def cdr_stamp_ns(datatype: str, cdr: bytes) -> int | None:
+    """The stamp of a CDR-encoded message (nanoseconds), read in place; None when it has none."""
+    layout = stamp_layout(datatype)
+    # 4 bytes of encapsulation (byte 1: 1 = little endian), then sec (int32) and nanosec (uint32).
+    offset = {"first": 4, "element": 8}.get(layout or "")
+    if offset is None or len(cdr) < offset + 8:
+        return None
+    order = "<" if cdr[1] & 1 else ">"
+    if layout == "element" and struct.unpack_from(order + "I", cdr, 4)[0] == 0:
+        return None   # an empty array has no stamp
+    sec, nanosec = struct.unpack_from(order + "iI", cdr, offset)
+    return sec * 1_000_000_000 + nanosec
+
+
+class SimTimeLog:
+    """Log times in sim time: a message's own stamp, else the latest /clock (0 before the first)."""
+
+    def __init__(self) -> None:
+        self.now_ns = 0
+
+    def log_time(self, datatype: str, cdr: bytes) -> int:
+        stamp = cdr_stamp_ns(datatype, cdr)
+        if stamp is None:
+            return self.now_ns
+        if datatype == _CLOCK:
+            self.now_ns = stamp
+        return stamp
+
+
+# ---------------------------------------------------------------------------------------------- QoS
+INFINITE_DURATION_NS = 2**63 - 1   # rmw's "infinite" deadline, lifespan and lease
+
+
+def qos_profiles_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
+    """rosbag2's `offered_qos_profiles` text (metadata version 9): one YAML mapping per publisher.
+
+    A profile has history, reliability, durability, liveliness (policy names, any case), depth, and
+    deadline_ns, lifespan_ns, liveliness_lease_duration_ns (nanoseconds; missing = infinite).
+    """
+    def duration(profile: Mapping[str, Any], key: str) -> list[str]:
+        sec, nsec = divmod(int(profile.get(f"{key}_ns", INFINITE_DURATION_NS)), 1_000_000_000)
+        return [f"  {key}:", f"    sec: {sec}", f"    nsec: {nsec}"]
+
+    lines: list[str] = []
+    for qos in profiles:
+        liveliness = str(qos.get("liveliness", "automatic")).lower()
+        lines += [f"- history: {str(qos['history']).lower()}", f"  depth: {int(qos['depth'])}",
+                  f"  reliability: {str(qos['reliability']).lower()}",
+                  f"  durability: {str(qos['durability']).lower()}", *duration(qos, "deadline"),
+                  *duration(qos, "lifespan"), f"  liveliness: {liveliness}",
+                  *duration(qos, "liveliness_lease_duration"), "  avoid_ros_namespace_conventions: false"]
+    return "\n".join(lines)
+
+
 # ---------------------------------------------------------------------------------------------- writing
 class _WriteThrough:
     """Unbuffered file for McapWriter: it would wrap a raw file in a BufferedWriter it never flushes."""
@@ -171,8 +263,12 @@ class EpisodeRecorder:
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
 
-    def write(self, topic: str, datatype: str, cdr: bytes, log_time_ns: int | None = None) -> None:
-        """Append one CDR-encoded message of `datatype` (pkg/msg/Type) on `topic`."""
+    def write(self, topic: str, datatype: str, cdr: bytes, log_time_ns: int | None = None,
+              offered_qos_profiles: str = "") -> None:
+        """Append one CDR-encoded message of `datatype` (pkg/msg/Type) on `topic`.
+
+        `offered_qos_profiles` (`qos_profiles_yaml`) is stored with the topic's channel, on its first message.
+        """
         channel_id = self._channels.get(topic)
         if channel_id is None:
             name = _schema_name(datatype)
@@ -181,7 +277,8 @@ class EpisodeRecorder:
                 text = message_definition(datatype).encode()
                 schema_id = self._writer.register_schema(name, SchemaEncoding.ROS2, text)
                 self._schemas[name] = schema_id
-            channel_id = self._writer.register_channel(topic, MessageEncoding.CDR, schema_id)
+            channel_id = self._writer.register_channel(topic, MessageEncoding.CDR, schema_id,
+                                                       {"offered_qos_profiles": offered_qos_profiles})
             self._channels[topic] = channel_id
         stamp = time.time_ns() if log_time_ns is None else int(log_time_ns)
         self._writer.add_message(channel_id, log_time=stamp, data=bytes(cdr), publish_time=stamp,
@@ -218,6 +315,11 @@ class EpisodeBag:
     attachments: dict[str, bytes] = field(default_factory=dict)
     messages: list[BagMessage] = field(default_factory=list)
     truncated: bool = False          # the file ends without a footer (recording killed)
+    channels: dict[str, dict[str, str]] = field(default_factory=dict)   # topic -> channel metadata
+
+    def latched(self, topic: str) -> bool:
+        """Whether the topic was published transient-local (/tf_static, /map): replay it latched."""
+        return "durability: transient_local" in self.channels.get(topic, {}).get("offered_qos_profiles", "")
 
     @property
     def episode(self) -> dict[str, str]:
@@ -259,6 +361,7 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBa
             schemas[record.id] = record
         elif isinstance(record, Channel):
             channels[record.id] = record
+            bag.channels[record.topic] = dict(record.metadata)
         elif isinstance(record, Metadata):
             bag.metadata[record.name] = dict(record.metadata)
         elif isinstance(record, Attachment):

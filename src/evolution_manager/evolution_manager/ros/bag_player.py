@@ -1,4 +1,8 @@
-"""Play an episode bag back over ROS: the recorded CDR bytes, on the recorded topics, at the recorded pace."""
+"""Play an episode bag back over ROS: the recorded CDR bytes, on the recorded topics, at the recorded pace.
+
+Log times are sim time, so the pace is the episode's own (10 ticks per second at rate 1); topics recorded
+as transient-local (/tf_static, /map) are republished latched.
+"""
 
 from __future__ import annotations
 
@@ -20,8 +24,16 @@ def message_class(datatype: str) -> Any:
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
-def play_bag(bag: EpisodeBag, speed: float = 1.0, wait_for_listeners_s: float = 2.0) -> int:
-    """Publish every message of the bag; returns how many were sent."""
+# After the first subscriber matched, a moment more: its side may match our publisher a little later.
+MATCH_SETTLE_S = 0.3
+
+
+def play_bag(bag: EpisodeBag, rate: float = 1.0, wait_for_listeners_s: float = 10.0) -> int:
+    """Publish every message of the bag, `rate` times the recorded pace; returns how many were sent.
+
+    Publishing starts once a subscriber listens to one of the bag's topics, or after
+    `wait_for_listeners_s` seconds with nobody listening (then nothing is heard, as with `ros2 bag play`).
+    """
     rclpy.init(args=[])
     node = Node("neatnav_replay")
     try:
@@ -30,18 +42,22 @@ def play_bag(bag: EpisodeBag, speed: float = 1.0, wait_for_listeners_s: float = 
         for item in bag.messages:
             if item.topic not in publishers:
                 classes[item.topic] = message_class(item.datatype)
-                publishers[item.topic] = node.create_publisher(classes[item.topic], item.topic,
-                                                               common.SENSOR_QOS)
-        deadline = time.monotonic() + wait_for_listeners_s   # give subscribers a moment to match
+                qos = common.LATCHED_QOS if bag.latched(item.topic) else common.SENSOR_QOS
+                publishers[item.topic] = node.create_publisher(classes[item.topic], item.topic, qos)
+        deadline = time.monotonic() + wait_for_listeners_s
         listened = lambda: any(p.get_subscription_count() for p in publishers.values())  # noqa: E731
         while time.monotonic() < deadline and not listened():
             rclpy.spin_once(node, timeout_sec=0.05)
+        if listened():
+            settle = time.monotonic() + MATCH_SETTLE_S
+            while time.monotonic() < settle:
+                rclpy.spin_once(node, timeout_sec=0.05)
         if not bag.messages:
             return 0
         first = bag.messages[0].log_time_ns
         started = time.monotonic()
         for item in bag.messages:
-            due = started + (item.log_time_ns - first) / 1e9 / speed
+            due = started + (item.log_time_ns - first) / 1e9 / rate
             delay = due - time.monotonic()
             if delay > 0:
                 time.sleep(delay)

@@ -1,12 +1,13 @@
 """The in-process side of `neatnav launch`: start the episode, watch `status`, record every topic to MCAP.
 
-Messages are recorded as the raw CDR bytes that arrived (like rosbag2), with their arrival time as log time.
+Messages are recorded as the raw CDR bytes that arrived (like rosbag2), with sim time as log time (their
+own stamp, else the latest /clock: `evolution_manager.ros.bag.SimTimeLog`) and each topic's offered QoS as
+channel metadata. /tf_static and /map are latched: subscribed transient-local, they arrive on matching.
 """
 
 from __future__ import annotations
 
 import contextlib
-import json
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -14,62 +15,107 @@ from typing import Any
 
 import rclpy
 from footbot_sim.nodes import common
-from geometry_msgs.msg import PoseStamped, Twist
-from nav_msgs.msg import Odometry
+from footbot_sim.ros_msgs import status_to_dict
+from geometry_msgs.msg import PointStamped, PoseStamped, Twist
+from nav_msgs.msg import OccupancyGrid, Odometry
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import Bool, Float64, Float64MultiArray, String
-from std_srvs.srv import Trigger
+from std_msgs.msg import Bool, Float64, Float64MultiArray
+from tf2_msgs.msg import TFMessage
 
-from evolution_manager.ros.bag import EpisodeRecorder
+from evolution_manager.ros.bag import EpisodeRecorder, SimTimeLog, qos_profiles_yaml
+from neatnav_interfaces.msg import EpisodeStatus
+from neatnav_interfaces.srv import GetEpisodeStatus, ResetEpisode
 
-# Every topic of one robot: (name, message class, datatype for the bag).
-ROBOT_TOPICS: tuple[tuple[str, Any, str], ...] = (
-    (common.PROXIMITY, LaserScan, "sensor_msgs/msg/LaserScan"),
-    (common.GOAL_RANGE, Float64, "std_msgs/msg/Float64"),
-    (common.GOAL_BEARING, Float64, "std_msgs/msg/Float64"),
-    (common.ODOM, Odometry, "nav_msgs/msg/Odometry"),
-    (common.POSE, PoseStamped, "geometry_msgs/msg/PoseStamped"),
-    (common.COLLISION, Bool, "std_msgs/msg/Bool"),
-    (common.STATUS, String, "std_msgs/msg/String"),
-    (common.WHEEL_SPEEDS, Float64MultiArray, "std_msgs/msg/Float64MultiArray"),
-    (common.CMD_VEL, Twist, "geometry_msgs/msg/Twist"),
-)
+# Commands come from the controller; every other topic of an episode from the simulator.
+COMMAND_TOPICS = 2
+
+
+def episode_topics(robot: str, sensors: str) -> list[tuple[str, Any, str, QoSProfile]]:
+    """(absolute topic, message class, datatype, QoS) of everything one robot's episode publishes."""
+    def own(name: str) -> str:
+        return "/" + common.topic(robot, name)
+
+    scans = [("/" + topic, LaserScan, "sensor_msgs/msg/LaserScan")
+             for topic, _ in common.scan_topics(robot, sensors)]
+    topics = [
+        (common.CLOCK, Clock, "rosgraph_msgs/msg/Clock"),
+        (common.TF, TFMessage, "tf2_msgs/msg/TFMessage"),
+        *scans,
+        (own(common.GOAL_RANGE), Float64, "std_msgs/msg/Float64"),
+        (own(common.GOAL_BEARING), Float64, "std_msgs/msg/Float64"),
+        (own(common.GOAL), PointStamped, "geometry_msgs/msg/PointStamped"),
+        (own(common.ODOM), Odometry, "nav_msgs/msg/Odometry"),
+        (own(common.POSE), PoseStamped, "geometry_msgs/msg/PoseStamped"),
+        (own(common.COLLISION), Bool, "std_msgs/msg/Bool"),
+        (own(common.STATUS), EpisodeStatus, "neatnav_interfaces/msg/EpisodeStatus"),
+    ]
+    latched = [(common.TF_STATIC, TFMessage, "tf2_msgs/msg/TFMessage"),
+               (common.MAP, OccupancyGrid, "nav_msgs/msg/OccupancyGrid")]
+    commands = [(own(common.WHEEL_SPEEDS), Float64MultiArray, "std_msgs/msg/Float64MultiArray"),
+                (own(common.CMD_VEL), Twist, "geometry_msgs/msg/Twist")]
+    assert len(commands) == COMMAND_TOPICS
+    return ([(*t, common.SENSOR_QOS) for t in topics] + [(*t, common.LATCHED_QOS) for t in latched]
+            + [(*t, common.SENSOR_QOS) for t in commands])
+
+
+def episode_services(robot: str) -> list[str]:
+    """The simulator's services (neatnav_interfaces/srv: ResetEpisode, LoadEnvironment, GetEpisodeStatus)."""
+    return ["/" + common.topic(robot, name)
+            for name in (common.RESET_SERVICE, common.LOAD_SERVICE, common.STATUS_SERVICE)]
+
+
+def offered_qos(profile: QoSProfile) -> dict[str, Any]:
+    """An rclpy QoSProfile as `evolution_manager.ros.bag.qos_profiles_yaml` takes it."""
+    return {
+        "history": profile.history.name, "depth": profile.depth, "reliability": profile.reliability.name,
+        "durability": profile.durability.name, "liveliness": profile.liveliness.name,
+        "deadline_ns": profile.deadline.nanoseconds, "lifespan_ns": profile.lifespan.nanoseconds,
+        "liveliness_lease_duration_ns": profile.liveliness_lease_duration.nanoseconds,
+    }
 
 
 @dataclass
 class EpisodeOutcome:
-    status: dict[str, Any] | None     # the last status (done = True when the episode ended)
+    """How one launched episode ended."""
+    status: dict[str, Any] | None     # the last status (footbot_sim.ros_msgs.status_to_dict; done at the end)
     wall_s: float                      # from the reset call to the final status
     timed_out: bool
     recorded_messages: int
 
 
 class EpisodeWatcher(Node):
-    def __init__(self, robot: str, recorder: EpisodeRecorder | None) -> None:
+    """The launcher's node: resets the episode, polls or records its topics."""
+    def __init__(self, robot: str, recorder: EpisodeRecorder | None, sensors: str = "evolved_12") -> None:
         super().__init__("neatnav_launch")
         self.robot = robot
         self.recorder = recorder
         self.status: dict[str, Any] | None = None
-        self.first_tick_at: float | None = None
         self.last_message_at = time.monotonic()
+        self.sim_time = SimTimeLog()
         self.subs = []
+        self._qos: dict[str, str] = {}
         # Without a recorder nothing is heard: the status is polled (every listener costs the simulator).
-        for name, msg_type, datatype in ROBOT_TOPICS if recorder is not None else ():
-            full = "/" + common.topic(robot, name)
-            callback = self._recording(full, datatype, name == common.STATUS)
-            self.subs.append(self.create_subscription(msg_type, full, callback, common.SENSOR_QOS, raw=True))
-        self.reset_client = self.create_client(Trigger, common.topic(robot, common.RESET_SERVICE))
-        self.status_client = self.create_client(Trigger, common.topic(robot, common.STATUS_SERVICE))
+        for topic, msg_type, datatype, qos in episode_topics(robot, sensors) if recorder is not None else ():
+            callback = self._recording(topic, datatype, msg_type is EpisodeStatus)
+            self.subs.append(self.create_subscription(msg_type, topic, callback, qos, raw=True))
+        self.reset_client = self.create_client(ResetEpisode, common.topic(robot, common.RESET_SERVICE))
+        self.status_client = self.create_client(GetEpisodeStatus, common.topic(robot, common.STATUS_SERVICE))
 
     def _recording(self, topic: str, datatype: str, is_status: bool) -> Any:
         def on_message(data: bytes) -> None:
             self.last_message_at = time.monotonic()
             if self.recorder is not None:
-                self.recorder.write(topic, datatype, data)
+                qos = self._qos.get(topic)
+                if qos is None:   # rosbag2 stores what the publishers offer, once per topic
+                    infos = self.get_publishers_info_by_topic(topic)
+                    qos = self._qos[topic] = qos_profiles_yaml([offered_qos(i.qos_profile) for i in infos])
+                self.recorder.write(topic, datatype, data, self.sim_time.log_time(datatype, data), qos)
             if is_status:
-                self.status = json.loads(deserialize_message(data, String).data)
+                self.status = status_to_dict(deserialize_message(data, EpisodeStatus))
         return on_message
 
     def ready(self, recording: bool) -> bool:
@@ -79,15 +125,16 @@ class EpisodeWatcher(Node):
         if self.count_publishers(common.topic(self.robot, common.WHEEL_SPEEDS)) < 1 and \
                 self.count_publishers(common.topic(self.robot, common.CMD_VEL)) < 1:
             return False
-        # Every simulator topic (the first 7: commands come from the controller) has its publisher matched.
-        return all(sub.get_publisher_count() >= 1 for sub in self.subs[:7])
+        # Every simulator topic has its publisher matched (commands come from the controller).
+        return all(sub.get_publisher_count() >= 1 for sub in self.subs[:len(self.subs) - COMMAND_TOPICS])
 
     def poll_status(self) -> None:
         """Ask the simulator for its latest status (the monitor path when nothing is recorded)."""
-        future = self.status_client.call_async(Trigger.Request())
+        future = self.status_client.call_async(GetEpisodeStatus.Request())
         rclpy.spin_until_future_complete(self, future, timeout_sec=2.0)
-        if future.done() and future.result() is not None and future.result().success:
-            self.status = json.loads(future.result().message)
+        answer = future.result() if future.done() else None
+        if answer is not None and answer.available:
+            self.status = status_to_dict(answer.status)
             self.last_message_at = time.monotonic()
 
 
@@ -102,13 +149,17 @@ def ros_session() -> Iterator[None]:
 
 
 def watch_episode(robot: str, recorder: EpisodeRecorder | None, timeout_s: float,
-                  ready_timeout_s: float = 180.0, check: Callable[[], None] | None = None) -> EpisodeOutcome:
+                  ready_timeout_s: float = 180.0, check: Callable[[], None] | None = None,
+                  sensors: str = "evolved_12",
+                  progress: Callable[[dict[str, Any]], None] | None = None) -> EpisodeOutcome:
     """Wait for the nodes, reset the episode, spin until its final status; rclpy must be initialised.
 
     `check()` is called while waiting and may raise (the launcher uses it to report a node that died).
     The ready timeout is generous: a node's first start compiles its numba kernels into the disk cache.
+    `sensors` (the simulator's preset) names the scan topics to record; `progress(status)` is called with
+    each new status seen.
     """
-    node = EpisodeWatcher(robot, recorder)
+    node = EpisodeWatcher(robot, recorder, sensors)
     check = check or (lambda: None)
     try:
         deadline = time.monotonic() + ready_timeout_s
@@ -117,14 +168,18 @@ def watch_episode(robot: str, recorder: EpisodeRecorder | None, timeout_s: float
             if time.monotonic() > deadline:
                 raise TimeoutError(f"nodes of robot {robot!r} did not come up within {ready_timeout_s:.0f} s")
             rclpy.spin_once(node, timeout_sec=0.05)
-        future = node.reset_client.call_async(Trigger.Request())
+        future = node.reset_client.call_async(ResetEpisode.Request())
         rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
         started = time.monotonic()
         deadline = started + timeout_s
         timed_out = False
         node.status = None
+        seen: dict[str, Any] | None = None
         while node.status is None or not node.status.get("done"):
             check()
+            if progress is not None and node.status is not None and node.status is not seen:
+                seen = node.status
+                progress(seen)
             if time.monotonic() > deadline:
                 timed_out = True
                 break
@@ -134,6 +189,8 @@ def watch_episode(robot: str, recorder: EpisodeRecorder | None, timeout_s: float
             else:
                 rclpy.spin_once(node, timeout_sec=0.1)
         wall_s = time.monotonic() - started
+        if progress is not None and node.status is not None and node.status is not seen:
+            progress(node.status)
         # Drain what is still queued (other topics of the last tick) before the nodes are stopped.
         while recorder is not None and time.monotonic() - node.last_message_at < 0.3:
             rclpy.spin_once(node, timeout_sec=0.05)

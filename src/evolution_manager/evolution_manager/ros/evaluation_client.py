@@ -1,7 +1,8 @@
 """RosEvaluationClient: the manager side of the ROS backend (used by evaluator.RosEvaluator).
 
-`run(requests)` sends each JSON work item to a live `sim_worker_node`, re-dispatches batches whose worker
-stopped sending heartbeats or ran past `batch_timeout_s`, and returns the replies in request order.
+`run(requests)` sends each work item (a dict, evaluation.work) to a live `sim_worker_node`, re-dispatches
+batches whose worker stopped sending heartbeats or ran past `batch_timeout_s`, and returns the replies in
+request order.
 With `spawn=True` (the default unless NEATNAV_ROS_SPAWN_WORKERS=0) it starts `workers` local worker
 processes itself; otherwise it uses whatever workers are on the domain (other processes or hosts).
 """
@@ -33,6 +34,7 @@ from evolution_manager.ros.qos import WORK_QOS
 
 
 class RosEvaluationClient:
+    """The manager side of the ROS backend: sends work items, collects replies."""
     def __init__(self, workers: int = 2, *, spawn: bool | None = None, batch_timeout_s: float = 300.0,
                  heartbeat_timeout_s: float = 3.0, discovery_timeout_s: float = 60.0,
                  threads: int | None = None) -> None:
@@ -90,9 +92,14 @@ class RosEvaluationClient:
             return
         if not result["ok"]:
             raise WorkerError(f"batch {result['batch']} on {result['worker']}: {result.get('error')}")
-        self.scheduler.result(int(result["batch"]), str(result["reply"]))
+        reply = result.get("reply")
+        if not isinstance(reply, dict):
+            self.node.get_logger().warning(f"{RESULT_TOPIC}: batch {result['batch']}: reply not an object")
+            return
+        self.scheduler.result(int(result["batch"]), reply)
 
     def wait_for_workers(self, count: int, timeout_s: float) -> list[str]:
+        """Spin until `count` workers beat (or `timeout_s` s passed); the live worker names."""
         deadline = time.monotonic() + timeout_s
         while True:
             now = time.monotonic()
@@ -101,7 +108,8 @@ class RosEvaluationClient:
                 return sorted(live)
             self.executor.spin_once(timeout_sec=0.05)
 
-    def run(self, requests: list[str]) -> list[str]:
+    def run(self, requests: list[dict[str, Any]]) -> list[dict[str, Any]]:
+        """Run every work item on the live workers; the replies in request order."""
         live = self.wait_for_workers(self.workers, self.discovery_timeout_s)
         if not live:
             raise WorkerError(f"no sim_worker_node answered on {HEARTBEAT_TOPIC} "
@@ -131,6 +139,7 @@ class RosEvaluationClient:
             self.scheduler = None
 
     def close(self) -> None:
+        """Stop the spawned workers and shut this client's rclpy context down."""
         for process in self.processes:
             stop_node(process)
         self.processes.clear()

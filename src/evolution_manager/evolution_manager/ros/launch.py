@@ -1,9 +1,10 @@
 """One episode with the simulator and a controller as separate ROS 2 processes (`neatnav launch`).
 
 The simulator and the controller run as their own processes (`python -m <pkg>.nodes.<node>`, the same code
-as the console scripts), on loopback and on a domain id of their own. This process resets the episode,
-follows `status` until the episode ends (recording every topic when asked), and stops both nodes cleanly
-(SIGINT, then wait).
+as the console scripts) with the parameter files of footbot_sim/config (`--params-file`, as
+episode.launch.py), on loopback and on a domain id of their own. This process resets the episode, follows
+`status` until the episode ends (recording every topic when asked), and stops both nodes cleanly (SIGINT,
+then wait). Lockstep is the default, as in the launch file.
 """
 
 from __future__ import annotations
@@ -16,6 +17,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from footbot_sim.constants import MAX_WHEEL_CM_S
+from footbot_sim.ros_config import GENOME_CONTROLLER, IBUG_CONTROLLER, SIMULATOR, config_file
+from neatgru_controller.task_io import task_io
+
 from evolution_manager.ros.processes import default_domain_id, ros_environment, start_node, stop_node
 
 IBUG = "ibug"
@@ -27,52 +32,69 @@ class NodeExitedError(ValueError):
 
 @dataclass
 class ControllerSpec:
+    """Which controller node drives the robot: I-Bug, or a genome with its experiment's I/O."""
+
     kind: str                  # "genome" or "ibug"
     genome: Path | None = None
-    task_io: str = "bearing"
+    experiment: str = "bearing"
 
     @property
     def sensors(self) -> str:
+        """The simulator's sensor preset name for this controller."""
         if self.kind == IBUG:
             return "ibug_24"
-        return "evolved_12" if self.task_io == "bearing" else "range_only"
+        return task_io(self.experiment).sensors
 
 
 def parse_controller(text: str) -> ControllerSpec:
+    """`genome:FILE[@bearing|@no-bearing]` or `ibug` (ValueError / FileNotFoundError naming the option)."""
     if text == IBUG:
         return ControllerSpec(IBUG)
     kind, _, rest = text.partition(":")
     if kind == "genome" and rest:
-        path, _, task_io = rest.partition("@")
+        path, _, experiment = rest.partition("@")
         genome = Path(path)
         if not genome.is_file():
             raise FileNotFoundError(f"--controller: genome file {genome} does not exist")
-        return ControllerSpec("genome", genome, task_io or "bearing")
+        task_io(experiment or "bearing")  # validates the name
+        return ControllerSpec("genome", genome, experiment or "bearing")
     raise ValueError(f"--controller: expected 'genome:FILE[@bearing|@no-bearing]' or 'ibug', got {text!r}")
 
 
 def simulator_params(env: Path, sensors: str, lockstep: bool, rate: float, robot: str, clamp: bool,
                      time_limit_ticks: int) -> dict[str, Any]:
+    """Parameters of `simulator_node` for one episode (the wheel clamp only for evolved controllers)."""
     return {
         "environment": str(env), "sensors": sensors, "lockstep": lockstep, "real_time_factor": float(rate),
-        "robot_name": robot, "max_wheel_cm_s": 34.35 if clamp else -1.0, "autostart": False,
+        "robot_name": robot, "max_wheel_cm_s": MAX_WHEEL_CM_S if clamp else -1.0, "autostart": False,
         "time_limit_ticks": int(time_limit_ticks),
     }
 
 
+def params_file(name: str) -> list[str]:
+    """`--ros-args` words loading one of footbot_sim's parameter files (config/*.yaml)."""
+    return ["--params-file", str(config_file(name))]
+
+
 def controller_node(spec: ControllerSpec, robot: str, source: str = "scan") -> tuple[str, dict[str, Any]]:
+    """The controller node's module and parameters."""
     if spec.kind == IBUG:
         return "ibug_controller.nodes.ibug_node", {"robot_name": robot, "sensor_source": source}
     return "neatgru_controller.nodes.genome_controller_node", {
-        "genome": str(spec.genome), "task_io": spec.task_io, "robot_name": robot, "sensor_source": source,
+        "genome": str(spec.genome), "task_io": spec.experiment, "robot_name": robot, "sensor_source": source,
     }
 
 
-def launch_episode(env: Path, controller: str, *, record: Path | None = None, lockstep: bool = False,
+def launch_episode(env: Path, controller: str, *, record: Path | None = None, lockstep: bool = True,
                    rate: float = 1.0, robot: str = "bot0", sensor_source: str = "scan",
                    time_limit_ticks: int = 3000, timeout_s: float = 600.0, domain_id: int | None = None,
-                   log_dir: Path | None = None) -> dict[str, Any]:
-    """Run one episode over ROS; the report (outcome, wall time in s, exit codes) as a JSON-able dict."""
+                   log_dir: Path | None = None, announce: Callable[[dict[str, Any]], None] | None = None,
+                   progress: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+    """Run one episode over ROS; the report (outcome, wall time in s, exit codes) as a JSON-able dict.
+
+    `announce({"domain_id", "topics", "services", "log_dir"})` is called once the nodes are starting (so a
+    user can attach `ros2 topic echo` or a bridge); `progress(status)` with each status seen.
+    """
     if not env.is_file():
         raise FileNotFoundError(f"--env: environment file {env} does not exist")
     spec = parse_controller(controller)
@@ -84,9 +106,10 @@ def launch_episode(env: Path, controller: str, *, record: Path | None = None, lo
     sim = start_node("footbot_sim.nodes.simulator_node",
                      simulator_params(env, spec.sensors, lockstep, rate, robot,
                                       clamp=spec.kind != IBUG, time_limit_ticks=time_limit_ticks),
-                     domain_id, logs / "simulator.log")
+                     domain_id, logs / "simulator.log", params_file(SIMULATOR))
     module, params = controller_node(spec, robot, sensor_source)
-    ctl = start_node(module, params, domain_id, logs / "controller.log")
+    config = IBUG_CONTROLLER if spec.kind == IBUG else GENOME_CONTROLLER
+    ctl = start_node(module, params, domain_id, logs / "controller.log", params_file(config))
 
     def check() -> None:
         for name, process in (("simulator", sim), ("controller", ctl)):
@@ -101,8 +124,12 @@ def launch_episode(env: Path, controller: str, *, record: Path | None = None, lo
         "env_name": env.stem, "controller": controller, "sensors": spec.sensors, "robot": robot,
         "lockstep": str(bool(lockstep)), "domain_id": str(domain_id), "started_unix_s": f"{time.time():.3f}",
     }
+    def on_start(topics: list[str], services: list[str]) -> None:
+        if announce is not None:
+            announce({"domain_id": domain_id, "topics": topics, "services": services, "log_dir": str(logs)})
+
     try:
-        outcome = _watch(env, robot, record, metadata, timeout_s, check)
+        outcome = _watch(env, robot, record, metadata, timeout_s, check, spec.sensors, on_start, progress)
     finally:
         codes = {"simulator": stop_node(sim), "controller": stop_node(ctl)}
     return {
@@ -114,16 +141,24 @@ def launch_episode(env: Path, controller: str, *, record: Path | None = None, lo
 
 
 def _watch(env: Path, robot: str, record: Path | None, metadata: dict[str, str], timeout_s: float,
-           check: Callable[[], None]) -> Any:
+           check: Callable[[], None], sensors: str, on_start: Callable[[list[str], list[str]], None],
+           progress: Callable[[dict[str, Any]], None] | None) -> Any:
     from evolution_manager.ros.bag import EpisodeRecorder
-    from evolution_manager.ros.episode_watcher import ros_session, watch_episode
+    from evolution_manager.ros.episode_watcher import (
+        episode_services,
+        episode_topics,
+        ros_session,
+        watch_episode,
+    )
 
+    on_start([topic for topic, *_ in episode_topics(robot, sensors)], episode_services(robot))
     recorder = None
     if record is not None:
         recorder = EpisodeRecorder(record, environment_file=env, metadata=metadata)
     with ros_session():
         try:
-            return watch_episode(robot, recorder, timeout_s=float(timeout_s), check=check)
+            return watch_episode(robot, recorder, timeout_s=float(timeout_s), check=check, sensors=sensors,
+                                 progress=progress)
         finally:
             if recorder is not None:
                 recorder.close()

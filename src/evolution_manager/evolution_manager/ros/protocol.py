@@ -9,9 +9,10 @@ a re-dispatched batch answers first is kept.
 
 Wire format (std_msgs/String JSON on the `neatnav/` topics):
 - `neatnav/worker_heartbeat`: {"worker", "pid", "busy", "batches_done"} every `heartbeat_s`;
-- `neatnav/work`: {"batch", "worker", "client", "request"} (the request is `work.encode_work` JSON text;
+- `neatnav/work`: {"batch", "worker", "client", "request"} (the request is a `work.work_item` object;
   `client` is the manager's token, echoed back so that managers sharing a domain keep their replies apart);
-- `neatnav/work_results`: {"batch", "worker", "client", "ok", "reply" | "error"}.
+- `neatnav/work_results`: {"batch", "worker", "client", "ok", "reply" (a `work.run_work` object) | "error"}.
+Each message is serialised once (one JSON document, no JSON text inside it).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ class WorkerError(ValueError):
 
 
 def decode_message(text: str, required: tuple[str, ...], topic: str) -> dict[str, Any]:
+    """A JSON object from a topic's message text, with the `required` fields (ValueError naming the topic)."""
     try:
         payload = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -60,20 +62,22 @@ class BatchScheduler:
     n_batches: int
     batch_timeout_s: float
     heartbeat_timeout_s: float
-    replies: dict[int, str] = field(default_factory=dict)
+    replies: dict[int, dict[str, Any]] = field(default_factory=dict)
     assigned: dict[int, _Assignment] = field(default_factory=dict)
     last_seen: dict[str, float] = field(default_factory=dict)
     excluded: set[str] = field(default_factory=set)      # timed out once: not trusted again in this run
     redispatched: int = 0
 
     def heartbeat(self, worker: str, now: float) -> None:
+        """Worker `worker` was heard at time `now`."""
         self.last_seen[worker] = now
 
     def alive(self, now: float) -> list[str]:
+        """Workers heard within the heartbeat timeout and not excluded, sorted."""
         return sorted(w for w, seen in self.last_seen.items()
                       if now - seen <= self.heartbeat_timeout_s and w not in self.excluded)
 
-    def result(self, batch: int, reply: str) -> bool:
+    def result(self, batch: int, reply: dict[str, Any]) -> bool:
         """Record a reply; False for a batch already answered (a late copy)."""
         if batch in self.replies or not 0 <= batch < self.n_batches:
             return False
@@ -109,7 +113,9 @@ class BatchScheduler:
 
     @property
     def finished(self) -> bool:
+        """Every batch has its reply."""
         return len(self.replies) == self.n_batches
 
-    def ordered_replies(self) -> list[str]:
+    def ordered_replies(self) -> list[dict[str, Any]]:
+        """The replies, in batch order."""
         return [self.replies[b] for b in range(self.n_batches)]

@@ -6,10 +6,10 @@ once); the environment comes from the bag itself (attachment, else the recorded 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
+from footbot_sim.ros_msgs import status_to_dict
 
 from evolution_manager.ros.bag import EpisodeBag, environment_from_bag, read_bag
 
@@ -27,11 +27,13 @@ def bag_trajectory(bag: EpisodeBag) -> np.ndarray:
 
 
 def final_status(bag: EpisodeBag) -> dict[str, object] | None:
+    """The last recorded neatnav_interfaces/msg/EpisodeStatus, as plain values."""
     statuses = bag.topic("status")
-    return json.loads(statuses[-1].message.data) if statuses else None
+    return status_to_dict(statuses[-1].message) if statuses else None
 
 
 def render(bag_path: Path, out_png: Path) -> Path:
+    """Draw the bag's trajectory over its environment into `out_png` (returns its path)."""
     from footbot_sim.render import save_environment_png
 
     bag = read_bag(bag_path)

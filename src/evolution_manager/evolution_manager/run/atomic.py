@@ -31,9 +31,11 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
 
 
 def atomic_write_text(path: Path, text: str) -> None:
+    """Write UTF-8 text atomically (see atomic_write_bytes)."""
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
 def atomic_write_json(path: Path, payload: Any) -> None:
+    """Write JSON atomically (see atomic_write_bytes)."""
     # allow_nan=False: a NaN would make the file unreadable by strict JSON readers.
     atomic_write_text(path, json.dumps(payload, indent=1, allow_nan=False) + "\n")

@@ -3,14 +3,18 @@
 Layout: `CAMPAIGN/campaign.toml` (what was asked) and one run directory per (method, seed):
 `CAMPAIGN/<method>/seed_<SSS>/` (see run.py). Running the same campaign again skips finished runs,
 resumes killed ones from their checkpoints and starts the missing ones, so it is safe to interrupt.
+Asking it again with more runs or more generations extends it (run.extend). Jobs × numba threads stay
+within the cores, and a progress line (run.progress) says what runs, how far, and the ETA.
 """
 
 from __future__ import annotations
 
 import io
+import math
 import multiprocessing
 import os
 import sys
+import time
 import tomllib
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, replace
@@ -21,6 +25,8 @@ import tomli_w
 
 from evolution_manager.run.atomic import atomic_write_text
 from evolution_manager.run.config import RunConfig
+from evolution_manager.run.extend import extended_spec
+from evolution_manager.run.progress import CampaignProgress, available_cores, thread_budget
 
 
 @dataclass(frozen=True)
@@ -61,17 +67,29 @@ class CampaignSpec:
             raise ValueError(f"{path}: malformed campaign file ({type(exc).__name__}: {exc})") from None
 
 
+def _init_worker(threads: int) -> None:
+    """Pool initializer: this job's numba thread budget (set before numba is imported here)."""
+    os.environ["NUMBA_NUM_THREADS"] = str(threads)
+    if "numba" in sys.modules:
+        import numba
+
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+
+
 def run_one(run_dir: str, config_dict: dict[str, Any]) -> tuple[str, str]:
-    """Worker: finish one run (start, resume or skip). Returns (run_dir, what happened)."""
+    """Worker: finish one run (start, resume, extend or skip). Returns (run_dir, what happened)."""
     from evolution_manager.run.loop import resume_run, start_run
 
     path = Path(run_dir)
     quiet = io.StringIO()
-    if (path / "DONE").exists():
-        return run_dir, "already done"
+    target = config_dict.get("generations")
     if (path / "config.toml").exists():
-        resume_run(path, progress=quiet)
-        return run_dir, "resumed and finished"
+        planned = RunConfig.load(path / "config.toml").generations or 0
+        longer = target is not None and target > planned
+        if (path / "DONE").exists() and not longer:
+            return run_dir, "already done"
+        resume_run(path, progress=quiet, generations=target if longer else None)
+        return run_dir, f"extended to {target} generations" if longer else "resumed and finished"
     if path.exists() and any(path.iterdir()):
         # A kill between mkdir and config.toml leaves only the directory: nothing to resume yet.
         raise ValueError(f"{path}: holds files but no config.toml; remove it to restart this run")
@@ -80,27 +98,45 @@ def run_one(run_dir: str, config_dict: dict[str, Any]) -> tuple[str, str]:
 
 
 def run_campaign(
-    spec: CampaignSpec, out_dir: Path, *, jobs: int | None = None, progress: TextIO | None = None
+    spec: CampaignSpec,
+    out_dir: Path,
+    *,
+    jobs: int | None = None,
+    progress: TextIO | None = None,
+    progress_every_s: float = 30.0,
+    backend: str = "processes",
+    ray_address: str | None = None,
 ) -> dict[str, str]:
-    """Run (or continue) every run of the campaign on a process pool; returns run dir -> status."""
+    """Run (or continue) every run of the campaign on a process pool (or Ray); returns run dir -> status."""
     progress = progress if progress is not None else sys.stderr
     out_dir = Path(out_dir)
     spec_path = out_dir / "campaign.toml"
     if spec_path.exists():
         existing = CampaignSpec.load(spec_path)
         if existing != spec:
-            what = f"{existing.experiment}, {', '.join(existing.methods)}, {existing.runs} runs"
-            raise ValueError(f"{spec_path}: holds another campaign ({what}); use another --out")
+            spec, change = extended_spec(existing, spec, spec_path)
+            print(f"campaign {out_dir}: extending ({change})", file=progress, flush=True)
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(spec_path, spec.to_toml())
     work = [(str(out_dir / rel), asdict(config)) for rel, config in spec.run_configs()]
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
+    if backend == "ray":  # the runs as Ray tasks, locally or across a cluster (run/campaign_ray.py)
+        from evolution_manager.run.campaign_ray import run_on_ray
+
+        return run_on_ray(work, out_dir, run_one, address=ray_address, jobs=jobs, progress=progress)
+    jobs = max(1, min(jobs or available_cores(), len(work)))
+    threads, note = thread_budget(jobs)
+    if note:
+        print(f"campaign {out_dir}: {note}", file=progress, flush=True)
     status: dict[str, str] = {}
-    print(f"campaign {out_dir}: {len(work)} runs on {jobs} processes", file=progress, flush=True)
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+    print(f"campaign {out_dir}: {len(work)} runs on {jobs} processes x {threads} numba thread(s)",
+          file=progress, flush=True)  # fmt: skip
+    tracker = CampaignProgress({d: _planned_generations(d, c) for d, c in work}, out_dir)
+    last_line = -math.inf
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_init_worker, initargs=(threads,)) as pool:
         pending: dict[Future, str] = {pool.submit(run_one, d, c): d for d, c in work}
         while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            done, _ = wait(pending, timeout=progress_every_s, return_when=FIRST_COMPLETED)
             for future in done:
                 run_dir = pending.pop(future)
                 try:
@@ -109,17 +145,34 @@ def run_campaign(
                     status[run_dir] = f"failed: {exc}"
                 line = f"  [{len(status)}/{len(work)}] {run_dir}: {status[run_dir]}"
                 print(line, file=progress, flush=True)
+            if done or time.monotonic() - last_line >= progress_every_s:
+                # the pool marks one queued call beyond its processes as running too: keep the first `jobs`
+                running = [d for f, d in pending.items() if f.running()][:jobs]
+                print(tracker.line(running, set(status)), file=progress, flush=True)
+                last_line = time.monotonic()
     return status
+
+
+def _planned_generations(run_dir: str, config_dict: dict[str, Any]) -> int:
+    """Generations the run will have: the campaign's count, else the run's own or its NEAT config's."""
+    if config_dict.get("generations"):
+        return int(config_dict["generations"])
+    path = Path(run_dir) / "config.toml"
+    if path.exists():
+        return int(RunConfig.load(path).generations or 0)
+    from evolution_manager.run.settings import resolve_settings
+
+    return int(resolve_settings(RunConfig(**config_dict)).run["generations"])
 
 
 def make_spec(
     experiment: str, methods: list[str], runs: int, first_seed: int, **template: Any
 ) -> CampaignSpec:
-    base = RunConfig(experiment=experiment, method=methods[0], seed=first_seed, generations=1)
+    base = RunConfig(experiment=experiment, method=methods[0], seed=first_seed)
     fields = {
         k: v
         for k, v in asdict(replace(base, **template)).items()
-        if k not in ("experiment", "method", "seed", "neat")
+        if k not in ("experiment", "method", "seed", "neat", "sources") and v is not None  # TOML has no null
     }
     fields["backend"] = "inprocess"  # one core per run: the pool already uses every core
     fields["workers"] = 0

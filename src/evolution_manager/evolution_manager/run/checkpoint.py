@@ -33,10 +33,12 @@ class CheckpointError(ValueError):
 
 
 def checkpoint_dir(run_dir: Path) -> Path:
+    """The run's checkpoints/ directory."""
     return Path(run_dir) / "checkpoints"
 
 
 def save_checkpoint(run_dir: Path, generation: int, config_digest: str, state: dict[str, Any]) -> Path:
+    """Write checkpoints/gen_GGGGGG.json (+ .npz for arrays) atomically; prune to the newest KEEP."""
     directory = checkpoint_dir(run_dir)
     directory.mkdir(parents=True, exist_ok=True)
     arrays: dict[str, np.ndarray] = {}
@@ -62,6 +64,7 @@ def save_checkpoint(run_dir: Path, generation: int, config_digest: str, state: d
 
 
 def list_checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
+    """(generation, path) of every checkpoint, oldest first."""
     directory = checkpoint_dir(run_dir)
     if not directory.is_dir():
         return []
@@ -79,6 +82,7 @@ def load_latest_checkpoint(run_dir: Path, config_digest: str) -> tuple[int, dict
 
 
 def load_checkpoint(path: Path, config_digest: str) -> dict[str, Any]:
+    """The state saved in a checkpoint file (CheckpointError naming the file on any problem)."""
     try:
         payload = json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:

@@ -2,7 +2,7 @@
 
 `[run]` holds the run options, `[neat]` the resolved NEAT parameters. The digest covers everything that
 changes results; `backend` and `workers` are left out on purpose (results do not depend on them, so a run
-may be resumed on another backend).
+may be resumed on another backend), and so is `generations` (so a finished run may be extended).
 """
 
 from __future__ import annotations
@@ -26,7 +26,9 @@ DEFAULT_PRESETS = {
     ("no-bearing", "neat"): "ap_5_nb",
 }
 DEFAULT_GENERATIONS = {"bearing": 1000, "no-bearing": 5000}
-NOT_IN_DIGEST = ("backend", "workers")
+# Left out of the digest: results do not depend on them (backend, workers), or a run may be extended
+# (generations: nothing before the last generation depends on the count; `evolve --resume --generations`).
+NOT_IN_DIGEST = ("backend", "workers", "generations")
 _FIELD_TYPES: dict[str, type] = {
     "experiment": str,
     "method": str,
@@ -51,32 +53,35 @@ class RunConfig:
     experiment: str
     method: str
     seed: int
-    generations: int
-    population: int = 150
+    # 0 = from the NEAT config (num_gens / pop_size), resolved once at start (run.settings)
+    generations: int = 0
+    population: int = 0
     neat_config: str = ""  # preset name or file; "" = the paper's preset for experiment/method
     backend: str = "inprocess"
     workers: int = 0  # 0 = all cores
     aggregation: str = "mean"
-    trials: int = 0  # 0 = the experiment default (10 / 5)
+    trials: int = 0  # 0 = from the NEAT config (num_trials; the experiment default 10 / 5)
     time_limit_s: float = 0.0  # 0 = the experiment default (300 / 80)
     checkpoint_every: int = 10
     test_every: int = 25
     test_envs: str = ""  # "" = ../shared/datasets/kim209/envs; "none" = no test evaluations
     test_limit: int = 0  # 0 = every test environment
     neat: dict[str, Any] = field(default_factory=dict)  # resolved NEAT parameters (filled at start)
+    sources: dict[str, str] = field(default_factory=dict)  # where each resolved value came from
 
     def validate(self, source: str = "config") -> RunConfig:
+        from neatgru_controller.task_io import EXPERIMENTS
+
         from evolution_manager.evaluation.evaluator import BACKENDS
         from evolution_manager.experiment.fitness import AGGREGATIONS
-        from evolution_manager.experiment.tasks import EXPERIMENTS
 
         checks = [
             ("experiment", self.experiment in EXPERIMENTS, f"one of {', '.join(EXPERIMENTS)}"),
             ("method", self.method in METHODS, f"one of {', '.join(METHODS)}"),
             ("backend", self.backend in BACKENDS, f"one of {', '.join(BACKENDS)}"),
             ("aggregation", self.aggregation in AGGREGATIONS, f"one of {', '.join(AGGREGATIONS)}"),
-            ("generations", self.generations >= 1, ">= 1"),
-            ("population", self.population >= 2, ">= 2"),
+            ("generations", self.generations >= 0, ">= 1 (0 = from the NEAT config)"),
+            ("population", self.population == 0 or self.population >= 2, ">= 2 (0 = from the NEAT config)"),
             ("checkpoint_every", self.checkpoint_every >= 1, ">= 1"),
             ("test_every", self.test_every >= 1, ">= 1"),
             ("trials", self.trials >= 0, ">= 0"),
@@ -94,13 +99,16 @@ class RunConfig:
         return self.neat_config or DEFAULT_PRESETS[(self.experiment, self.method)]
 
     def to_toml_dict(self) -> dict[str, Any]:
-        run = {k: v for k, v in asdict(self).items() if k != "neat"}
-        return {"run": run, "neat": dict(self.neat)}
+        run = {k: v for k, v in asdict(self).items() if k not in ("neat", "sources")}
+        sources = {"sources": dict(self.sources)} if self.sources else {}
+        return {"run": run, "neat": dict(self.neat), **sources}
 
     def digest(self) -> str:
         data = self.to_toml_dict()
+        data.pop("sources", None)  # provenance only: results do not depend on it
         for key in NOT_IN_DIGEST:
             data["run"].pop(key, None)
+        data["neat"].pop("num_gens", None)  # the NEAT alias of generations
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
     def save(self, path: Path) -> None:
@@ -132,7 +140,10 @@ class RunConfig:
             if not isinstance(value, kind) or isinstance(value, bool):
                 raise ValueError(f"{path}: [run] field {key!r} = {value!r} must be {kind.__name__}")
             values[key] = value
-        return cls(**values, neat=dict(data.get("neat", {}))).validate(str(path))
+        sources = data.get("sources", {})
+        if not isinstance(sources, dict):
+            raise ValueError(f"{path}: [sources] must be a table")
+        return cls(**values, neat=dict(data.get("neat", {})), sources=dict(sources)).validate(str(path))
 
 
 def _toml_safe(node: Any) -> Any:

@@ -26,6 +26,7 @@ class CsvLog:
             self._handle.flush()
 
     def write(self, row: dict[str, Any]) -> None:
+        """Append one row (missing columns stay empty)."""
         self._writer.writerow({k: _cell(row.get(k, "")) for k in self.columns})
         self._handle.flush()
 
@@ -35,6 +36,7 @@ class CsvLog:
         os.fsync(self._handle.fileno())
 
     def close(self) -> None:
+        """Flush and close the file."""
         if not self._handle.closed:
             self._handle.close()
 
@@ -45,6 +47,7 @@ def _cell(value: Any) -> Any:
 
 
 def read_rows(path: Path) -> list[dict[str, str]]:
+    """The rows of a CSV file as dicts of strings."""
     with open(path, newline="", encoding="utf-8") as handle:
         return list(csv.DictReader(handle))
 
@@ -90,4 +93,5 @@ def truncated_text(path: Path, columns: Sequence[str], keep_through: int, *, req
 
 
 def rewrite(path: Path, text: str) -> None:
+    """Replace a CSV file with `text`, atomically."""
     atomic_write_text(path, text)

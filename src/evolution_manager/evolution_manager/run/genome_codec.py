@@ -20,6 +20,7 @@ __all__ = ["genome_from_dict", "genome_to_dict", "write_genome_files"]
 
 
 def genome_from_dict(data: Any, source: str = "genome") -> Genome:
+    """A genome from neatnav genome JSON data (GenomeError naming `source`)."""
     return _from_dict(data, source)
 
 

@@ -8,24 +8,27 @@ Run directory (all files are plain text, JSON, TOML, CSV, NPZ or MCAP; none is p
 - `checkpoints/gen_GGGGGG.json` (+ `.npz`): Population state (RNG included) and loop state;
 - `runlog.mcap`: the MCAP run log (see runlog.py);
 - `DONE`: written when the last generation is finished.
+The loop computes each generation's row and test rows; reporters (run.reporters) write them out.
 A killed run resumes from its newest checkpoint: rows after it are dropped, the same generations are
 recomputed, and the results are identical to an uninterrupted run (nothing depends on wall time).
 """
 
 from __future__ import annotations
 
-import math
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, Protocol, TextIO
 
 import numpy as np
+from neatgru_controller.genome import Genome
 
-from evolution_manager.evaluation.evaluator import Evaluator, make_evaluator
+from evolution_manager.evaluation.evaluator import EvaluationInfo, Evaluator, make_evaluator
 from evolution_manager.experiment.tasks import (
+    BEARING_TICKS,
+    TEST_RADIUS_M,
     Task,
     TrialSet,
     default_test_envs_dir,
@@ -34,9 +37,17 @@ from evolution_manager.experiment.tasks import (
     make_task,
 )
 from evolution_manager.run import population_adapter as popa
-from evolution_manager.run.checkpoint import load_latest_checkpoint, save_checkpoint
+from evolution_manager.run.checkpoint import load_latest_checkpoint
 from evolution_manager.run.config import RunConfig
-from evolution_manager.run.csvlog import CsvLog, rewrite, truncated_text
+from evolution_manager.run.csvlog import rewrite, truncated_text
+from evolution_manager.run.genome_codec import genome_from_dict, genome_to_dict, write_genome_files
+from evolution_manager.run.reporters import (
+    CheckpointReporter,
+    CsvReporter,
+    Reporter,
+    RunLogReporter,
+    StdoutReporter,
+)
 from evolution_manager.run.runlog import RunLog
 
 GENERATION_COLUMNS = [
@@ -76,6 +87,7 @@ TEST_COLUMNS = [
     "crashes",
     "genome_file",
 ]
+WARM_UP_TICKS = 3  # ticks of the warm-up episodes: tick 1, then the controllers act (see _warm_up)
 TOPS_KEPT = (3, 2, 1)  # test picks: top 3 of this generation, top 2 of the previous, top 1 two back
 
 
@@ -83,20 +95,47 @@ class RunDirError(ValueError):
     """A run directory that cannot be started or resumed (message names the file and problem)."""
 
 
+class Search(Protocol):
+    """The ask/tell search the loop drives (neatgru_controller.population.Population; a toy in tests)."""
+
+    def ask(self) -> Sequence[Genome]:
+        """The genomes of the next generation."""
+        ...
+
+    def tell(self, fitness: np.ndarray) -> None:
+        """Their fitness (float64 [n], in ask order): breed the generation after."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything a resume needs (JSON-able, arrays allowed), RNG included."""
+        ...
+
+
 @dataclass
 class Hooks:
     """Factories the loop uses; tests swap in small fakes."""
 
-    new_population: Callable[[RunConfig], Any] = popa.new_population
-    restore_population: Callable[[RunConfig, dict[str, Any]], Any] = popa.restore_population
-    make_task: Callable[[RunConfig], Any] = field(default=lambda c: task_for(c))
+    new_population: Callable[[RunConfig], Search] = popa.new_population
+    restore_population: Callable[[RunConfig, dict[str, Any]], Search] = popa.restore_population
+    make_task: Callable[[RunConfig], Task] = field(default=lambda c: task_for(c))
     resolve_neat: Callable[[RunConfig], dict[str, Any]] = popa.resolve_neat_params
-    encode_genome: Callable[[Any], dict[str, Any]] | None = None
-    decode_genome: Callable[[dict[str, Any]], Any] | None = None
-    write_genome: Callable[[Any, Path], Any] | None = None
+
+
+@dataclass(frozen=True)
+class TestPick:
+    """One genome chosen for a test-set evaluation."""
+
+    __test__ = False  # not a pytest test class
+
+    label: str  # file stem under genomes/tested/, e.g. g25_r1 or best_g17
+    source_generation: int  # the generation it was evaluated in
+    rank: int  # its rank in that generation (1 = best)
+    train_fitness: float
+    genome: dict[str, Any]  # neatnav genome JSON
 
 
 def task_for(config: RunConfig) -> Task:
+    """The experiment's task with the run's trials, time limit and aggregation."""
     return make_task(
         config.experiment,
         config.seed,
@@ -149,8 +188,14 @@ def resume_run(
     backend: str | None = None,
     workers: int | None = None,
     stop_after: int | None = None,
+    generations: int | None = None,
 ) -> Path:
-    """Continue a killed run from its newest checkpoint (validates everything before touching files)."""
+    """Continue a killed run from its newest checkpoint (validates everything before touching files).
+
+    `generations` above the run's own extends it (a finished run too): the generation count is not in
+    the config digest and nothing before the last generation depends on it, so the extended run is
+    identical to one that asked for that many generations from the start.
+    """
     hooks = hooks or Hooks()
     out_dir = Path(out_dir)
     if not out_dir.is_dir():
@@ -160,49 +205,49 @@ def resume_run(
         config.backend = backend
     if workers is not None:
         config.workers = workers
+    planned = config.generations
+    if generations is not None and generations != planned:
+        if generations < planned:
+            raise RunDirError(f"{out_dir}: the run plans {planned} generations; --generations {generations} "
+                              "cannot shorten it")  # fmt: skip
+        extend_generations(config, generations)
     run = Evolution(config, out_dir, hooks, progress)
     run.begin_resume()
+    if config.generations != planned:  # validated: now record the new length
+        config.save(out_dir / "config.toml")
+        (out_dir / "DONE").unlink(missing_ok=True)
+        RunLogReporter(run.runlog).event(run.state.generation, f"extend to {generations}")
+        run.out.say(f"neatnav evolve: {out_dir}: extended from {planned} to {generations} generations")
     return run.loop(stop_after)
+
+
+def extend_generations(config: RunConfig, generations: int) -> None:
+    """Set the run's generation count (and its NEAT alias num_gens) to `generations`, in memory."""
+    config.generations = int(generations)
+    if "num_gens" in config.neat:
+        config.neat["num_gens"] = int(generations)
+    for key in ("run.generations", "neat.num_gens"):
+        if key in config.sources:
+            config.sources[key] = "option --generations (extension of the run)"
 
 
 # ---- the loop -------------------------------------------------------------------------------------------
 class Evolution:
+    """The generation loop of one run directory (see `start_run` / `resume_run`)."""
+
     def __init__(self, config: RunConfig, out_dir: Path, hooks: Hooks, progress: TextIO | None) -> None:
         self.config = config
         self.dir = out_dir
         self.hooks = hooks
-        self.progress = progress if progress is not None else sys.stderr
+        stream = progress if progress is not None else sys.stderr
+        self.out = StdoutReporter(stream, out_dir, config.generations)
         self.task = hooks.make_task(config)
         self.state = LoopState()
-        self.population: Any = None
+        self.population: Search | None = None
         self.runlog = RunLog(out_dir / "runlog.mcap")
         self._test_set: TrialSet | None = None
         self._evaluator: Evaluator | None = None
-        self._session_start = time.perf_counter()
-        self._session_generations = 0
-
-    # genome (de)serialisation: neatnav genome JSON unless a hook replaces it
-    def _encode(self, genome: Any) -> dict[str, Any]:
-        if self.hooks.encode_genome:
-            return self.hooks.encode_genome(genome)
-        from evolution_manager.run.genome_codec import genome_to_dict
-
-        return genome_to_dict(genome)
-
-    def _decode(self, data: dict[str, Any]) -> Any:
-        if self.hooks.decode_genome:
-            return self.hooks.decode_genome(data)
-        from evolution_manager.run.genome_codec import genome_from_dict
-
-        return genome_from_dict(data, source=f"{self.dir}/checkpoints")
-
-    def _write_genome(self, genome: Any, stem: Path) -> None:
-        if self.hooks.write_genome:
-            self.hooks.write_genome(genome, stem)
-            return
-        from evolution_manager.run.genome_codec import write_genome_files
-
-        write_genome_files(genome, stem)
+        self._reporters: list[Reporter] = []
 
     def _check_test_envs(self) -> None:
         """Fail at the start, not at generation 25, when the test environments are missing."""
@@ -214,14 +259,17 @@ class Evolution:
 
     @property
     def test_envs_dir(self) -> Path:
+        """The test environments directory (config test_envs, else kim209 from ../shared)."""
         return Path(self.config.test_envs) if self.config.test_envs else default_test_envs_dir()
 
     def begin_fresh(self) -> None:
+        """Build the first population (nothing is written yet)."""
         self._check_test_envs()
         self.population = self.hooks.new_population(self.config)
-        self.runlog.add("/neatnav/event", {"generation": 0, "event": "start"})
+        RunLogReporter(self.runlog).event(0, "start")
 
     def begin_resume(self) -> None:
+        """Load the newest checkpoint and cut every file back to it (validating all before rewriting)."""
         self._check_test_envs()
         digest = self.config.digest()
         found = load_latest_checkpoint(self.dir, digest)
@@ -248,49 +296,66 @@ class Evolution:
         if tests_text:
             rewrite(self.dir / "test_evals.csv", tests_text)
         runlog.truncate_after(generation)
-        runlog.add("/neatnav/event", {"generation": generation, "event": "resume"})
         self.runlog, self.population, self.state = runlog, population, loop
-        print(f"neatnav evolve: resuming {self.dir} after generation {generation}", file=self.progress)
+        RunLogReporter(runlog).event(generation, "resume")
+        self.out.event(generation, "resume")
+
+    def _make_reporters(self) -> list[Reporter]:
+        """CSV rows, then checkpoints, then the run log, then progress (the order of a checkpoint)."""
+        return [
+            CsvReporter(self.dir, GENERATION_COLUMNS, TEST_COLUMNS if self._tests_enabled else None),
+            CheckpointReporter(self.dir, self.config.digest(), self._checkpoint_state),
+            RunLogReporter(self.runlog),
+            self.out,
+        ]
 
     def loop(self, stop_after: int | None = None) -> Path:
         """Run the remaining generations; `stop_after` (tests) stops early after that generation."""
         config = self.config
         if self.state.generation >= config.generations:
-            print(
-                f"neatnav evolve: {self.dir} is already complete ({config.generations} generations)",
-                file=self.progress,
-            )
+            self.out.say(f"neatnav evolve: {self.dir} is already complete ({config.generations} generations)")
             return self.dir
-        gens = CsvLog(self.dir / "generations.csv", GENERATION_COLUMNS)
-        tests = CsvLog(self.dir / "test_evals.csv", TEST_COLUMNS) if self._tests_enabled else None
+        self._reporters = self._make_reporters()
         try:
             self._evaluator = make_evaluator(config.backend, config.workers or None)
+            self._warm_up()
             while self.state.generation < config.generations:
                 generation = self.state.generation + 1
-                self._one_generation(generation, gens, tests)
+                self._one_generation(generation)
                 if generation % config.checkpoint_every == 0 and generation < config.generations:
-                    self._checkpoint(gens, tests)
+                    self._checkpoint()
                 if stop_after is not None and generation >= stop_after:
                     return self.dir
-            self.runlog.add("/neatnav/event", {"generation": self.state.generation, "event": "finish"})
-            self._checkpoint(gens, tests)
+            for reporter in self._reporters:
+                reporter.event(self.state.generation, "finish")
+            self._checkpoint()
             (self.dir / "DONE").write_text(f"{self.state.generation}\n")
         finally:
-            gens.close()
-            if tests:
-                tests.close()
+            for reporter in self._reporters:
+                reporter.close()
             if self._evaluator is not None:
                 self._evaluator.close()
         return self.dir
+
+    def _warm_up(self) -> None:
+        """Compile (or load from numba's cache) the kernels before the first generation, so that its time
+        (generation_s) and the ETA do not include the one-time compile: a few ticks of the next
+        generation's batch run the same kernels. Episodes depend only on their inputs: nothing changes."""
+        assert self.population is not None and self._evaluator is not None
+        started = time.perf_counter()
+        trials = self.task.trials(self.state.generation + 1)
+        self._evaluator.run(list(self.population.ask()), self.task, trials, time_limit_ticks=WARM_UP_TICKS)
+        self.out.say(f"neatnav evolve: kernels ready in {time.perf_counter() - started:.1f} s (compile or "
+                     "cache load, not counted in the generation times)")  # fmt: skip
 
     @property
     def _tests_enabled(self) -> bool:
         return self.config.experiment == "bearing" and self.config.test_envs.lower() != "none"
 
-    def _one_generation(self, generation: int, gens: CsvLog, tests: CsvLog | None) -> None:
+    def _one_generation(self, generation: int) -> None:
         started = time.perf_counter()
+        assert self.population is not None and self._evaluator is not None
         genomes = list(self.population.ask())
-        assert self._evaluator is not None
         fitness = np.asarray(self._evaluator.evaluate(genomes, self.task, generation), dtype=np.float64)
         info = self._evaluator.last
         order = np.argsort(-fitness, kind="stable")  # ties keep population order: deterministic
@@ -298,42 +363,35 @@ class Evolution:
         self._remember(generation, genomes, fitness, order)
         row = self._generation_row(generation, genomes, fitness, order, info)
         self.population.tell(fitness)
-        if tests is not None and generation % self.config.test_every == 0:
-            self._test_evaluation(generation, tests)
+        if self._tests_enabled and generation % self.config.test_every == 0:
+            self._test_evaluation(generation)
         row["generation_s"] = time.perf_counter() - started
-        gens.write(row)
-        self.runlog.add(
-            "/neatnav/generation",
-            {
-                "generation": generation,
-                "best": row["best"],
-                "mean": row["mean"],
-                "species": row["species"],
-                "mean_nodes": row["mean_nodes"],
-                "mean_gru_nodes": row["mean_gru_nodes"],
-                "eval_s": row["eval_s"],
-                "robot_steps_per_s": row["robot_steps_per_s"],
-            },
-        )
         self.state.generation = generation
         self.state.elapsed_s += row["generation_s"]
-        self._session_generations += 1
-        self._print_progress(row)
+        for reporter in self._reporters:
+            reporter.generation(row)
 
-    def _remember(self, generation: int, genomes: list[Any], fitness: np.ndarray, order: np.ndarray) -> None:
+    def _remember(
+        self, generation: int, genomes: list[Genome], fitness: np.ndarray, order: np.ndarray
+    ) -> None:
         tops = [
-            [generation, rank + 1, float(fitness[i]), self._encode(genomes[i])]
+            [generation, rank + 1, float(fitness[i]), genome_to_dict(genomes[i])]
             for rank, i in enumerate(order[: TOPS_KEPT[0]])
         ]
         self.state.recent_tops = (self.state.recent_tops + [tops])[-len(TOPS_KEPT) :]
         champion = int(order[0])
         # Only a strictly higher aggregate replaces the all-time best (facts §7).
         if self.state.best is None or float(fitness[champion]) > float(self.state.best[1]):
-            self.state.best = [generation, float(fitness[champion]), self._encode(genomes[champion])]
-            self._write_genome(genomes[champion], self.dir / "genomes" / "best")
+            self.state.best = [generation, float(fitness[champion]), genome_to_dict(genomes[champion])]
+            write_genome_files(genomes[champion], self.dir / "genomes" / "best")
 
     def _generation_row(
-        self, generation: int, genomes: list[Any], fitness: np.ndarray, order: np.ndarray, info: Any
+        self,
+        generation: int,
+        genomes: list[Genome],
+        fitness: np.ndarray,
+        order: np.ndarray,
+        info: EvaluationInfo | None,
     ) -> dict[str, Any]:
         successes = info.outcomes.success.sum(axis=1) if info is not None else np.zeros(len(genomes))
         n_trials = info.outcomes.success.shape[1] if info is not None else 0
@@ -356,105 +414,74 @@ class Evolution:
         }
 
     # ---- test-set evaluation ------------------------------------------------------------------------------
-    def _test_picks(self, generation: int) -> list[tuple[str, int, int, float, dict[str, Any]]]:
-        """(label, source generation, rank, train fitness, genome dict) per genome to test."""
+    def _test_picks(self, generation: int) -> list[TestPick]:
+        """The genomes to test: the recent tops (TOPS_KEPT), and the all-time best if not tested yet."""
         picks = []
         for back, count in enumerate(TOPS_KEPT):
             index = len(self.state.recent_tops) - 1 - back
             if index < 0:
                 break
             for gen, rank, fit, genome in self.state.recent_tops[index][:count]:
-                picks.append((f"g{gen}_r{rank}", int(gen), int(rank), float(fit), genome))
+                picks.append(TestPick(f"g{gen}_r{rank}", int(gen), int(rank), float(fit), genome))
         best = self.state.best
         if best is not None and best[0] != self.state.tested_best_generation:
-            picked = {(p[1], p[2]) for p in picks}
+            picked = {(p.source_generation, p.rank) for p in picks}
             if (best[0], 1) not in picked:  # the all-time best may already be this or a recent top
-                picks.append((f"best_g{best[0]}", int(best[0]), 1, float(best[1]), best[2]))
+                picks.append(TestPick(f"best_g{best[0]}", int(best[0]), 1, float(best[1]), best[2]))
             self.state.tested_best_generation = int(best[0])
         return picks
 
     def test_set(self) -> TrialSet:
+        """The test environments, loaded once."""
         if self._test_set is None:
             self._test_set = load_test_set(self.test_envs_dir, self.config.test_limit or None)
         return self._test_set
 
-    def _test_evaluation(self, generation: int, tests: CsvLog) -> None:
+    def _test_evaluation(self, generation: int) -> None:
         picks = self._test_picks(generation)
         if not picks:
             return
         trials = self.test_set()
-        genomes = [self._decode(p[4]) for p in picks]
+        genomes = [genome_from_dict(p.genome, source=f"{self.dir}/checkpoints") for p in picks]
         assert self._evaluator is not None
         started = time.perf_counter()
-        from evolution_manager.experiment.tasks import BEARING_TICKS, TEST_RADIUS_M
-
         # The test protocol is fixed (1 m radius, 300 s) whatever the training time limit is.
         outcomes = self._evaluator.run(
             genomes, self.task, trials, success_radius_m=TEST_RADIUS_M, time_limit_ticks=BEARING_TICKS
         )
         metrics = ibug_metrics(outcomes, trials)
-        for i, (label, source_gen, rank, fit, _) in enumerate(picks):
-            stem = self.dir / "genomes" / "tested" / label
-            self._write_genome(genomes[i], stem)
-            row = {
-                "generation": generation,
-                "label": label,
-                "source_generation": source_gen,
-                "rank": rank,
-                "genome_id": getattr(genomes[i], "id", -1),
-                "train_fitness": fit,
-                "finishes": int(metrics["finishes"][i]),
-                "n_envs": trials.n_trials,
-                "success_rate": float(metrics["success_rate"][i]),
-                "traj_astar_mean": float(metrics["traj_astar_mean"][i]),
-                "traj_astar_median": float(metrics["traj_astar_median"][i]),
-                "mean_fitness": float(metrics["mean_fitness"][i]),
-                "crashes": int(metrics["crashes"][i]),
-                "genome_file": f"genomes/tested/{label}.json",
-            }
-            tests.write(row)
-            self.runlog.add(
-                "/neatnav/test_eval",
+        rows = []
+        for i, pick in enumerate(picks):
+            write_genome_files(genomes[i], self.dir / "genomes" / "tested" / pick.label)
+            rows.append(
                 {
-                    k: row[k]
-                    for k in ("generation", "label", "success_rate", "traj_astar_mean", "traj_astar_median")
-                },
+                    "generation": generation,
+                    "label": pick.label,
+                    "source_generation": pick.source_generation,
+                    "rank": pick.rank,
+                    "genome_id": getattr(genomes[i], "id", -1),
+                    "train_fitness": pick.train_fitness,
+                    "finishes": int(metrics["finishes"][i]),
+                    "n_envs": trials.n_trials,
+                    "success_rate": float(metrics["success_rate"][i]),
+                    "traj_astar_mean": float(metrics["traj_astar_mean"][i]),
+                    "traj_astar_median": float(metrics["traj_astar_median"][i]),
+                    "mean_fitness": float(metrics["mean_fitness"][i]),
+                    "crashes": int(metrics["crashes"][i]),
+                    "genome_file": f"genomes/tested/{pick.label}.json",
+                }
             )
-        print(
-            f"  test @ gen {generation}: {len(picks)} genomes x {trials.n_trials} envs in "
-            f"{time.perf_counter() - started:.1f} s; best success "
-            f"{100 * float(metrics['success_rate'].max()):.1f} %",
-            file=self.progress,
-        )
+        seconds = time.perf_counter() - started
+        for reporter in self._reporters:
+            reporter.tested(generation, rows, seconds)
 
-    # ---- checkpoint and progress ---------------------------------------------------------------------------
-    def _checkpoint(self, gens: CsvLog, tests: CsvLog | None) -> None:
-        gens.sync()
-        if tests:
-            tests.sync()
-        state = {"population": popa.population_state(self.population), "loop": vars(self.state).copy()}
-        save_checkpoint(self.dir, self.state.generation, self.config.digest(), state)
-        self.runlog.flush()
+    # ---- checkpoint ----------------------------------------------------------------------------------------
+    def _checkpoint_state(self) -> dict[str, Any]:
+        return {"population": popa.population_state(self.population), "loop": vars(self.state).copy()}
 
-    def _print_progress(self, row: dict[str, Any]) -> None:
-        remaining = self.config.generations - self.state.generation
-        per_gen = (time.perf_counter() - self._session_start) / max(1, self._session_generations)
-        print(
-            f"gen {row['generation']}/{self.config.generations}  best {row['best']:.4g}  "
-            f"mean {row['mean']:.4g}  species {row['species']}  "
-            f"{row['robot_steps_per_s']:.3g} robot-steps/s  {row['generation_s']:.2f} s/gen  "
-            f"ETA {_duration(remaining * per_gen)}",
-            file=self.progress,
-            flush=True,
-        )
-
-
-def _duration(seconds: float) -> str:
-    if not math.isfinite(seconds):
-        return "?"
-    minutes, secs = divmod(int(seconds), 60)
-    hours, minutes = divmod(minutes, 60)
-    return f"{hours}h{minutes:02d}m" if hours else f"{minutes}m{secs:02d}s"
+    def _checkpoint(self) -> None:
+        for reporter in self._reporters:
+            reporter.checkpoint(self.state.generation)
 
 
 def _genome_sizes(genomes: list[Any]) -> dict[str, float]:

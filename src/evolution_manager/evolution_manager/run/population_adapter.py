@@ -5,25 +5,20 @@ Keeping these calls together means a change in the search package's API touches 
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 from evolution_manager.run.config import RunConfig
 
 
 def resolve_neat_params(config: RunConfig) -> dict[str, Any]:
-    """The NEAT parameters of the run (a preset name, a TOML file or an original .ne file), with the
-    population size of the run applied."""
-    from neatgru_controller.config import PRESETS, config_from_ne, load_config
+    """The NEAT parameters of the run (a preset name, a TOML file or an original .ne file).
 
-    spec = config.preset
-    if spec in PRESETS:
-        neat = PRESETS[spec]
-    elif Path(spec).suffix == ".ne":
-        neat = config_from_ne(spec)
-    else:
-        neat = load_config(spec)
-    return neat.replace(pop_size=int(config.population)).to_dict()
+    Resolves the run's population, generations, trials and time limit once, in place, with their sources
+    (defaults < preset < --config file < options; see evolution_manager.run.settings).
+    """
+    from evolution_manager.run.settings import apply_settings, resolve_settings
+
+    return apply_settings(config, resolve_settings(config))
 
 
 def new_population(config: RunConfig) -> Any:

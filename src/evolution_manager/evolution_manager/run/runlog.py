@@ -63,10 +63,12 @@ TOPICS: dict[str, dict[str, Any]] = {
 
 @dataclass
 class RunLog:
+    """The MCAP run log, kept in memory and rewritten atomically at each flush."""
     path: Path
     records: list[tuple[str, int, dict[str, Any]]] = field(default_factory=list)  # (topic, log_time_ns, msg)
 
     def add(self, topic: str, message: dict[str, Any]) -> None:
+        """Add one JSON message on `topic` (log time: now)."""
         if topic not in TOPICS:
             raise ValueError(f"run log: unknown topic {topic!r}")
         self.records.append((topic, time.time_ns(), message))
@@ -76,6 +78,7 @@ class RunLog:
         self.records = [r for r in self.records if int(r[2].get("generation", 0)) <= generation]
 
     def flush(self) -> None:
+        """Rewrite runlog.mcap with every message so far."""
         buffer = io.BytesIO()
         writer = Writer(buffer, compression=CompressionType.NONE)
         writer.start(profile=PROFILE, library="neatnav evolution_manager")

@@ -29,11 +29,16 @@ def _shared() -> Path:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--robots", type=int, default=1500, help="robots in the batch")
-    parser.add_argument("--ticks", type=int, default=100, help="ticks per timed repeat")
-    parser.add_argument("--repeats", type=int, default=5, help="timed repeats (median reported)")
-    parser.add_argument("--python-robots", type=int, default=5, help="robots for the pure-Python reference")
-    parser.add_argument("--shared", type=Path, default=None, help="the ../shared data directory")
+    from neatnav.argtypes import positive_int
+
+    parser.add_argument("--robots", type=positive_int, default=1500, metavar="N", help="robots in the batch")
+    parser.add_argument("--ticks", type=positive_int, default=100, metavar="N", help="ticks per timed repeat")
+    parser.add_argument("--repeats", type=positive_int, default=5, metavar="N",
+                        help="timed repeats (median reported)")
+    parser.add_argument("--python-robots", type=positive_int, default=5, metavar="N",
+                        help="robots for the pure-Python reference")
+    parser.add_argument("--shared", type=Path, default=None, metavar="DIR",
+                        help="the shared data directory (default: ../shared)")
 
 
 def _time_loop(engine: Any, policy: Any, batch: Any, world_index: np.ndarray, ticks: int) -> dict[str, float]:

@@ -27,15 +27,22 @@ import numpy as np
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from evolution_manager.experiment.tasks import shared_dir
 
+    from neatnav.argtypes import non_negative_int, positive_float, positive_int
+
     shared = shared_dir()
-    parser.add_argument("--env", type=Path, default=shared / "datasets/kim209/envs/rand_env_1.png")
-    parser.add_argument("--genome", type=Path, default=shared / "genomes/bearing_neat_gru/g1")
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--population", type=int, default=150, help="genomes per evaluation")
-    parser.add_argument("--trials", type=int, default=4, help="environments per genome")
-    parser.add_argument("--time-limit-s", type=float, default=60.0, help="episode limit of the evaluation")
-    parser.add_argument("--skip-workers", action="store_true")
-    parser.add_argument("--domain-id", type=int, default=None)
+    parser.add_argument("--env", type=Path, default=shared / "datasets/kim209/envs/rand_env_1.png",
+                        metavar="FILE", help="environment of the lockstep episodes")
+    parser.add_argument("--genome", type=Path, default=shared / "genomes/bearing_neat_gru/g1", metavar="FILE",
+                        help="genome of the lockstep episodes and the evaluations")
+    parser.add_argument("--repeats", type=positive_int, default=5, metavar="N", help="timed repeats")
+    parser.add_argument("--population", type=positive_int, default=150, metavar="N",
+                        help="genomes per evaluation")
+    parser.add_argument("--trials", type=positive_int, default=4, metavar="N", help="environments per genome")
+    parser.add_argument("--time-limit-s", type=positive_float, default=60.0, metavar="S",
+                        help="episode limit of the evaluation in seconds")
+    parser.add_argument("--skip-workers", action="store_true", help="skip the 1 vs 2 worker-node evaluations")
+    parser.add_argument("--domain-id", type=non_negative_int, default=None, metavar="N",
+                        help="ROS_DOMAIN_ID (default: from the process id)")
 
 
 def _in_process_steps_per_s(env_path: Path, genome_path: Path, repeats: int) -> tuple[float, int]:
@@ -126,7 +133,6 @@ def run(args: argparse.Namespace) -> int:
             "env": args.env.name, "genome": str(args.genome), "sensor_source": source, **topics,
             "real_time_factor": round(topics["steps_per_s"] / 10.0, 1),
             "ratio_topics_vs_in_process": round(topics["steps_per_s"] / baseline, 4),
-            "target": ">= 1000 steps/s (100x real time)",
         }
     if not args.skip_workers:
         sizes = (args.population, args.trials, args.time_limit_s, args.repeats, args.genome)
@@ -145,7 +151,6 @@ def run(args: argparse.Namespace) -> int:
             "speedup_2_vs_1": round(statistics.median(one) / median_two, 3),
             f"speedup_2_vs_1_worker_{cores}_threads": round(statistics.median(one_all) / median_two, 3),
             "threads_per_worker": 1,
-            "target": ">= 1.7x (speedup_2_vs_1: the same thread budget per worker)",
         }
     print(json.dumps(report, indent=2))
     return 0

@@ -11,6 +11,7 @@ import argparse
 import importlib
 
 from neatnav.errors import CliError
+from neatnav.parsers import new_parser
 
 # target -> (module implementing it, one-line help)
 TARGETS: dict[str, tuple[str, str]] = {
@@ -18,14 +19,15 @@ TARGETS: dict[str, tuple[str, str]] = {
     "network": ("neatnav.bench.network", "batched network activations/s"),
     "evolve": ("neatnav.bench.evolve", "evaluation throughput of one generation"),
     "ros": ("neatnav.bench.ros", "ROS 2 simulator/controller round trips"),
+    "ray": ("neatnav.bench.ray", "the Ray backend beside processes, its overheads, a simulated scale-out"),
 }
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     targets = ", ".join(f"{name} ({help_text})" for name, (_, help_text) in TARGETS.items())
-    parser.add_argument("target", choices=sorted(TARGETS), help=f"what to measure: {targets}")
+    parser.add_argument("target", choices=sorted(TARGETS), metavar="WHAT", help=f"what to measure: {targets}")
     parser.add_argument(
-        "target_args", nargs=argparse.REMAINDER, help="arguments of the target (see TARGET -h)"
+        "target_args", nargs=argparse.REMAINDER, metavar="...", help="its options (`neatnav bench WHAT -h`)"
     )
 
 
@@ -39,6 +41,6 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(
             f"bench target {args.target!r} is not available yet (module {module_name} missing)"
         ) from exc
-    parser = argparse.ArgumentParser(prog=f"neatnav bench {args.target}", description=help_text)
+    parser = new_parser(f"neatnav bench {args.target}", help_text)
     module.add_arguments(parser)
     return int(module.run(parser.parse_args(args.target_args)) or 0)

@@ -5,30 +5,37 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from neatnav.argtypes import non_negative_int, positive_int
+from neatnav.ray_options import add_ray_address, join_ray
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--experiment", choices=("bearing", "no-bearing"), required=True)
-    parser.add_argument("--methods", default="neat,neat-gru", help="comma-separated (default neat,neat-gru)")
-    parser.add_argument("--runs", type=int, default=20, help="seeds per method (default 20)")
-    parser.add_argument("--first-seed", type=int, default=1, help="seeds are first-seed .. first-seed+runs-1")
-    parser.add_argument("--generations", type=int, help="default 1000 (bearing) / 5000 (no-bearing)")
-    parser.add_argument("--population", type=int, default=150)
-    parser.add_argument("--aggregation", choices=("mean", "median"), default="mean")
-    parser.add_argument("--trials", type=int, default=0)
-    parser.add_argument("--time-limit", type=float, default=0.0, help="episode limit in s (default 300 / 80)")
-    parser.add_argument("--checkpoint-every", type=int, default=10)
-    parser.add_argument("--test-every", type=int, default=25)
-    parser.add_argument("--test-envs", default="")
-    parser.add_argument("--test-limit", type=int, default=0)
-    parser.add_argument("--jobs", type=int, help="parallel runs (default: all cores)")
-    parser.add_argument("--out", type=Path, required=True)
+    from neatgru_controller.task_io import EXPERIMENTS
+
+    from neatnav.commands.evolve import add_run_options
+
+    parser.add_argument("--experiment", choices=EXPERIMENTS, required=True,
+                        help="bearing (maze navigation) or no-bearing")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR",
+                        help="campaign directory (running again resumes it)")
+    parser.add_argument("--methods", default="neat,neat-gru", help="comma-separated methods")
+    parser.add_argument("--runs", type=positive_int, default=20, metavar="N", help="seeds per method")
+    parser.add_argument("--first-seed", type=non_negative_int, default=1, metavar="N",
+                        help="seeds are first-seed .. first-seed + runs - 1")
+    add_run_options(parser)
+    parser.add_argument("--jobs", type=positive_int, metavar="N",
+                        help="parallel runs (default: all cores; ray: runs in flight and a local Ray's CPUs)")
+    parser.add_argument("--backend", choices=("processes", "ray"), default="processes",
+                        help="where the runs go: a process pool on this machine, or Ray tasks (local or a "
+                        "cluster; the campaign directory must then be a shared path on every node)")
+    add_ray_address(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from evolution_manager.run.campaign import make_spec, run_campaign
     from evolution_manager.run.config import METHODS
 
-    from neatnav.commands.evolve import run_settings
+    from neatnav.commands.evolve import print_overrides, run_settings
 
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     unknown = [m for m in methods if m not in METHODS]
@@ -37,7 +44,10 @@ def run(args: argparse.Namespace) -> int:
     if args.runs < 1:
         raise ValueError(f"--runs: must be >= 1, got {args.runs}")
     spec = make_spec(args.experiment, methods, args.runs, args.first_seed, **run_settings(args))
-    status = run_campaign(spec, args.out, jobs=args.jobs)
+    for _, config in spec.run_configs()[: len(methods)]:  # the first seed of each method: checks and notes
+        print_overrides(config, "campaign")
+    join_ray(args.backend, args.ray_address, args.jobs)  # before anything is written
+    status = run_campaign(spec, args.out, jobs=args.jobs, backend=args.backend, ray_address=args.ray_address)
     failed = {d: s for d, s in status.items() if s.startswith("failed")}
     print(f"{args.out}: {len(status) - len(failed)} runs complete, {len(failed)} failed")
     return 1 if failed else 0

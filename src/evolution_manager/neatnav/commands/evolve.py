@@ -8,45 +8,59 @@ import sys
 from pathlib import Path
 from typing import Any
 
-EXPERIMENTS = ("bearing", "no-bearing")
-METHODS = ("neat", "neat-gru")
-BACKENDS = ("inprocess", "processes", "ros")
+from evolution_manager.evaluation.evaluator import BACKENDS
+from evolution_manager.run.config import METHODS
+from neatgru_controller.task_io import EXPERIMENTS
+
+from neatnav.argtypes import non_negative_int, positive_float, positive_int
+from neatnav.ray_options import add_ray_address, join_ray
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--experiment", choices=EXPERIMENTS, help="bearing (maze navigation) or no-bearing")
-    parser.add_argument("--method", choices=METHODS, help="NEAT or NEAT-GRU")
-    parser.add_argument("--seed", type=int, help="run seed (everything is deterministic given it)")
-    parser.add_argument("--generations", type=int, help="default 1000 (bearing) / 5000 (no-bearing)")
-    parser.add_argument("--population", type=int, default=150, help="population size (default 150)")
-    parser.add_argument(
-        "--config",
-        default="",
-        help="NEAT parameters: preset name, TOML or .ne file "
-        "(default ap_35 / ap_39 / ap_4_nb / ap_5_nb by experiment and method)",
-    )
-    parser.add_argument("--backend", choices=BACKENDS, help="evaluation backend (default inprocess)")
-    parser.add_argument("--workers", type=int, help="worker processes / nodes (default: all cores)")
-    parser.add_argument(
-        "--aggregation",
-        choices=("mean", "median"),
-        default="mean",
-        help="trial aggregation: mean (the paper's runs) or median (HEAD)",
-    )
-    parser.add_argument("--trials", type=int, default=0, help="trials per generation (default 10 / 5)")
-    parser.add_argument("--time-limit", type=float, default=0.0, help="episode limit in s (default 300 / 80)")
-    parser.add_argument("--checkpoint-every", type=int, default=10, help="checkpoint period (generations)")
-    parser.add_argument("--test-every", type=int, default=25, help="test-set evaluation period (bearing)")
-    parser.add_argument(
-        "--test-envs",
-        default="",
-        help="test environments directory "
-        "(default ../shared/datasets/kim209/envs; 'none' disables test evaluations)",
-    )
-    parser.add_argument("--test-limit", type=int, default=0, help="use only the first N test environments")
-    parser.add_argument("--out", type=Path, help="new run directory")
-    parser.add_argument("--resume", type=Path, metavar="DIR", help="continue the killed run in DIR")
+    new_run = parser.add_argument_group("a new run (required unless --resume DIR)")
+    new_run.add_argument("--experiment", choices=EXPERIMENTS, help="bearing (maze navigation) or no-bearing")
+    new_run.add_argument("--method", choices=METHODS, help="NEAT or NEAT-GRU")
+    new_run.add_argument("--seed", type=non_negative_int, metavar="N",
+                         help="run seed (everything is deterministic given it)")
+    new_run.add_argument("--out", type=Path, metavar="DIR", help="new run directory (must not hold files)")
+    parser.add_argument("--resume", type=Path, metavar="DIR",
+                        help="continue the killed run in DIR; with --generations N, extend it to N")
+    add_run_options(parser)
+    parser.add_argument("--backend", choices=BACKENDS,
+                        help="evaluation backend (default: inprocess; with --resume, the run's own)")
+    parser.add_argument("--workers", type=positive_int, metavar="N",
+                        help="worker processes / ROS nodes / CPUs of a local Ray (default: all cores)")
+    add_ray_address(parser)
     parser.add_argument("--quiet", action="store_true", help="no per-generation progress on stderr")
+
+
+def add_run_options(parser: argparse.ArgumentParser) -> None:
+    """The run settings that `evolve` and `campaign` share (read back by `run_settings`)."""
+    parser.add_argument(
+        "--config", default="", metavar="PRESET_OR_FILE",
+        help="NEAT parameters: a preset (ap_35, ap_39, ap_4_nb, ap_5_nb), a TOML file with a [neat] table, "
+        "or an original .ne file (default: the paper's preset for the experiment and method). Precedence: "
+        "defaults < preset < this file < the options below; the run's config.toml records each source",
+    )  # fmt: skip
+    parser.add_argument("--generations", type=positive_int, metavar="N",
+                        help="generations (default: the config's num_gens, 1000 bearing / 5000 no-bearing)")
+    parser.add_argument("--population", type=positive_int, metavar="N",
+                        help="genomes per generation (default: the config's pop_size, 150)")
+    parser.add_argument("--trials", type=positive_int, metavar="N",
+                        help="episodes per genome per generation (default: the config's num_trials, 10 / 5)")
+    parser.add_argument("--time-limit-s", type=positive_float, metavar="S",
+                        help="training episode limit in seconds (default: 300 bearing, 80 no-bearing)")
+    parser.add_argument("--aggregation", choices=("mean", "median"), default="mean",
+                        help="how a genome's trial fitnesses combine: mean (the paper's runs) or median")
+    parser.add_argument("--checkpoint-every", type=positive_int, default=10, metavar="N",
+                        help="checkpoint period in generations")
+    parser.add_argument("--test-every", type=positive_int, default=25, metavar="N",
+                        help="test-set evaluation period in generations (bearing)")
+    parser.add_argument("--test-envs", default="", metavar="DIR",
+                        help="test environments (default: ../shared/datasets/kim209/envs; "
+                        "'none' skips the test evaluations)")  # fmt: skip
+    parser.add_argument("--test-limit", type=non_negative_int, default=0, metavar="N",
+                        help="use only the first N test environments (0 = all)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,44 +68,54 @@ def run(args: argparse.Namespace) -> int:
     from evolution_manager.run.loop import resume_run, start_run
 
     progress = io.StringIO() if args.quiet else sys.stderr
+    join_ray(args.backend, args.ray_address, args.workers)  # before anything is written
     if args.resume is not None:
         if args.out is not None:
             raise ValueError("--resume DIR and --out DIR are exclusive")
-        out = resume_run(args.resume, progress=progress, backend=args.backend, workers=args.workers)
+        # --generations N with --resume extends the run (identical to asking N from the start)
+        out = resume_run(args.resume, progress=progress, backend=args.backend, workers=args.workers,
+                         generations=args.generations)  # fmt: skip
         print(out)
         return 0
     missing = [name for name in ("experiment", "method", "seed", "out") if getattr(args, name) is None]
     if missing:
         raise ValueError(f"missing option(s): {', '.join('--' + m for m in missing)} (or use --resume DIR)")
-    neat_config = args.config
-    if neat_config and Path(neat_config).exists():
-        neat_config = str(Path(neat_config).resolve())
     config = RunConfig(
         experiment=args.experiment,
         method=args.method,
         seed=args.seed,
-        neat_config=neat_config,
         backend=args.backend or "inprocess",
         workers=args.workers or 0,
         **run_settings(args),
     )
+    print_overrides(config, "evolve")
     print(start_run(config, args.out, progress=progress))
     return 0
 
 
+def print_overrides(config: Any, command: str) -> None:
+    """One line on stderr per --config key that an option overrides with another value."""
+    from evolution_manager.run.settings import resolve_settings
+
+    for note in resolve_settings(config).notes:  # resolve_settings changes nothing: start_run resolves again
+        print(f"neatnav {command}: {note}", file=sys.stderr)
+
+
 def run_settings(args: argparse.Namespace) -> dict[str, Any]:
     """The RunConfig fields that `evolve` and `campaign` read from the same options."""
-    from evolution_manager.run.config import DEFAULT_GENERATIONS
-
     test_envs = args.test_envs
     if test_envs and test_envs.lower() != "none":
         test_envs = str(Path(test_envs).resolve())  # the run may be resumed from another directory
+    neat_config = args.config
+    if neat_config and Path(neat_config).exists():
+        neat_config = str(Path(neat_config).resolve())
     return dict(
-        generations=args.generations or DEFAULT_GENERATIONS[args.experiment],
-        population=args.population,
+        neat_config=neat_config,
+        generations=args.generations or 0,  # 0: from the NEAT config (evolution_manager.run.settings)
+        population=args.population or 0,
         aggregation=args.aggregation,
-        trials=args.trials,
-        time_limit_s=args.time_limit,
+        trials=args.trials or 0,
+        time_limit_s=args.time_limit_s or 0.0,
         checkpoint_every=args.checkpoint_every,
         test_every=args.test_every,
         test_envs=test_envs,

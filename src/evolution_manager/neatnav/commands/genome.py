@@ -18,14 +18,14 @@ from typing import Any
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
     show = actions.add_parser("show", help="print a summary of a genome")
-    show.add_argument("genome", type=Path, help="genome file (original text or .json)")
+    show.add_argument("genome", type=Path, help="genome file (original text or neatnav JSON)")
     show.add_argument("--json", action="store_true", help="print the summary as JSON")
     render = actions.add_parser("render", help="draw the network as a PNG")
-    render.add_argument("genome", type=Path)
+    render.add_argument("genome", type=Path, help="genome file (original text or neatnav JSON)")
     render.add_argument("--out", type=Path, required=True, help="PNG file to write")
     render.add_argument("--hide-disabled", action="store_true", help="leave disabled genes out")
     convert = actions.add_parser("convert", help="rewrite in the other format (by the --out suffix)")
-    convert.add_argument("genome", type=Path)
+    convert.add_argument("genome", type=Path, help="genome file (original text or neatnav JSON)")
     convert.add_argument("--out", type=Path, required=True, help="G.json for JSON, any other name for text")
 
 
@@ -33,6 +33,8 @@ def _print_summary(info: dict[str, Any]) -> None:
     by_kind = ", ".join(f"{kind} {count}" for kind, count in info["nodes_by_kind"].items())
     print(f"file:     {info['file']}")
     print(f"format:   {info['format']}")
+    if "converted_from" in info:
+        print(f"from:     {info['converted_from']}")
     print(f"genome:   id {info['genome_id']}")
     print(f"nodes:    {info['nodes']} ({by_kind})")
     print(f"GRU:      {len(info['gru_nodes'])} {info['gru_nodes']}")

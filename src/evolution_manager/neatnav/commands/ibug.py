@@ -16,32 +16,37 @@ from pathlib import Path
 
 from footbot_sim.constants import TICKS_PER_S
 
+from neatnav.argtypes import existing_file, non_negative_int, positive_float, positive_int
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    source = parser.add_mutually_exclusive_group(required=True)
+    source = parser.add_argument_group("environments (one of them is required)").add_mutually_exclusive_group(
+        required=True
+    )
     source.add_argument("--envs", nargs="+", metavar="DIR_OR_FILE",
                         help="environment files (PNG or neatnav JSON) or directories of them")
-    source.add_argument("--generate", type=int, metavar="N", help="run on N environments from our generator")
-    parser.add_argument("--seed", type=int, default=0, help="first generator seed (env i uses seed + i)")
-    parser.add_argument("--out", required=True, type=Path, help="output directory")
-    parser.add_argument("--time-limit", type=float, default=300.0, metavar="S", help="episode limit (s)")
-    parser.add_argument("--success-radius", type=float, default=1.0, metavar="M", help="stop radius (m)")
-    parser.add_argument("--astar-file", type=Path, metavar="FILE",
-                        help="per-environment A* lengths, one per line in environment order "
-                             "(default: computed, original C++ convention)")
-    parser.add_argument("--wall-box-px", type=int, metavar="PX",
-                        help="override the wall square side of every environment, in pixels (kim: 2 = 0.2 m; "
-                             "4 = the 0.4 m walls of some original builds, ibug-facts §9 Q4)")
+    source.add_argument("--generate", type=positive_int, metavar="N",
+                        help="run on N environments from our generator")
+    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory")
+    parser.add_argument("--seed", type=non_negative_int, default=0, metavar="N",
+                        help="first generator seed (environment i uses seed + i)")
+    parser.add_argument("--time-limit-s", type=positive_float, default=300.0, metavar="S",
+                        help="episode limit in seconds")
+    parser.add_argument("--success-radius-m", type=positive_float, default=1.0, metavar="M",
+                        help="goal radius in metres")
+    parser.add_argument("--astar-file", type=existing_file, metavar="FILE",
+                        help="per-environment A* lengths in m, one per line in environment order "
+                             "(default: computed with the original C++ A*)")
+    parser.add_argument("--wall-box-px", type=positive_int, metavar="PX",
+                        help="override the wall square side of every environment, in pixels (default: each "
+                             "file's own; kim mazes: 2 = 0.2 m walls, 4 = the 0.4 m walls of some original "
+                             "builds)")
     parser.add_argument("--no-trajectories", action="store_true", help="skip trajectories/*.csv")
     parser.add_argument("--no-render", action="store_true", help="skip grid.png")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
-    if not args.time_limit > 0:
-        raise ValueError(f"--time-limit: must be > 0 s, got {args.time_limit}")
-    if not args.success_radius > 0:
-        raise ValueError(f"--success-radius: must be > 0 m, got {args.success_radius}")
     from footbot_sim.envset import load_environment_set, read_astar_file
     from ibug_controller.runner import run_ibug, with_wall_box
 
@@ -51,8 +56,8 @@ def run(args: argparse.Namespace) -> int:
     summary = run_ibug(
         envs,
         args.out,
-        success_radius_m=args.success_radius,
-        time_limit_ticks=int(round(args.time_limit * TICKS_PER_S)),
+        success_radius_m=args.success_radius_m,
+        time_limit_ticks=int(round(args.time_limit_s * TICKS_PER_S)),
         progress=not args.quiet,
         write_trajectories=not args.no_trajectories,
         astar_lengths_m=astar,

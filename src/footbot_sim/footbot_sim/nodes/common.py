@@ -1,4 +1,4 @@
-"""What every neatnav node shares: topic and frame names, QoS, sensor presets by name, the process main loop."""
+"""What every neatnav node shares: topic and frame names, QoS, sensor presets by name, the main loop."""
 
 from __future__ import annotations
 
@@ -47,9 +47,10 @@ SENSOR_PRESETS: dict[str, SensorConfig] = {
 # Beam groups of presets with several (footbot_sim.ros_msgs.scan_groups): the I-Bug ring and front wedge.
 SCAN_GROUP_NAMES: dict[str, tuple[str, ...]] = {"ibug_24": ("ring", "wedge")}
 
-# Reliable and deep enough that a recorder or a slow controller loses nothing at 100x real time.
+# Reliable and deep: a recorder outside the lockstep loop (neatnav launch --record) that the OS stalls for
+# a moment on a loaded machine catches up on up to 1000 ticks (100 s of sim time) without losing one.
 SENSOR_QOS = QoSProfile(
-    depth=100, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+    depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
     durability=DurabilityPolicy.VOLATILE,
 )
 # Latched (tf2's static QoS, map_server's map QoS): a late subscriber still gets the last message.

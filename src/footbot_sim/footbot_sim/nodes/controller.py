@@ -22,7 +22,6 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from neatnav_interfaces.msg import EpisodeStatus
 from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64MultiArray
@@ -36,6 +35,7 @@ from footbot_sim.ros_msgs import (
     ranges_to_proximity,
     stamp_to_tick,
 )
+from neatnav_interfaces.msg import EpisodeStatus
 
 # make_policy(node) -> (BatchedPolicy, sensor preset name it expects); may read the node's parameters.
 PolicyFactory = Callable[[Node], tuple[Any, str]]
@@ -121,7 +121,7 @@ class ControllerNode(Node):
                 raise MessageError("status.proximity: readings must be finite and >= 0")
             return values
         parts = [ranges_to_proximity(scan.ranges, self.origin_radius_m, expected=size)  # type: ignore[union-attr]
-                 for scan, size in zip(self.scans, self.scan_sizes)]
+                 for scan, size in zip(self.scans, self.scan_sizes, strict=True)]
         return np.concatenate(parts) if parts else np.zeros(0)
 
     def observation(self, status: EpisodeStatus) -> Observation:

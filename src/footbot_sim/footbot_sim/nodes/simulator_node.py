@@ -4,8 +4,9 @@ Parameters (defaults in footbot_sim/config/simulator.yaml): `environment` (file:
 PNG; empty = generate from `seed`), `seed`, `sensors` (preset: evolved_12 | ibug_24 | range_only),
 `lockstep` (step once per command received) or `real_time_factor` (1.0 = 10 Hz, k = k x 10 Hz),
 `robot_name` (topic and frame prefix), `success_radius_m`, `time_limit_ticks`, `max_wheel_cm_s` (< 0 = no
-clamp, the I-Bug bridge), `autostart` + `min_subscribers` (start the first episode once that many nodes
-listen to `status`), `auto_reset`, `map_frame`, `odom_frame`. `use_sim_time` is accepted like on any node;
+clamp, the I-Bug bridge), `physics` (argos | kinematic: `engine.EpisodeParams.physics`), `autostart` +
+`min_subscribers` (start the first episode once that many nodes listen to `status`), `auto_reset`,
+`map_frame`, `odom_frame`. `use_sim_time` is accepted like on any node;
 the simulator is the clock's source and paces itself on the steady clock.
 
 Each tick publishes /clock first, then /tf (odom -> <robot>/base_link), the proximity scan(s), goal_range
@@ -24,8 +25,6 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import PointStamped, PoseStamped, TransformStamped, Twist
 from nav_msgs.msg import OccupancyGrid, Odometry
-from neatnav_interfaces.msg import EpisodeStatus
-from neatnav_interfaces.srv import GetEpisodeStatus, LoadEnvironment, ResetEpisode
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
@@ -52,9 +51,10 @@ from footbot_sim.ros_msgs import (
     set_stamp,
     twist_to_wheels,
     wheel_speeds_from_data,
-    wheels_to_body_velocity,
 )
 from footbot_sim.world import WorldBatch
+from neatnav_interfaces.msg import EpisodeStatus
+from neatnav_interfaces.srv import GetEpisodeStatus, LoadEnvironment, ResetEpisode
 
 # Parameters that may change while the node runs (the others shape the episode and are read once).
 RUNTIME_PARAMETERS = ("environment", "use_sim_time")
@@ -81,6 +81,7 @@ class SimulatorNode(Node):
         declare("success_radius_m", 1.0)
         declare("time_limit_ticks", 3000)
         declare("max_wheel_cm_s", 34.35)
+        declare("physics", "argos")
         declare("autostart", True)
         declare("min_subscribers", 1)
         declare("auto_reset", False)
@@ -96,7 +97,7 @@ class SimulatorNode(Node):
         self.params = engine.EpisodeParams(
             success_radius_m=float(value("success_radius_m")),
             time_limit_ticks=int(value("time_limit_ticks")),
-            max_wheel_cm_s=None if clamp < 0 else clamp,
+            max_wheel_cm_s=None if clamp < 0 else clamp, physics=str(value("physics")),
         )
         self.lockstep = bool(value("lockstep"))
         self.env = load_or_generate(str(value("environment")), int(value("seed")))
@@ -165,7 +166,8 @@ class SimulatorNode(Node):
         """Only `environment` (loaded and checked here, used by load_environment) and use_sim_time change."""
         for change in changes:
             if change.name not in RUNTIME_PARAMETERS:
-                return SetParametersResult(successful=False, reason=f"{change.name} is read-only once started")
+                reason = f"{change.name} is read-only once started"
+                return SetParametersResult(successful=False, reason=reason)
             if change.name != "environment":
                 continue
             try:
@@ -271,7 +273,7 @@ class SimulatorNode(Node):
         x, y = float(state.x[0]), float(state.y[0])
         goal = self.worlds.goal[0]
         return fill_status(
-            EpisodeStatus(), int(state.steps[0]), self.map_frame,
+            EpisodeStatus(), self.map_frame,
             robot=self.robot, episode=self.episode, tick=int(state.steps[0]), done=bool(state.done[0]),
             success=bool(state.success[0]), collided=bool(state.collided[0]),
             path_length_m=float(state.path_length[0]), distance_m=float(math.hypot(goal[0] - x, goal[1] - y)),
@@ -279,14 +281,13 @@ class SimulatorNode(Node):
             bearing=float(obs.bearing[0]), x=x, y=y, yaw=float(state.yaw[0]), proximity=obs.proximity[0],
         )  # fmt: skip
 
-    def _body_velocity(self, tick: int) -> tuple[float, float]:
-        """(m/s, rad/s) applied during the last tick: the command after the engine's wheel clamp."""
+    def _body_velocity(self) -> tuple[float, float, float]:
+        """(forward m/s, leftward m/s, yaw rate rad/s) of the body: the engine's drive state, in base_link."""
         assert self.state is not None
-        if tick == 0 or bool(self.state.done[0]):
-            return 0.0, 0.0
-        clamp = self.params.wheel_clamp
-        return wheels_to_body_velocity(np.clip(np.nan_to_num(self.command[0], posinf=0.0, neginf=0.0),
-                                               -clamp, clamp))
+        state = self.state
+        vx, vy, yaw = float(state.vx[0]), float(state.vy[0]), float(state.yaw[0])
+        cos_yaw, sin_yaw = math.cos(yaw), math.sin(yaw)
+        return cos_yaw * vx + sin_yaw * vy, -sin_yaw * vx + cos_yaw * vy, float(state.omega[0])
 
     def publish_frame(self, refresh: bool = False) -> None:
         """Publish the tick's topics, /clock first and status last; only topics someone hears are built."""
@@ -311,7 +312,8 @@ class SimulatorNode(Node):
             set_stamp(msg.header, tick)
             msg.header.frame_id, msg.child_frame_id = self.odom_frame, self.base_frame
             fill_pose(msg.pose.pose, x, y, yaw)
-            msg.twist.twist.linear.x, msg.twist.twist.angular.z = self._body_velocity(tick)
+            twist = msg.twist.twist
+            twist.linear.x, twist.linear.y, twist.angular.z = self._body_velocity()
             return msg
 
         def pose() -> PoseStamped:

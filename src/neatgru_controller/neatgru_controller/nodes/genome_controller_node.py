@@ -17,8 +17,7 @@ from rclpy.node import Node
 
 from neatgru_controller.formats import load_genome
 from neatgru_controller.policy import GenomePolicy
-
-SENSORS_FOR_TASK = {"bearing": "evolved_12", "no-bearing": "range_only"}
+from neatgru_controller.task_io import EXPERIMENTS, TASK_IOS
 
 
 def genome_policy(node: Node) -> tuple[Any, str]:
@@ -29,12 +28,12 @@ def genome_policy(node: Node) -> tuple[Any, str]:
         raise ValueError("parameter 'genome': a genome file is required")
     if not Path(path).is_file():
         raise FileNotFoundError(f"parameter 'genome': {path}: no such file")
-    if task_io not in SENSORS_FOR_TASK:
-        expected = ", ".join(SENSORS_FOR_TASK)
+    if task_io not in TASK_IOS:
+        expected = ", ".join(EXPERIMENTS)
         raise ValueError(f"parameter 'task_io': expected one of {expected}, got {task_io!r}")
     policy = GenomePolicy.from_genomes([load_genome(path)], np.zeros(1, dtype=np.int32), task_io)
     node.get_logger().info(f"genome {path} ({task_io})")
-    return policy, SENSORS_FOR_TASK[task_io]
+    return policy, TASK_IOS[task_io].sensors
 
 
 def make_genome_controller() -> Node:

@@ -1,0 +1,291 @@
+"""Ray for the `ray` evaluator and campaign backends: connecting, and gathering tasks that outlive workers.
+
+`connect(address)` joins an existing cluster (`ray start --head` elsewhere) or, with no address, starts a
+local Ray owned by this process: loopback only, no dashboard UI, no usage stats, token authentication with
+a fresh per-session token (nothing written under ~/.ray). A local Ray is fate-shared with this process: a
+small reaper process (Linux) kills what Ray leaves behind when this process dies, even by SIGKILL (Ray's
+own agents outlive their raylet). `gather` submits tasks, waits, and resubmits a task whose worker or node
+died, with a logged warning; an error raised by the task itself is re-raised unchanged.
+
+Ray is imported here only, and only when one of these functions runs, so that importing the evaluators or
+the CLI stays fast and works without Ray installed.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import logging
+import os
+import secrets
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+log = logging.getLogger("neatnav.ray")
+
+CONNECT_TIMEOUT_S = 25.0  # an unreachable cluster: a one-line error within 30 s
+TASK_RETRIES = 3  # resubmissions of one task after its worker or node died
+_SESSION_ENV = "NEATNAV_RAY_SESSION"  # marks every process of a local Ray this process started
+
+_state: dict[str, Any] = {"reaper": None, "atexit": False}
+
+
+class RayConnectError(ValueError):
+    """No Ray to use: unreachable address, version mismatch, failed start (one line)."""
+
+
+def one_line(text: object) -> str:
+    """Ray's multi-line messages (version mismatch, task errors) as one line."""
+    return " ".join(str(text).split())
+
+
+def ray_module() -> Any:
+    """`import ray` with usage statistics off (read at import and by the processes Ray starts)."""
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    import ray
+
+    return ray
+
+
+def connect(
+    address: str | None = None, *, num_cpus: int | None = None, timeout_s: float = CONNECT_TIMEOUT_S
+) -> bool:
+    """Make Ray usable in this process; returns True when this call connected (the caller shuts it down).
+
+    `address`: "HOST:PORT" of a cluster's head (or "auto", or a "ray://" client address); None or "" =
+    the RAY_ADDRESS environment variable, else a new local Ray with `num_cpus` CPUs (default: all cores;
+    ignored for a cluster).
+    Already connected: nothing happens (False).
+    """
+    address = address or os.environ.get("RAY_ADDRESS") or None
+    if "ray" in sys.modules and sys.modules["ray"].is_initialized():
+        return False
+    if address is None:
+        _start_local(num_cpus)
+    else:  # num_cpus: a cluster has the CPUs its nodes were started with
+        _probe(address, min(5.0, timeout_s))
+        _with_deadline(lambda: ray_module().init(address=address, logging_level="ERROR"), address, timeout_s)
+    if not _state["atexit"]:  # registered after Ray's own exit hook, so it runs before it
+        atexit.register(shutdown)
+        _state["atexit"] = True
+    return True
+
+
+def shutdown() -> None:
+    """Disconnect (and stop a local Ray this process started); no-op when not connected."""
+    ray = sys.modules.get("ray")
+    if ray is not None and ray.is_initialized():
+        ray.shutdown()
+    _state.pop("marker", None)
+    reaper = _state.pop("reaper", None)
+    if reaper is not None:
+        try:  # "now": Ray is down, kill whatever it left at once (no grace period)
+            reaper.stdin.write(b"now\n")
+            reaper.stdin.close()
+        except OSError:
+            pass
+        reaper.wait(timeout=10)
+
+
+def cluster_cpus() -> int:
+    """CPUs of the cluster this process is connected to (at least 1)."""
+    return max(1, int(ray_module().cluster_resources().get("CPU", 1)))
+
+
+def _start_local(num_cpus: int | None) -> None:
+    # Single-node mode: Ray then uses 127.0.0.1 as the node address, and every server of a node whose
+    # address is 127.0.0.1 listens on loopback only (read when ray is imported, inherited by its processes).
+    os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+    if "RAY_AUTH_MODE" not in os.environ:
+        # A token in the environment (inherited by Ray's processes) instead of one written to ~/.ray.
+        os.environ["RAY_AUTH_MODE"] = "token"
+        os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
+    marker = secrets.token_hex(8)
+    os.environ[_SESSION_ENV] = marker
+    ray = ray_module()
+    constants = sys.modules.get("ray._private.ray_constants")
+    if constants is not None:  # ray was imported before the variable was set (read once, at import)
+        constants.ENABLE_RAY_CLUSTER = False
+    try:
+        # In this thread, not under _with_deadline: Ray fate-shares its processes with the thread that
+        # started them (PR_SET_PDEATHSIG fires when that thread ends). Ray bounds its own start-up.
+        ray.init(num_cpus=num_cpus, include_dashboard=False, logging_level="ERROR")
+    except Exception as exc:  # any failure to start is reported as one line
+        raise RayConnectError(f"local Ray: {one_line(exc)}") from None
+    finally:
+        os.environ.pop(_SESSION_ENV, None)  # processes started later by this one are not Ray's
+    gcs = ray.get_runtime_context().gcs_address
+    if not gcs.startswith("127.0.0.1:"):
+        ray.shutdown()
+        raise RayConnectError(f"local Ray: bound to {gcs}, not to loopback; nothing was run")
+    _state["reaper"], _state["marker"] = _start_reaper(marker), marker
+
+
+def _probe(address: str, timeout_s: float) -> None:
+    """Fail fast when nothing listens at HOST:PORT (Ray itself retries for minutes)."""
+    if address == "auto" or "://" in address:
+        return
+    host, sep, port = address.rpartition(":")
+    if not sep or not port.isdigit():
+        raise RayConnectError(f"ray address {address!r}: expected HOST:PORT (e.g. 10.0.0.1:6379)")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise RayConnectError(f"ray address {address}: no Ray cluster reachable ({reason})") from None
+
+
+def _with_deadline(init: Callable[[], Any], address: str, timeout_s: float) -> None:
+    """Run `ray.init` with a deadline: a head that accepts TCP but never answers must not hang the CLI.
+
+    Only for joining a cluster (no process is started then; see _start_local).
+    """
+    box: dict[str, BaseException] = {}
+
+    def target() -> None:
+        try:
+            init()
+        except BaseException as exc:  # re-raised in the caller's thread below
+            box["error"] = exc
+
+    thread = threading.Thread(target=target, name="ray-connect", daemon=True)
+    # Ray's C++ client logs each failed try (once a second) on fd 2: keep them for a successful connect
+    # only, so that a failure reads as one line.
+    with tempfile.TemporaryFile() as captured:
+        sys.stderr.flush()
+        saved = os.dup(2)
+        os.dup2(captured.fileno(), 2)
+        try:
+            thread.start()
+            thread.join(timeout_s)
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        if not thread.is_alive() and "error" not in box:
+            captured.seek(0)
+            sys.stderr.write(captured.read().decode(errors="replace"))
+    if thread.is_alive():
+        raise RayConnectError(f"ray address {address}: no answer from a Ray cluster within {timeout_s:.0f} s")
+    if "error" in box:
+        raise RayConnectError(f"ray address {address}: {one_line(box['error'])}") from None
+
+
+def session_processes(marker: str | None = None) -> list[int]:
+    """PIDs of live processes of the local Ray with `marker` (None: of any local Ray started by neatnav)."""
+    tag = f"{_SESSION_ENV}={marker}\0" if marker else f"{_SESSION_ENV}="
+    found = []
+    for name in os.listdir("/proc") if sys.platform.startswith("linux") else []:
+        if name.isdigit() and int(name) != os.getpid():
+            try:
+                with open(f"/proc/{name}/environ", "rb") as f:
+                    if tag.encode() in f.read():
+                        found.append(int(name))
+            except OSError:  # gone, or not ours to read
+                pass
+    return found
+
+
+def local_session() -> str | None:
+    """The marker of the local Ray this process started (None: none, or joined a cluster)."""
+    return _state.get("marker")
+
+
+def reap(marker: str) -> None:
+    """The reaper's body: wait for stdin to close, then kill every process of the local Ray `marker`.
+
+    "now" on stdin: this process shut Ray down, kill what is left at once; a bare end of file: it died,
+    SIGTERM first and a grace period for Ray's own shutdown, then SIGKILL.
+    """
+    now = sys.stdin.buffer.read().strip() == b"now"
+    for sig, wait_s in (() if now else ((signal.SIGTERM, 3.0),)) + ((signal.SIGKILL, 0.0),):
+        for pid in session_processes(marker):
+            with contextlib.suppress(OSError):  # already gone
+                os.kill(pid, sig)
+        time.sleep(wait_s)
+
+
+def _start_reaper(marker: str) -> subprocess.Popen[bytes] | None:
+    if not sys.platform.startswith("linux"):
+        return None
+    code = f"from evolution_manager.evaluation.ray_cluster import reap; reap({marker!r})"
+    # Own session: a Ctrl-C in the terminal must not kill the reaper before it has reaped.
+    return subprocess.Popen(
+        [sys.executable, "-c", code],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+        close_fds=True,
+    )
+
+
+def _system_errors(ray: Any) -> tuple[type[BaseException], ...]:
+    """Failures of the machinery, not of the task: worth a resubmission."""
+    exc = ray.exceptions
+    names = ("WorkerCrashedError", "NodeDiedError", "ObjectLostError", "OutOfMemoryError")
+    return tuple(getattr(exc, n) for n in names if hasattr(exc, n))
+
+
+def gather(
+    submit: Callable[[int], Any],
+    n_tasks: int,
+    *,
+    what: str = "task",
+    retries: int = TASK_RETRIES,
+    max_in_flight: int | None = None,
+    on_result: Callable[[int, Any], None] | None = None,
+) -> list[Any]:
+    """Results of tasks 0..n_tasks-1 (`submit(i)` returns an ObjectRef), in index order.
+
+    A task whose worker or node died is resubmitted (a warning is logged) up to `retries` times; an
+    exception raised by the task is re-raised as itself. `on_result(i, result)` runs as each one arrives.
+    """
+    ray = ray_module()
+    system_errors = _system_errors(ray)
+    results: list[Any] = [None] * n_tasks
+    attempts = [0] * n_tasks
+    queue: Iterator[int] = iter(range(n_tasks))
+    limit = max(1, max_in_flight or n_tasks)
+    pending: dict[Any, int] = {}
+
+    def top_up() -> None:
+        while len(pending) < limit and (index := next(queue, None)) is not None:
+            pending[submit(index)] = index
+
+    top_up()
+    while pending:
+        ready, _ = ray.wait(list(pending), num_returns=1)
+        for ref in ready:
+            index = pending.pop(ref)
+            try:
+                results[index] = ray.get(ref)
+            except ray.exceptions.RayTaskError as exc:
+                cause = getattr(exc, "cause", None)
+                raise (cause if isinstance(cause, Exception) else exc) from None
+            except system_errors as exc:
+                attempts[index] += 1
+                if attempts[index] > retries:
+                    raise RuntimeError(
+                        f"{what} {index}: failed {attempts[index]} times, last: {one_line(exc)}"
+                    ) from None
+                log.warning(
+                    "%s %d: lost its worker (%s); resubmitted (retry %d of %d)",
+                    what,
+                    index,
+                    type(exc).__name__,
+                    attempts[index],
+                    retries,
+                )
+                pending[submit(index)] = index
+                continue
+            if on_result is not None:
+                on_result(index, results[index])
+        top_up()
+    return results

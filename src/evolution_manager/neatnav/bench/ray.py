@@ -1,0 +1,219 @@
+"""`neatnav bench ray`: the Ray backend beside the process pool, its overheads, and a simulated scale-out.
+
+All on this machine, in one run, with the same genomes and trials (bearing NEAT-GRU, the full-size
+generation by default: 150 genomes x 10 environments x 300 s):
+1. `processes` (W worker processes) and `ray` (a local Ray of W CPUs): seconds per generation (median of
+   --repeats after a warm-up generation), the ratio, and Ray's scheduling overhead per generation
+   (wall time - the batches' compute time / W: dispatch, object store, result transfer and imbalance);
+2. the per-batch cost of Ray itself: no-op batches (no genome) on the same shared work item, one at a time
+   (round trip) and all at once (driver time per batch);
+3. a simulated scale-out: a local Ray of --scale-cpus CPUs (as many 1-CPU worker processes) against one
+   of 1 CPU; on a machine with fewer cores the speed-up is bounded by its core count;
+4. a projection to N cores from the measured parts: per generation, the driver's serial work S (the
+   generation's mazes and A*, encoding, decoding, reproduction), the batches' compute C and the per-batch
+   driver cost o with 4N batches: T(N) = S + C/N + 4N·o. A campaign runs one run per core instead.
+The numbers are noisy on a small shared machine: medians and ratios, not single timings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of `neatnav bench ray`."""
+    from neatnav.argtypes import non_negative_int, positive_float, positive_int
+
+    parser.add_argument("--population", type=positive_int, default=150, metavar="N", help="genomes")
+    parser.add_argument("--trials", type=positive_int, default=10, metavar="N", help="mazes per genome")
+    parser.add_argument("--time-limit-s", dest="time_limit", type=positive_float, default=300.0, metavar="S",
+                        help="episode limit in seconds")
+    parser.add_argument("--repeats", type=positive_int, default=3, metavar="N",
+                        help="timed generations per backend (after one warm-up)")  # fmt: skip
+    parser.add_argument("--workers", type=positive_int, default=2, metavar="W",
+                        help="worker processes / local Ray CPUs of part 1")  # fmt: skip
+    parser.add_argument("--scale-cpus", type=positive_int, default=4, metavar="K",
+                        help="CPUs of the scaled-out local Ray of part 3 (against 1)")  # fmt: skip
+    parser.add_argument("--project", default="8,32,64", help="core counts of the projection")
+    parser.add_argument("--state", choices=("early", "complex"), default="early",
+                        help="generation-0 genomes or grown ones (see bench evolve)")  # fmt: skip
+    parser.add_argument("--seed", type=non_negative_int, default=1, metavar="N", help="seed of the genomes")
+    parser.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
+
+
+def _generations(backend: str, workers: int, genomes: list[Any], task: Any, repeats: int) -> Iterator[Any]:
+    """Yield (seconds, evaluator) per timed generation, after one warm-up generation."""
+    from evolution_manager.evaluation.evaluator import make_evaluator
+
+    with make_evaluator(backend, workers) as evaluator:
+        evaluator.evaluate(genomes, task, generation=1)  # kernels loaded, workers started
+        for repeat in range(repeats):
+            started = time.perf_counter()
+            evaluator.evaluate(genomes, task, generation=2 + repeat)
+            yield time.perf_counter() - started, evaluator
+
+
+def _timed(backend: str, workers: int, genomes: list[Any], task: Any, repeats: int) -> dict[str, Any]:
+    seconds, overhead, compute, batches = [], [], [], []
+    for s, evaluator in _generations(backend, workers, genomes, task, repeats):
+        seconds.append(s)
+        if backend == "ray":
+            overhead.append(evaluator.overhead_s)
+            compute.append(sum(evaluator.batch_seconds))
+            batches.append(len(evaluator.batch_seconds))
+    out: dict[str, Any] = {"s_per_gen": statistics.median(seconds), "seconds": [round(s, 3) for s in seconds]}
+    if backend == "ray":
+        out.update(
+            overhead_ms=1000 * statistics.median(overhead),
+            compute_s=statistics.median(compute),
+            batches=batches[0],
+        )
+    return out
+
+
+def _batch_overhead(task: Any, cpus: int, n: int = 64) -> dict[str, float]:
+    """Ray's own cost per batch: no-op batches on a generation's shared work item (local Ray)."""
+    from evolution_manager.evaluation import ray_cluster
+    from evolution_manager.evaluation.ray_evaluator import run_batch
+    from evolution_manager.evaluation.work import encode_trial_source, work_item
+    from evolution_manager.experiment.tasks import SimOptions
+
+    owned = ray_cluster.connect(num_cpus=cpus)
+    try:
+        ray = ray_cluster.ray_module()
+        remote = ray.remote(num_cpus=1, max_retries=0)(run_batch)
+        trials = task.trials(1)
+        options: SimOptions = {
+            "success_radius_m": None,
+            "time_limit_ticks": None,
+            "record_trajectories": False,
+        }
+        shared = [ray.put(work_item(task, encode_trial_source(trials), [], options))]
+        ray.get([remote.remote(shared, []) for _ in range(8)])  # warm: workers up, shared item decoded
+        started = time.perf_counter()
+        for _ in range(n):
+            ray.get(remote.remote(shared, []))
+        round_trip = (time.perf_counter() - started) / n
+        started = time.perf_counter()
+        ray.get([remote.remote(shared, []) for _ in range(n)])
+        throughput = (time.perf_counter() - started) / n
+    finally:
+        if owned:
+            ray_cluster.shutdown()
+    return {"round_trip_ms": 1000 * round_trip, "per_batch_ms": 1000 * throughput}
+
+
+def _serial_seconds(genomes: list[Any], task: Any) -> dict[str, float]:
+    """The driver's work per generation that no backend parallelises (median of 3)."""
+    from evolution_manager.evaluation.genome_columns import genome_to_columns
+    from evolution_manager.evaluation.work import decode_outcomes, encode_outcomes
+    from evolution_manager.experiment.tasks import Outcomes
+    from neatgru_controller.config import PRESETS
+    from neatgru_controller.population import Population, start_genome
+
+    trials_s, encode_s, decode_s, tell_s = [], [], [], []
+    shape = (len(genomes), task.n_trials)  # the replies' size matters, not their values
+    flags, zeros = np.zeros(shape, dtype=bool), np.zeros(shape)
+    reply = encode_outcomes(Outcomes(flags, flags, zeros.astype(np.int32), zeros, zeros))
+    pop = Population(PRESETS["ap_35"].replace(pop_size=len(genomes)), 1, start=start_genome(15, 2))
+    rng = np.random.default_rng(0)
+    for generation in range(2, 5):
+        started = time.perf_counter()
+        task.trials(generation)
+        trials_s.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        [genome_to_columns(g) for g in genomes]
+        encode_s.append(time.perf_counter() - started)
+        started = time.perf_counter()
+        decode_outcomes(reply)
+        decode_s.append(time.perf_counter() - started)
+        pop.ask()
+        started = time.perf_counter()
+        pop.tell(rng.random(len(genomes)))
+        tell_s.append(time.perf_counter() - started)
+    parts = {
+        "trials_s": statistics.median(trials_s),
+        "encode_s": statistics.median(encode_s),
+        "decode_s": statistics.median(decode_s),
+        "tell_s": statistics.median(tell_s),
+    }
+    parts["serial_s"] = sum(parts.values())
+    return parts
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the four parts and print them (and --json)."""
+    from evolution_manager.experiment.tasks import make_task
+    from neatgru_controller.config import PRESETS
+    from neatgru_controller.population import Population, start_genome
+
+    from neatnav.bench.evolve import grown_population
+
+    cores = os.cpu_count() or 1
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else cores
+    task = make_task("bearing", args.seed, n_trials=args.trials, time_limit_s=args.time_limit)
+    if args.state == "early":
+        config = PRESETS["ap_35"].replace(pop_size=args.population)
+        genomes = Population(config, args.seed, start=start_genome(15, 2)).ask()
+    else:
+        genomes = grown_population(args.population, args.seed, 10.0)[0]
+    report: dict[str, Any] = {
+        "machine_cores": cores,
+        "usable_cores": usable,
+        "generation": f"{args.population} genomes x {args.trials} envs x {args.time_limit:g} s "
+        f"({args.state})",
+    }
+    print(f"bench ray: bearing NEAT-GRU, {report['generation']}; {cores} cores ({usable} usable); "
+          f"medians of {args.repeats} generations after a warm-up")  # fmt: skip
+
+    processes = _timed("processes", args.workers, genomes, task, args.repeats)
+    ray = _timed("ray", args.workers, genomes, task, args.repeats)
+    report["processes"], report["ray"] = processes, ray
+    report["ray_over_processes"] = ray["s_per_gen"] / processes["s_per_gen"]
+    print(f"1. processes ({args.workers} workers): {processes['s_per_gen']:.2f} s/gen {processes['seconds']}")
+    print(f"   ray ({args.workers} CPUs, {ray['batches']} batches): {ray['s_per_gen']:.2f} s/gen "
+          f"{ray['seconds']}")  # fmt: skip
+    print(f"   ratio ray/processes {report['ray_over_processes']:.3f} (target <= 1.10)")
+    print(f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall - compute/{args.workers}; "
+          f"batch compute {ray['compute_s']:.2f} CPU-s/gen)")  # fmt: skip
+
+    per_batch = _batch_overhead(task, args.workers)
+    report["per_batch"] = per_batch
+    print(f"2. ray per batch: round trip {per_batch['round_trip_ms']:.2f} ms, "
+          f"driver time {per_batch['per_batch_ms']:.2f} ms (no-op batches, all in flight)")  # fmt: skip
+
+    one = _timed("ray", 1, genomes, task, args.repeats)
+    many = _timed("ray", args.scale_cpus, genomes, task, args.repeats)
+    speedup = one["s_per_gen"] / many["s_per_gen"]
+    report["scale_out"] = {"cpus_1": one, f"cpus_{args.scale_cpus}": many, "speedup": speedup}
+    print(f"3. scale-out: ray 1 CPU {one['s_per_gen']:.2f} s/gen, {args.scale_cpus} CPUs "
+          f"{many['s_per_gen']:.2f} s/gen: speed-up {speedup:.2f}x "
+          f"(bounded by the {usable} usable cores)")  # fmt: skip
+
+    serial = _serial_seconds(genomes, task)
+    compute = ray["compute_s"]
+    o = per_batch["per_batch_ms"] / 1000
+    one_core = serial["serial_s"] + compute + 4 * o
+    projection = {}
+    for n in [int(x) for x in args.project.split(",") if x.strip()]:
+        t = serial["serial_s"] + compute / n + 4 * n * o
+        projection[n] = {"s_per_gen": t, "speedup": one_core / t}
+    report["serial"], report["projection"] = serial, projection
+    print(f"4. projection (one run): serial S = {serial['serial_s'] * 1000:.0f} ms/gen (mazes+A* "
+          f"{serial['trials_s'] * 1000:.0f}, encode {serial['encode_s'] * 1000:.0f}, decode "
+          f"{serial['decode_s'] * 1000:.0f}, tell {serial['tell_s'] * 1000:.0f}), compute C = {compute:.2f} "
+          f"CPU-s/gen, o = {o * 1000:.2f} ms/batch")  # fmt: skip
+    for n, p in projection.items():
+        print(f"   {n:3d} cores: {p['s_per_gen']:.3f} s/gen, speed-up {p['speedup']:.1f}x over 1 core")
+    if args.json:
+        args.json.write_text(json.dumps(report, indent=2, default=float) + "\n", encoding="utf-8")
+    return 0
