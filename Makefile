@@ -55,10 +55,11 @@ test: lint
 test-fast: venv
 	$(PY) -m pytest -q -x tests -m "not slow"
 
-# ruff, then the architecture contracts of pyproject.toml [tool.importlinter] (layers, rclpy, no cycles).
+# ruff, the architecture contracts of pyproject.toml [tool.importlinter] (layers, rclpy, no cycles), mypy.
 lint: venv
 	$(VENV)/bin/ruff check src tests scripts benchmarks examples
 	$(VENV)/bin/lint-imports
+	$(VENV)/bin/mypy
 
 bench: bench-sim bench-network bench-evolve bench-ros
 

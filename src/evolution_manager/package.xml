@@ -7,6 +7,7 @@
   <maintainer email="dev@neatnav.invalid">neatnav developers</maintainer>
   <license>MIT</license>
   <exec_depend>footbot_sim</exec_depend>
+  <exec_depend>neatnav_interfaces</exec_depend>
   <exec_depend>ibug_controller</exec_depend>
   <exec_depend>neatgru_controller</exec_depend>
   <exec_depend>rclpy</exec_depend>

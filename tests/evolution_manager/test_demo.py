@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -41,6 +42,8 @@ def test_demo_without_kim_generates_envs_and_reports(tmp_path: Path, monkeypatch
     demo = (out / "report" / "demo.md").read_text()
     assert "| I-Bug 2 (neatnav) |" in demo and "| neat-gru best (run/" in demo and "results/" in demo
     assert "| paper genome" not in demo
+    images = re.findall(r"\]\(([^)]+\.png)\)", demo)
+    assert "head_to_head.png" in images and all((out / "report" / i).exists() for i in images)
     # A second demo replaces its own output; a foreign directory is refused.
     assert main(args) == 0
     (tmp_path / "other").mkdir()

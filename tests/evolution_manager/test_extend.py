@@ -80,6 +80,8 @@ def test_campaign_extends_runs_and_generations_identically(tmp_path: Path) -> No
     # asking the same again does nothing; fewer runs, fewer generations or other settings are refused
     again = run_campaign(_spec(2, 5), tmp_path / "grown", jobs=2, progress=log)
     assert set(again.values()) == {"already done"}
+    unset = run_campaign(_spec(2, 0), tmp_path / "grown", jobs=2, progress=log)  # no --generations: keep 5
+    assert set(unset.values()) == {"already done"}
     for spec, message in ((_spec(1, 5), "cannot remove runs"), (_spec(2, 4), "cannot shorten"),
                           (_spec(2, 5, aggregation="median"), "another campaign")):  # fmt: skip
         with pytest.raises(ValueError, match=message):

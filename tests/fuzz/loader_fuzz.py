@@ -7,13 +7,14 @@ fields replaced by arbitrary JSON, TOML tables with arbitrary values, re-encoded
 damaged but checksummed image data) and random bytes.
 
 The contract (`check`): a loader returns a value or raises its own error type with a one-line message;
-never another exception, never more than `TIME_LIMIT_S` seconds, never more than `MEMORY_LIMIT_BYTES`
-of extra resident memory. Used by tests/fuzz/test_fuzz_loaders.py (a few hundred inputs per loader) and
-benchmarks/fuzz_loaders.py (10,000 or more).
+never another exception, never more than `TIME_LIMIT_S` CPU seconds (and `WALL_LIMIT_S` wall seconds),
+never more than `MEMORY_LIMIT_BYTES` of extra resident memory. Used by tests/fuzz/test_fuzz_loaders.py
+(a few hundred inputs per loader) and benchmarks/fuzz_loaders.py (10,000 or more).
 """
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import re
@@ -29,7 +30,8 @@ from typing import Any
 import numpy as np
 from hypothesis import strategies as st
 
-TIME_LIMIT_S = 1.0
+TIME_LIMIT_S = 1.0  # CPU seconds: the machine's load cannot make a loader look slow
+WALL_LIMIT_S = 5.0  # and a generous wall-clock bound, for anything that waits instead of computing
 MEMORY_LIMIT_BYTES = 1 << 30
 
 # Tokens that break parsers: huge and special numbers, brackets, quotes, separators, NUL, non-ASCII.
@@ -66,7 +68,7 @@ def _rss_bytes() -> int:
 def check(case: LoaderCase, path: Path, data: bytes, baseline_rss: int) -> str:
     """Write `data` to `path`, load it; 'ok' or 'refused', else raise ContractViolation."""
     path.write_bytes(data)
-    began = time.perf_counter()
+    began, began_cpu = time.perf_counter(), time.process_time()
     try:
         case.load(path)
         result = "ok"
@@ -79,9 +81,11 @@ def check(case: LoaderCase, path: Path, data: bytes, baseline_rss: int) -> str:
         result = "refused"
     except Exception as exc:  # noqa: BLE001 - the point: any other type breaks the contract
         raise ContractViolation(f"{case.name}: {type(exc).__name__}: {exc}") from exc
-    elapsed = time.perf_counter() - began
-    if elapsed > TIME_LIMIT_S:
-        raise ContractViolation(f"{case.name}: took {elapsed:.2f} s (limit {TIME_LIMIT_S} s)")
+    cpu, elapsed = time.process_time() - began_cpu, time.perf_counter() - began
+    if cpu > TIME_LIMIT_S or elapsed > WALL_LIMIT_S:
+        raise ContractViolation(
+            f"{case.name}: took {cpu:.2f} CPU s, {elapsed:.2f} s (limits {TIME_LIMIT_S}, {WALL_LIMIT_S})"
+        )
     grown = _rss_bytes() - baseline_rss
     if grown > MEMORY_LIMIT_BYTES:
         raise ContractViolation(f"{case.name}: peak memory grew by {grown >> 20} MiB")
@@ -90,6 +94,16 @@ def check(case: LoaderCase, path: Path, data: bytes, baseline_rss: int) -> str:
 
 def baseline_rss() -> int:
     return _rss_bytes()
+
+
+def warm_up(case: LoaderCase, path: Path, seeds: list[bytes]) -> None:
+    """Load every seed once untimed (numba caches, lazy imports), then once more under the contract."""
+    for data in seeds:
+        path.write_bytes(data)
+        with contextlib.suppress(case.error):
+            case.load(path)
+    for data in seeds:
+        check(case, path, data, baseline_rss())
 
 
 # ----------------------------------------------------------------------------------------- strategies

@@ -79,7 +79,7 @@ def test_experiment_writes_summary_per_env_trajectories_and_grid(tmp_path, capsy
     params = EpisodeParams(time_limit_ticks=600, max_wheel_cm_s=None)
     summary = run_experiment(envs, IBugPolicy(IBUG_24), IBUG_24, params, tmp_path, label="ibug2",
                              progress=True, astar_lengths_m=[9.0, 10.0])
-    assert "2/2 done" in capsys.readouterr().err  # the progress bar
+    assert "2/2 robots done" in capsys.readouterr().err  # the progress line (no terminal: plain lines)
     assert (tmp_path / "grid.png").stat().st_size > 1000
     room_xy = read_trajectory_csv(tmp_path / "trajectories" / "closed_room.csv")
     assert room_xy.shape == (601, 2)

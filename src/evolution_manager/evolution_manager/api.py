@@ -150,11 +150,11 @@ def evolve(
     if isinstance(generations, bool) or not isinstance(generations, int) or generations < 1:
         raise ValueError(f"evolve: generations must be an integer >= 1, got {generations!r}")
     neat = _neat_config(config)
-    if start is None and hasattr(fitness, "task_io"):
+    if start is None and hasattr(fitness, "trials") and hasattr(fitness, "experiment"):  # a Task
         from neatgru_controller.population import start_genome
         from neatgru_controller.task_io import task_io
 
-        io = task_io(fitness.task_io)
+        io = task_io(fitness.experiment)
         start = start_genome(io.n_inputs - 1, io.n_outputs)  # the bias is not an input of start_genome
     population = Population(neat, int(seed), start=start)
     evaluate = _fitness_caller(fitness, neat)

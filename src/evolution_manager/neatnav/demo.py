@@ -70,6 +70,14 @@ def full_run_note(paper: bool) -> str:
     )
 
 
+DEMO_FIGURES = (  # report figures that demo.md shows (file, alt text)
+    ("test_success_bearing.png", "test success per test generation"),
+    ("traj_astar_box.png", "traj/A* per controller over successes"),
+    ("head_to_head.png", "per maze, each genome against I-Bug"),
+    ("fitness_bearing.png", "training fitness"),
+)
+
+
 def demo_table(controllers_csv: Path) -> str:
     """The demo's table (Markdown) from the report's controllers.csv."""
     import csv
@@ -132,9 +140,14 @@ def run_demo(out: Path, settings: DemoSettings) -> None:
     ]
     build_report(run_dir, out / "report", test_envs=test_dir, render_envs=4, paper_genomes=paper, intro=intro)
     table = demo_table(out / "report" / "controllers.csv")
-    (out / "report" / "demo.md").write_text(
+    report = out / "report"
+    figures = [(name, caption) for name, caption in DEMO_FIGURES if (report / name).exists()]
+    figures += [(p.relative_to(report).as_posix(), f"trajectories: {p.parent.name.replace('_', ' ')}")
+                for p in sorted(report.glob("renders/*/grid.png"))]  # fmt: skip
+    (report / "demo.md").write_text(
         f"# neatnav demo\n\n{intro[0]}\n\n{table}\n{intro[1]}\n\n"
-        "Every figure and table: [index.html](index.html) ([summary.md](summary.md)).\n"
+        + "".join(f"![{caption}]({name})\n\n" for name, caption in figures)
+        + "Every figure and table: [index.html](index.html) ([summary.md](summary.md)).\n"
     )
     print(table)
     print(intro[1])

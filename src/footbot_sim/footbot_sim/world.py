@@ -32,15 +32,23 @@ import numpy as np
 
 
 class EnvironmentLike(Protocol):
-    """The fields of `footbot_sim.environment.Environment` that the engines read."""
+    """The fields of `footbot_sim.environment.Environment` that the engines read (read-only, so that the
+    frozen Environment dataclass satisfies the protocol)."""
 
-    pixels: np.ndarray
-    resolution_m: float
-    origin_m: tuple[float, float]
-    wall_box_px: int
-    start: tuple[float, float, float]
-    goal: tuple[float, float]
-    name: str
+    @property
+    def pixels(self) -> np.ndarray: ...
+    @property
+    def resolution_m(self) -> float: ...
+    @property
+    def origin_m(self) -> tuple[float, float]: ...
+    @property
+    def wall_box_px(self) -> int: ...
+    @property
+    def start(self) -> tuple[float, float, float]: ...
+    @property
+    def goal(self) -> tuple[float, float]: ...
+    @property
+    def name(self) -> str: ...
 
 
 def cell_grid(pixels: np.ndarray, wall_box_px: int) -> np.ndarray:

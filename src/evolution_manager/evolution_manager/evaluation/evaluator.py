@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from neatgru_controller.genome import Genome
 
+from evolution_manager.evaluation.lifeline import die_with_parent
 from evolution_manager.evaluation.work import decode_outcomes, encode_trial_source, run_work, work_item
 from evolution_manager.experiment.tasks import Outcomes, SimOptions, Task, TrialSet
 
@@ -169,7 +170,10 @@ class ProcessEvaluator(_ChunkedEvaluator):
         if self._pool is None:
             # spawn: no forked copy of the parent's numba/threads state, same behaviour on every OS.
             self._pool = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=multiprocessing.get_context("spawn")
+                max_workers=self.workers,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=die_with_parent,  # no orphans when this process is killed
+                initargs=(os.getpid(),),
             )
         futures = [self._pool.submit(run_work, request) for request in requests]
         return lambda: [future.result() for future in futures]
@@ -192,8 +196,7 @@ class RosEvaluator(_ChunkedEvaluator):
         except ImportError as exc:
             raise ValueError(f"backend 'ros': the ROS 2 evaluation client is not available ({exc})") from None
         # threads: numba threads per spawned worker (None: the cores shared out among the workers).
-        extra = {} if threads is None else {"threads": threads}
-        self._client = RosEvaluationClient(workers=self.workers, **extra)
+        self._client = RosEvaluationClient(workers=self.workers, threads=threads)
 
     def _submit(self, requests: list[dict[str, Any]]) -> Callable[[], list[dict[str, Any]]]:
         replies = list(self._client.run(requests))  # the client spins until every batch is answered

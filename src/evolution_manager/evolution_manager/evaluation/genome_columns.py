@@ -166,8 +166,10 @@ def genome_from_columns(data: Any, source: str = "genome", *, validate: bool = T
     at = 2 * n_genes
     for node in gru_nodes:
         m = genes_into[node.id]  # one slot per gene into the node, in gene order
-        node.gru.U, node.gru.U_r, node.gru.U_u = floats[at : at + m], floats[at + m : at + 2 * m], \
-            floats[at + 2 * m : at + 3 * m]  # type: ignore[union-attr]
+        gru = node.gru
+        assert gru is not None  # gru_nodes holds the nodes with GRU parameters
+        gru.U, gru.U_r, gru.U_u = (floats[at : at + m], floats[at + m : at + 2 * m],
+                                   floats[at + 2 * m : at + 3 * m])
         at += 3 * m
     values = [listed[col] for col, _, _ in _GENE_COLUMNS]
     genes = [model.ConnectionGene(*row) for row in zip(*values, strict=True)]

@@ -86,12 +86,11 @@ def shutdown() -> None:
     _state.pop("marker", None)
     reaper = _state.pop("reaper", None)
     if reaper is not None:
-        try:  # "now": Ray is down, kill whatever it left at once (no grace period)
+        with contextlib.suppress(OSError):  # "now": Ray is down, kill what it left at once (no grace period)
             reaper.stdin.write(b"now\n")
             reaper.stdin.close()
-        except OSError:
-            pass
-        reaper.wait(timeout=10)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            reaper.wait(timeout=10)
 
 
 def cluster_cpus() -> int:

@@ -6,10 +6,12 @@ compare line by line; the demo and the report's trajectory renders use these.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from neatgru_controller.genome import Genome
 
 from evolution_manager.experiment.tasks import BEARING_TICKS, TEST_RADIUS_M, TrialSet
 
@@ -99,7 +101,7 @@ def _per_trial_environments(trials: TrialSet) -> list[Any]:
 
 
 def run_genomes(
-    genomes: list[Any],
+    genomes: Sequence[Genome],
     names: list[str],
     sources: list[str],
     experiment: str,

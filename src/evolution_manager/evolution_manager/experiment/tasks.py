@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -19,6 +20,7 @@ from typing import Any, TypedDict
 import numpy as np
 from footbot_sim.constants import MAX_WHEEL_CM_S, TICKS_PER_S
 from footbot_sim.metrics import traj_astar_ratio
+from neatgru_controller.genome import Genome
 from neatgru_controller.task_io import TaskIO, task_io
 
 from evolution_manager.experiment.fitness import aggregate_trials, bearing_fitness, no_bearing_fitness
@@ -159,7 +161,7 @@ class Task:
     # ---- simulation and scoring ----------------------------------------------------------------------
     def simulate(
         self,
-        genomes: list[Any],
+        genomes: Sequence[Genome],
         trials: TrialSet,
         *,
         success_radius_m: float | None = None,
@@ -176,7 +178,7 @@ class Task:
         )
 
     def _simulate_batch(
-        self, genomes: list[Any], trials: TrialSet, radius_m: float, limit_ticks: int, record: bool
+        self, genomes: Sequence[Genome], trials: TrialSet, radius_m: float, limit_ticks: int, record: bool
     ) -> Outcomes:
         """`simulate` with the overrides resolved; the one hook a fake task replaces."""
         return simulate_genomes(
@@ -252,7 +254,7 @@ def make_task(
 
 
 def simulate_genomes(
-    genomes: list[Any],
+    genomes: Sequence[Genome],
     trials: TrialSet,
     *,
     experiment: str,

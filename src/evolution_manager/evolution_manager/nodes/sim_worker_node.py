@@ -63,7 +63,9 @@ class SimWorkerNode(Node):
 
         from evolution_manager.evaluation.work import run_work
 
-        numba.set_num_threads(max(1, min(self.threads, numba.config.NUMBA_NUM_THREADS)))  # per thread
+        # Per thread. numba.config sets its attributes at import time, which its annotations do not show.
+        available = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009
+        numba.set_num_threads(max(1, min(self.threads, available)))
         while (job := self.jobs.get()) is not None:
             batch, client, request = job
             self.busy = True

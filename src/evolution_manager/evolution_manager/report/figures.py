@@ -27,6 +27,10 @@ FITNESS_UNITS = {
 RATIO_LABEL = "trajectory length / A* length (ratio, 1 = A*)"
 
 
+def _runs(n: int) -> str:
+    return f"{n} run" if n == 1 else f"{n} runs"
+
+
 def _figure(width: float = 7.0, height: float = 4.5, ncols: int = 1) -> Any:
     from footbot_sim.render import new_figure
 
@@ -62,7 +66,7 @@ def _band_plot(
             style,
             color=color,
             lw=1.5,
-            label=f"{method}{suffix}: median of {len(group)} runs",
+            label=f"{method}{suffix}: median of {_runs(len(group))}",
         )
         ax.fill_between(
             b.generation,
@@ -136,7 +140,7 @@ def max_so_far_figure(runs: list[RunData], out: Path, note: str = "") -> list[Pa
         generations = np.arange(1, so_far.size + 1)
         color = METHOD_COLORS.get(method, "tab:gray")
         label = (
-            f"{method} ({sum(r.config.method == method for r in runs)} runs)"
+            f"{method} ({_runs(sum(r.config.method == method for r in runs))})"
             if method not in labelled
             else None
         )
@@ -189,7 +193,7 @@ def test_success_figure(
         if not gens:
             continue
         color = METHOD_COLORS.get(method, "tab:gray")
-        ax.plot(gens, med, "-o", ms=3, color=color, label=f"{method}: median of {len(names)} runs")
+        ax.plot(gens, med, "-o", ms=3, color=color, label=f"{method}: median of {_runs(len(names))}")
         ax.fill_between(gens, lo, hi, color=color, alpha=0.2, lw=0, label=f"{method}: interquartile range")
     label, rate = _ibug_rate(ibug)
     ax.axhline(100 * rate, color="black", ls="--", lw=1.0, label=f"{label}: {100 * rate:.1f} %")

@@ -244,8 +244,9 @@ class EpisodeRecorder:
             self._file = open(self.path, "wb", buffering=0)  # noqa: SIM115 - closed in close()
         except OSError as exc:
             raise BagError(f"{self.path}: cannot create bag ({exc.strerror})") from exc
-        self._writer = McapWriter(_WriteThrough(self._file), chunk_size=chunk_bytes,
-                                  compression=CompressionType.NONE)
+        # mcap's Writer takes any object with write/tell/flush; its annotation names only real files.
+        sink: Any = _WriteThrough(self._file)
+        self._writer = McapWriter(sink, chunk_size=chunk_bytes, compression=CompressionType.NONE)
         self._writer.start(profile=Profile.ROS2, library=f"neatnav mcap-ros2-support/{mcap_ros2_version}")
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}

@@ -23,6 +23,7 @@ from typing import Any, TextIO
 
 import tomli_w
 
+from evolution_manager.evaluation.lifeline import die_with_parent
 from evolution_manager.run.atomic import atomic_write_text
 from evolution_manager.run.config import RunConfig
 from evolution_manager.run.extend import extended_spec
@@ -67,8 +68,11 @@ class CampaignSpec:
             raise ValueError(f"{path}: malformed campaign file ({type(exc).__name__}: {exc})") from None
 
 
-def _init_worker(threads: int) -> None:
-    """Pool initializer: this job's numba thread budget (set before numba is imported here)."""
+def _init_worker(threads: int, parent_pid: int | None = None) -> None:
+    """Pool initializer: this job's numba thread budget (set before numba is imported here), and death
+    with the campaign process (no orphan keeps writing its run directory)."""
+    if parent_pid is not None:
+        die_with_parent(parent_pid)
     os.environ["NUMBA_NUM_THREADS"] = str(threads)
     if "numba" in sys.modules:
         import numba
@@ -133,7 +137,8 @@ def run_campaign(
     tracker = CampaignProgress({d: _planned_generations(d, c) for d, c in work}, out_dir)
     last_line = -math.inf
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_init_worker, initargs=(threads,)) as pool:
+    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_init_worker,
+                             initargs=(threads, os.getpid())) as pool:  # fmt: skip
         pending: dict[Future, str] = {pool.submit(run_one, d, c): d for d, c in work}
         while pending:
             done, _ = wait(pending, timeout=progress_every_s, return_when=FIRST_COMPLETED)
@@ -168,6 +173,9 @@ def _planned_generations(run_dir: str, config_dict: dict[str, Any]) -> int:
 def make_spec(
     experiment: str, methods: list[str], runs: int, first_seed: int, **template: Any
 ) -> CampaignSpec:
+    repeated = sorted({m for m in methods if methods.count(m) > 1})
+    if repeated:  # two runs of one method would share (and corrupt) the same run directories
+        raise ValueError(f"campaign: method(s) {', '.join(repeated)} listed more than once")
     base = RunConfig(experiment=experiment, method=methods[0], seed=first_seed)
     fields = {
         k: v

@@ -46,7 +46,8 @@ def save_checkpoint(run_dir: Path, generation: int, config_digest: str, state: d
     stem = f"gen_{generation:06d}"
     if arrays:
         buffer = io.BytesIO()
-        np.savez(buffer, **arrays)
+        named: dict[str, Any] = dict(arrays)  # numpy's annotation reads **kwargs as its own keywords
+        np.savez(buffer, **named)
         atomic_write_bytes(directory / f"{stem}.npz", buffer.getvalue())
     path = directory / f"{stem}.json"
     atomic_write_json(

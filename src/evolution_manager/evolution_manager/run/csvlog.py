@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from evolution_manager.run.atomic import atomic_write_text
+from evolution_manager.run.atomic import atomic_write_text, named_os_error
 
 
 class CsvLog:
@@ -27,13 +27,19 @@ class CsvLog:
 
     def write(self, row: dict[str, Any]) -> None:
         """Append one row (missing columns stay empty)."""
-        self._writer.writerow({k: _cell(row.get(k, "")) for k in self.columns})
-        self._handle.flush()
+        try:
+            self._writer.writerow({k: _cell(row.get(k, "")) for k in self.columns})
+            self._handle.flush()
+        except OSError as exc:
+            raise named_os_error(exc, self.path) from None
 
     def sync(self) -> None:
         """Make every row so far durable (before a checkpoint refers to them)."""
-        self._handle.flush()
-        os.fsync(self._handle.fileno())
+        try:
+            self._handle.flush()
+            os.fsync(self._handle.fileno())
+        except OSError as exc:
+            raise named_os_error(exc, self.path) from None
 
     def close(self) -> None:
         """Flush and close the file."""
@@ -67,6 +73,8 @@ def truncated_text(path: Path, columns: Sequence[str], keep_through: int, *, req
     lines = text.splitlines(keepends=True)
     if lines and not lines[-1].endswith("\n"):
         lines = lines[:-1]  # a row cut short by the kill
+    if not lines and keep_through == 0:
+        lines = [",".join(columns) + "\r\n"]  # nothing written yet (a kill or a full disk): a fresh start
     reader = csv.reader(io.StringIO("".join(lines)))
     header = next(reader, None)
     if header != list(columns):

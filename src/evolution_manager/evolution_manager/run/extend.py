@@ -18,9 +18,9 @@ def extended_spec(existing: Any, asked: Any, path: Path) -> tuple[Any, str]:
     runs or fewer generations raise ValueError naming `path` and the difference.
     """
     old_template, new_template = dict(existing.template), dict(asked.template)
-    old_gens, new_gens = old_template.pop("generations", None), new_template.pop("generations", None)
-    if new_gens is None:
-        new_gens = old_gens
+    # 0 (or absent) = the NEAT config's num_gens: "not asked"
+    old_gens = old_template.pop("generations", None) or None
+    new_gens = new_template.pop("generations", None) or old_gens
     differences = [
         f"{name} {a!r} -> {b!r}"
         for name, a, b in (
@@ -49,6 +49,6 @@ def extended_spec(existing: Any, asked: Any, path: Path) -> tuple[Any, str]:
     if new_gens != old_gens:
         changes.append(f"generations {old_gens} -> {new_gens}")
     template = dict(existing.template)
-    if new_gens is not None:
+    if new_gens is not None:  # else the runs keep their NEAT config's count
         template["generations"] = new_gens
     return replace(existing, runs=asked.runs, template=template), ", ".join(changes)

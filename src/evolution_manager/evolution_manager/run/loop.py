@@ -37,6 +37,7 @@ from evolution_manager.experiment.tasks import (
     make_task,
 )
 from evolution_manager.run import population_adapter as popa
+from evolution_manager.run.atomic import atomic_write_text
 from evolution_manager.run.checkpoint import load_latest_checkpoint
 from evolution_manager.run.config import RunConfig
 from evolution_manager.run.csvlog import rewrite, truncated_text
@@ -48,7 +49,14 @@ from evolution_manager.run.reporters import (
     RunLogReporter,
     StdoutReporter,
 )
+from evolution_manager.run.rundir import (
+    check_new_run_dir,
+    create_run_dir,
+    lock_run_dir,
+    remove_stale_temporaries,
+)
 from evolution_manager.run.runlog import RunLog
+from evolution_manager.run.stopping import RunStopped, stop_on_signals, stop_requested
 
 GENERATION_COLUMNS = [
     "generation",
@@ -169,18 +177,34 @@ def start_run(
     """Create `out_dir` and run. Refuses a directory that already holds files (use resume)."""
     hooks = hooks or Hooks()
     out_dir = Path(out_dir)
-    if out_dir.exists() and any(out_dir.iterdir()):
-        raise RunDirError(f"{out_dir}: directory is not empty (resume it with --resume {out_dir})")
+    check_new_run_dir(out_dir)  # not empty: RunDirBusyError naming a live writer, else a plain refusal
     config.validate("command line")
     config.neat = hooks.resolve_neat(config)
     run = Evolution(config, out_dir, hooks, progress)
     run.begin_fresh()  # builds the population before anything is written: a bad config leaves no dir
-    out_dir.mkdir(parents=True, exist_ok=True)
-    config.save(out_dir / "config.toml")
-    return run.loop(stop_after)
+
+    def first_files(tmp: Path) -> None:  # written in a hidden sibling, renamed to out_dir when complete
+        config.save(tmp / "config.toml")
+        atomic_write_text(tmp / "generations.csv", ",".join(GENERATION_COLUMNS) + "\r\n")
+
+    with create_run_dir(out_dir, first_files), stop_on_signals():  # one writer, for the run's life
+        return run.loop(stop_after)
 
 
-def resume_run(
+def resume_run(out_dir: Path, **options: Any) -> Path:
+    """`_resume_run` under the run directory's lock (one writer; stale temporary files removed first).
+
+    Options: hooks, progress, backend, workers, stop_after, generations (see `_resume_run`).
+    """
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise FileNotFoundError(f"{out_dir}: run directory does not exist")
+    with lock_run_dir(out_dir), stop_on_signals():
+        remove_stale_temporaries(out_dir)
+        return _resume_run(out_dir, **options)
+
+
+def _resume_run(
     out_dir: Path,
     *,
     hooks: Hooks | None = None,
@@ -301,11 +325,15 @@ class Evolution:
         self.out.event(generation, "resume")
 
     def _make_reporters(self) -> list[Reporter]:
-        """CSV rows, then checkpoints, then the run log, then progress (the order of a checkpoint)."""
+        """CSV rows, then the run log, then checkpoints, then progress (the order of a checkpoint).
+
+        Every file is written before the checkpoint that points past it: a kill at any moment leaves
+        the CSV files and the run log at least as far as the newest checkpoint (resume cuts them back).
+        """
         return [
             CsvReporter(self.dir, GENERATION_COLUMNS, TEST_COLUMNS if self._tests_enabled else None),
-            CheckpointReporter(self.dir, self.config.digest(), self._checkpoint_state),
             RunLogReporter(self.runlog),
+            CheckpointReporter(self.dir, self.config.digest(), self._checkpoint_state),
             self.out,
         ]
 
@@ -326,6 +354,11 @@ class Evolution:
                     self._checkpoint()
                 if stop_after is not None and generation >= stop_after:
                     return self.dir
+                if stop_requested() and generation < config.generations:  # SIGINT / SIGTERM
+                    self._checkpoint()
+                    self.out.say(f"neatnav evolve: stopped after generation {generation}; "
+                                 f"continue with --resume {self.dir}")  # fmt: skip
+                    raise RunStopped(f"stopped after generation {generation}")
             for reporter in self._reporters:
                 reporter.event(self.state.generation, "finish")
             self._checkpoint()
@@ -484,7 +517,7 @@ class Evolution:
             reporter.checkpoint(self.state.generation)
 
 
-def _genome_sizes(genomes: list[Any]) -> dict[str, float]:
+def _genome_sizes(genomes: Sequence[Genome]) -> dict[str, float]:
     nodes = [len(getattr(g, "nodes", [])) for g in genomes]
     hidden = [
         sum(1 for n in getattr(g, "nodes", []) if getattr(n.kind, "value", "") in ("hidden", "gru"))

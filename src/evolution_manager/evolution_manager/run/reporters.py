@@ -4,8 +4,8 @@ The loop (run.loop.Evolution) computes a generation's row and test rows; each re
 one output: `CsvReporter` (generations.csv, test_evals.csv), `RunLogReporter` (the MCAP run log),
 `StdoutReporter` (progress lines with an ETA) and `CheckpointReporter` (checkpoints/). `Reporter` is the
 protocol, with no-op defaults. Reporters are called in list order; at a checkpoint the CSV files are
-synced before the checkpoint is written and the run log flushed after it, so a resume finds every file
-at least as far as its newest checkpoint.
+synced and the run log flushed before the checkpoint is written, so a resume finds every file at least
+as far as its newest checkpoint (and cuts the rest back).
 """
 
 from __future__ import annotations

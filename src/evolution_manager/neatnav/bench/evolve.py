@@ -16,6 +16,7 @@ import time
 from typing import Any
 
 import numpy as np
+from neatgru_controller.genome import Genome
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -40,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=non_negative_int, default=1, metavar="N", help="seed of the genomes")
 
 
-def grown_population(population: int, seed: int, target_hidden: float) -> tuple[list[Any], float, float]:
+def grown_population(population: int, seed: int, target_hidden: float) -> tuple[list[Genome], float, float]:
     """Genomes with ~target_hidden hidden/GRU nodes: structural mutations only, random fitness."""
     from neatgru_controller.config import PRESETS
     from neatgru_controller.population import Population, start_genome
@@ -55,10 +56,10 @@ def grown_population(population: int, seed: int, target_hidden: float) -> tuple[
     rng = np.random.default_rng(seed)
     for _ in range(400):
         genomes = pop.ask()
-        hidden = [sum(1 for n in g.nodes if n.kind.value in ("hidden", "gru")) for g in genomes]
-        if np.mean(hidden) >= target_hidden:
+        sizes = [sum(1 for n in g.nodes if n.kind.value in ("hidden", "gru")) for g in genomes]
+        if np.mean(sizes) >= target_hidden:
             break
-        pop.tell(rng.random(len(genomes)))
+        pop.tell(rng.random(len(genomes)).tolist())
     genomes = pop.ask()
     hidden = float(np.mean([sum(1 for n in g.nodes if n.kind.value in ("hidden", "gru")) for g in genomes]))
     gru = float(np.mean([sum(1 for n in g.nodes if n.kind.value == "gru") for g in genomes]))
@@ -115,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
     for _ in range(3):
         genomes = early_pop.ask()
         started = time.perf_counter()
-        early_pop.tell(rng.random(len(genomes)))
+        early_pop.tell(rng.random(len(genomes)).tolist())
         tell_s.append(time.perf_counter() - started)
     best_backend = min(backends, key=lambda b: statistics.mean(results[(s, b)]["s_per_gen"] for s in states))
     per_gen = statistics.mean(results[(s, best_backend)]["s_per_gen"] for s in states) + statistics.median(

@@ -69,14 +69,17 @@ def _in_process_steps_per_s(env_path: Path, genome_path: Path, repeats: int) -> 
 def _lockstep_over_topics(env_path: Path, genome_path: Path, repeats: int, domain: int,
                           sensor_source: str) -> dict[str, Any]:
     from evolution_manager.ros.episode_watcher import ros_session, watch_episode
-    from evolution_manager.ros.launch import simulator_params
+    from evolution_manager.ros.launch import params_file, simulator_params
     from evolution_manager.ros.processes import start_node, stop_node
+    from footbot_sim.ros_config import GENOME_CONTROLLER, SIMULATOR
 
+    # The parameter files of `neatnav launch` (the controller runs with use_sim_time, so /clock is heard).
     sim = start_node("footbot_sim.nodes.simulator_node",
-                     simulator_params(env_path, "evolved_12", True, 1.0, "bot0", True, 3000), domain)
+                     simulator_params(env_path, "evolved_12", True, 1.0, "bot0", True, 3000), domain,
+                     ros_args=params_file(SIMULATOR))
     ctl = start_node("neatgru_controller.nodes.genome_controller_node",
                      {"genome": str(genome_path), "task_io": "bearing", "sensor_source": sensor_source},
-                     domain)
+                     domain, ros_args=params_file(GENOME_CONTROLLER))
     rates, ticks = [], 0
     try:
         with ros_session():
@@ -104,13 +107,13 @@ def _evaluation_seconds(workers: int, threads: int, population: int, trials: int
     genomes = [genome.copy() for _ in range(population)]
     # The generation's environments are built once, outside the timing: it measures the dispatch and the
     # simulation of the population, not the (manager-side, serial) environment generator.
-    trials = task.trials(1)
+    trial_set = task.trials(1)
     seconds = []
     with RosEvaluator(workers, threads=threads) as evaluator:
-        evaluator.run(genomes, task, trials)   # workers up, kernels compiled
+        evaluator.run(genomes, task, trial_set)   # workers up, kernels compiled
         for _ in range(repeats):
             started = time.perf_counter()
-            evaluator.run(genomes, task, trials)
+            evaluator.run(genomes, task, trial_set)
             seconds.append(time.perf_counter() - started)
         taken_back = list(getattr(getattr(evaluator, "_client", None), "log", []))
     if taken_back:   # a re-dispatch would make the timing meaningless: say so

@@ -129,8 +129,9 @@ def _renderer_available() -> bool:
 
 
 def _write_genome_table(path: Path, summaries: list[tuple[str, dict[str, Any]]]) -> None:
-    columns = ("genome", "n", "n_success", "success_rate", "traj_astar_mean", "traj_astar_median")
-    columns += ("n_collided",)
+    columns = (
+        "genome", "n", "n_success", "success_rate", "traj_astar_mean", "traj_astar_median", "n_collided",
+    )
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(columns)
