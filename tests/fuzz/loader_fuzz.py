@@ -359,6 +359,30 @@ def _trajectory_seeds(shared: Path, scratch: Path) -> list[bytes]:
     return out
 
 
+def _bag_seeds(shared: Path, scratch: Path) -> list[bytes]:
+    """Episode bags written by our recorder (odometry, strings, the kim maze attached), one cut short."""
+    from evolution_manager.ros.bag import EpisodeRecorder
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    out = []
+    for name, ticks, chunk in (("a", 30, 1024), ("b", 5, 1 << 20)):
+        path = scratch / f"seed_{name}.mcap"
+        env = shared / "datasets" / "kim209" / "envs" / "rand_env_1.png"
+        with EpisodeRecorder(path, metadata={"env_name": "rand_env_1"}, environment_file=env,
+                             chunk_bytes=chunk) as bag:  # fmt: skip
+            for tick in range(ticks):
+                odom = Odometry()
+                odom.pose.pose.position.x = tick * 0.1
+                bag.write("/bot0/odom", "nav_msgs/msg/Odometry", serialize_message(odom), tick)
+                status = serialize_message(String(data=str(tick)))
+                bag.write("/bot0/status", "std_msgs/msg/String", status, tick)
+        out.append(path.read_bytes())
+    out.append(out[0][: len(out[0]) * 2 // 3])  # a recording killed mid-episode
+    return out
+
+
 def _config_keys() -> list[str]:
     from neatgru_controller.config import Config
 
@@ -366,7 +390,8 @@ def _config_keys() -> list[str]:
 
 
 def cases() -> list[LoaderCase]:
-    """The loaders of phase 1 of issue 15 (the MCAP bag reader joins with the bag work)."""
+    """Every file loader: mazes, genomes, NEAT configs, trajectories and episode bags."""
+    from evolution_manager.ros.bag import BagError, read_bag
     from footbot_sim.environment import EnvironmentFormatError, load_environment, load_json
     from footbot_sim.trajectory import TrajectoryFormatError, read_trajectory_csv
     from neatgru_controller.config import ConfigError, config_from_ne, load_config
@@ -385,4 +410,5 @@ def cases() -> list[LoaderCase]:
         LoaderCase("config_ne", ".ne", config_from_ne, ConfigError, _ne_seeds, token_edits),
         LoaderCase("trajectory_csv", ".csv", read_trajectory_csv, TrajectoryFormatError, _trajectory_seeds,
                    token_edits),
+        LoaderCase("mcap_bag", ".mcap", read_bag, BagError, _bag_seeds),
     ]

@@ -1,6 +1,6 @@
 """The paper's I-Bug experiment end to end (`neatnav ibug` on the 209 kim environments) against the
-fidelity targets of the issue, at the margins this implementation actually reaches (measured: success
-94.3 %, mean 2.428, median 1.722, per-environment success agreement 96.2 %)."""
+fidelity targets of the issue, at the margins this implementation actually reaches (measured with the ARGoS
+drive: success 95.2 %, mean 2.425, median 1.747, per-environment success agreement 94.3 %)."""
 
 from __future__ import annotations
 

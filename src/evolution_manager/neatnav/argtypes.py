@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 from pathlib import Path
 
 
@@ -83,3 +84,15 @@ def existing_path(text: str) -> Path:
     if not path.exists():
         raise argparse.ArgumentTypeError(f"{text}: no such file or directory")
     return path
+
+
+_ROS_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+def ros_name(text: str) -> str:
+    """A ROS 2 name token (letters, digits, underscores; not starting with a digit), e.g. a robot name."""
+    if not _ROS_NAME.match(text):
+        raise argparse.ArgumentTypeError(
+            f"must be letters, digits and underscores, not starting with a digit, got {text!r}"
+        )
+    return text

@@ -9,7 +9,9 @@ imported only when it is run, so that `neatnav --help` or a command that simulat
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import os
 import sys
 
 from neatnav.errors import CliError
@@ -63,7 +65,11 @@ def main(argv: list[str] | None = None) -> int:
     """Run `neatnav ARGV...`; the exit status (2 with a one-line message on a user error)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
-        return _main(argv)
+        code = _main(argv)
+        sys.stdout.flush()  # a reader that closed the pipe shows up here, not at interpreter exit
+        return code
+    except BrokenPipeError:
+        return _reader_went_away()
     except SystemExit as exc:  # argparse's --help, --version and usage errors (message already printed)
         return exc.code if isinstance(exc.code, int) else 2
 
@@ -89,10 +95,19 @@ def _main(argv: list[str]) -> int:
     except KeyboardInterrupt:
         print("neatnav: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        return _reader_went_away()
     except (CliError, ValueError, FileNotFoundError, OSError) as exc:
         # Library errors (malformed maze, genome, config, run dir) carry a message naming the problem.
         print(f"neatnav {name}: error: {exc}", file=sys.stderr)
         return 2
+
+
+def _reader_went_away() -> int:
+    """`neatnav ... | head`: the reader closed the pipe. Stop quietly (no "Broken pipe"), status 0."""
+    with contextlib.suppress(OSError, ValueError):
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # the exit-time flush finds no pipe
+    return 0
 
 
 if __name__ == "__main__":

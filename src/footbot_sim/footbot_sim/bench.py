@@ -2,12 +2,15 @@
 
 Prints ONE JSON object. `robot_steps_per_s` is the batched engine (ARGoS physics, the default) with
 EVOLVED_12 on `--robots` robots spread over the kim209 environments (all numba threads, i.e. every core);
-`robot_steps_per_s_kinematic` the same with the former kinematic model; `pymunk_loop_steps_per_s` the
-pymunk ARGoS replica (`PymunkEngine`: per robot a kinematic control body, two joints, a gripper body, 10
-Chipmunk steps per tick, 12 box-by-box rays), measured in the same run on fewer robots and ticks; `ratio`
-is the batched ARGoS figure over the replica's. Every figure is the median over `--repeats` timed repeats,
-after a warm-up (numba compilation or cache load is reported separately). All runs replay the same
-precomputed forward-biased random wheel commands, so robots travel and hit walls.
+`robot_steps_per_s_kinematic` the same with the former kinematic model. The baselines run the pymunk ARGoS
+replica (`footbot_sim.pymunk_engine`: per robot a kinematic control body, two joints, a gripper body, 10
+Chipmunk steps per tick, 12 box-by-box rays) on fewer robots and ticks in the same run:
+`pymunk_loop_steps_per_s` as the plain per-robot loop a pymunk user writes (a space per robot, every ray
+queried), `ratio` the batched figure over it; `pymunk_engine_steps_per_s` as `PymunkEngine` steps it (a
+space per world, rays skipped when no wall square is in reach), `ratio_pymunk_engine` over that. Every
+figure is the median over `--repeats` timed repeats, after a warm-up (numba compilation or cache load is
+reported separately). All runs replay the same precomputed forward-biased random wheel commands, so robots
+travel and hit walls.
 """
 
 from __future__ import annotations
@@ -83,10 +86,11 @@ def _time_batched(
     return statistics.median(rates)
 
 
-def _time_pymunk(
+def _time_pymunk_engine(
     worlds: Any, sensors: Any, world_index: np.ndarray, commands: np.ndarray, repeats: int
 ) -> float:
-    """The pymunk ARGoS replica, stepped as the reference engine (one space per world, robots sharing it)."""
+    """`PymunkEngine`, the reference: one space per world shared by its robots, rays skipped when no wall
+    square lies within their reach."""
     from footbot_sim.engine import EpisodeParams
     from footbot_sim.pymunk_engine import PymunkEngine
 
@@ -97,6 +101,43 @@ def _time_pymunk(
         started = time.perf_counter()
         for tick_command in commands:
             state, _obs = engine.step(state, tick_command)
+        rates.append(world_index.size * len(commands) / (time.perf_counter() - started))
+    return statistics.median(rates)
+
+
+def _time_pymunk_loop(
+    worlds: Any, sensors: Any, world_index: np.ndarray, commands: np.ndarray, repeats: int
+) -> float:
+    """The plain loop a pymunk user writes for the ARGoS replica: per robot its own space, the control
+    body's velocity, 10 Chipmunk steps, then every ray as a box-by-box segment query."""
+    from footbot_sim.constants import ARGOS_SUBSTEP_S, ARGOS_SUBSTEPS
+    from footbot_sim.pymunk_engine import ArgosRobot, PymunkEngine, drive_target, ray_reading
+
+    reference = PymunkEngine(worlds, sensors)
+    origin, length = sensors.ray_origin_radius_m, sensors.ray_length_m
+    rates = []
+    for _ in range(repeats):
+        robots = []
+        for world in world_index.tolist():
+            space = reference.new_space(world)
+            robot = ArgosRobot(*(float(v) for v in worlds.start[world]))
+            space.add(*robot.parts)
+            robots.append((space, robot, *reference.ray_space(world)))
+        started = time.perf_counter()
+        for tick_command in commands:
+            for (space, robot, ray_space, boxes), (left, right) in zip(
+                robots, tick_command.tolist(), strict=True
+            ):
+                vx, vy, omega = drive_target(left, right, robot.base.angle)
+                robot.control.velocity = (vx, vy)
+                robot.control.angular_velocity = omega
+                for _ in range(ARGOS_SUBSTEPS):
+                    space.step(ARGOS_SUBSTEP_S)
+                x, y = robot.base.position
+                yaw = robot.base.angle
+                _proximity = [
+                    ray_reading(ray_space, boxes, x, y, yaw + a, origin, length) for a in sensors.ray_angles
+                ]
         rates.append(world_index.size * len(commands) / (time.perf_counter() - started))
     return statistics.median(rates)
 
@@ -125,11 +166,14 @@ def run(args: argparse.Namespace) -> int:
     batched_ibug = _time_batched(worlds, IBUG_24, world_index, commands, args.repeats)
     py_index = (np.arange(args.pymunk_robots) % worlds.n).astype(np.int32)
     py_commands = wheel_commands(args.seed, args.pymunk_ticks, args.pymunk_robots)
-    pymunk_loop = _time_pymunk(worlds, EVOLVED_12, py_index, py_commands, args.repeats)
+    pymunk_loop = _time_pymunk_loop(worlds, EVOLVED_12, py_index, py_commands, args.repeats)
+    pymunk_engine = _time_pymunk_engine(worlds, EVOLVED_12, py_index, py_commands, args.repeats)
     report = {
         "robot_steps_per_s": round(batched),
         "pymunk_loop_steps_per_s": round(pymunk_loop),
         "ratio": round(batched / pymunk_loop, 1),
+        "pymunk_engine_steps_per_s": round(pymunk_engine),
+        "ratio_pymunk_engine": round(batched / pymunk_engine, 1),
         "robot_steps_per_s_kinematic": round(kinematic),
         "robot_steps_per_s_ibug24": round(batched_ibug),
         "physics": "argos",

@@ -134,6 +134,17 @@ def _jsonable(value: Any) -> Any:
     return str(value)
 
 
+def nan_to_null(value: Any) -> Any:
+    """A JSON tree with every NaN or infinite float replaced by None (written as null)."""
+    if isinstance(value, dict):
+        return {k: nan_to_null(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [nan_to_null(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def write_per_env_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
@@ -328,7 +339,8 @@ def write_experiment_files(
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=True) + "\n")
+        # NaN (nothing succeeded) is written as null: bare NaN is not JSON for most parsers.
+        (out / "summary.json").write_text(json.dumps(nan_to_null(summary), indent=2, allow_nan=False) + "\n")
         write_per_env_csv(out / "per_env.csv", rows)
         if write_trajectories and trajectories is not None:
             from footbot_sim.trajectory import write_trajectory_csv

@@ -137,8 +137,8 @@ def drive_target(left: float, right: float, heading: float) -> tuple[float, floa
     return speed * math.cos(heading), speed * math.sin(heading), (v_right - v_left) / ARGOS_WHEEL_BASE_M
 
 
-class _Robot:
-    """The bodies, shapes and joints of one Foot-bot."""
+class ArgosRobot:
+    """The bodies, shapes and joints of one Foot-bot at rest at (x, y, yaw); `parts` go into a space."""
 
     def __init__(self, x: float, y: float, yaw: float) -> None:
         moment = pymunk.moment_for_circle(ARGOS_BODY_MASS_KG, 0.0, 2.0 * BODY_RADIUS_M)
@@ -180,16 +180,16 @@ class PymunkEngine:
             raise ValueError(f"PymunkEngine: only physics 'argos' is replicated, got {self.params.physics!r}")
         self._spaces: dict[int, pymunk.Space] = {}
         self._ray_spaces: dict[int, tuple[pymunk.Space, dict[int, tuple[float, float, float, float]]]] = {}
-        self._robots: list[_Robot] = []
+        self._robots: list[ArgosRobot] = []
         self._touched: np.ndarray = np.zeros(0, dtype=bool)
         self._robot_of_shape: dict[int, int] = {}
 
     # -- geometry -------------------------------------------------------------------------------------
 
     def space(self, world: int) -> pymunk.Space:
-        """The (cached) space holding the contact walls of one world."""
+        """The (cached) space holding the contact walls of one world, which its robots share."""
         if world not in self._spaces:
-            self._spaces[world] = self._build_space(world)
+            self._spaces[world] = self.new_space(world)
         return self._spaces[world]
 
     def _grid(self, world: int) -> tuple[np.ndarray, float, float, float]:
@@ -197,7 +197,8 @@ class PymunkEngine:
         left_x, low_y = (float(v) for v in self.worlds.lower_left[world])
         return self.worlds.solid[world, :rows, :cols] != 0, left_x, low_y, self.worlds.cell_m
 
-    def _build_space(self, world: int) -> pymunk.Space:
+    def new_space(self, world: int) -> pymunk.Space:
+        """A new space with the contact walls of one world and the ARGoS solver settings."""
         space = pymunk.Space()
         space.iterations = SOLVER_ITERATIONS
         space.gravity = (0.0, 0.0)
@@ -259,7 +260,7 @@ class PymunkEngine:
         self._robot_of_shape = {}
         self._touched = np.zeros(state.n, dtype=bool)
         for k in range(state.n):
-            robot = _Robot(float(state.x[k]), float(state.y[k]), float(state.yaw[k]))
+            robot = ArgosRobot(float(state.x[k]), float(state.y[k]), float(state.yaw[k]))
             self.space(int(state.world[k])).add(*robot.parts)
             self._robots.append(robot)
             self._robot_of_shape[id(robot.shape)] = k

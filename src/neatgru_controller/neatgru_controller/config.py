@@ -215,7 +215,10 @@ def _check_value(name: str, value: Any, source: str) -> int | float:
         if name == "babies_stolen" and value != 0:
             raise ConfigError(f"{where}: only 0 is supported (stolen babies are off in the original runs)")
         return value
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise ConfigError(f"{where} must be finite, got a {value.bit_length()}-bit integer") from None
     if not math.isfinite(value):
         raise ConfigError(f"{where} must be finite, got {value!r}")
     if name in _PROBABILITIES and not 0.0 <= value <= 1.0:

@@ -352,9 +352,13 @@ class _Fields:
 def _as_float(value: Any, error: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise error(f"must be a number, got {value!r}")
-    if not math.isfinite(value):
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range
+        raise error(f"must be finite, got a {value.bit_length()}-bit integer") from None
+    if not math.isfinite(number):
         raise error(f"must be finite, got {value!r}")
-    return float(value)
+    return number
 
 
 def genome_from_dict(data: Any, source: str = "<genome>") -> Genome:

@@ -111,11 +111,18 @@ def _start_local(num_cpus: int | None) -> None:
     ray = ray_module()
     constants = sys.modules.get("ray._private.ray_constants")
     if constants is not None:  # ray was imported before the variable was set (read once, at import)
-        constants.ENABLE_RAY_CLUSTER = False
+        constants.__dict__["ENABLE_RAY_CLUSTER"] = False
     try:
         # In this thread, not under _with_deadline: Ray fate-shares its processes with the thread that
         # started them (PR_SET_PDEATHSIG fires when that thread ends). Ray bounds its own start-up.
-        ray.init(num_cpus=num_cpus, include_dashboard=False, logging_level="ERROR")
+        # Workers at the driver's priority: Ray's default (nice 15) starves them on a machine with other
+        # work (measured 3-4x slower batches here), and a process pool's workers are not niced either.
+        ray.init(
+            num_cpus=num_cpus,
+            include_dashboard=False,
+            logging_level="ERROR",
+            _system_config={"worker_niceness": 0},
+        )
     except Exception as exc:  # any failure to start is reported as one line
         raise RayConnectError(f"local Ray: {one_line(exc)}") from None
     finally:

@@ -114,10 +114,9 @@ def read_table(
 
 def _is_number(text: str) -> bool:
     try:
-        float(text)
+        return math.isfinite(float(text))  # inf / nan would break the generation arithmetic
     except ValueError:
         return False
-    return True
 
 
 def load_run(run_dir: Path, root: Path) -> RunData:

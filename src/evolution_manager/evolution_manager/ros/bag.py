@@ -31,8 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from mcap.exceptions import McapError
-from mcap.records import Attachment, Channel, Message, Metadata, Schema
-from mcap.stream_reader import StreamReader
+from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema
+from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
@@ -330,11 +330,51 @@ class EpisodeBag:
         return [m for m in self.messages if m.topic == name or m.topic.endswith("/" + name.lstrip("/"))]
 
 
+class _FileBounded:
+    """A read-only file whose read(n) never asks for more than what is left (n comes from the file)."""
+
+    def __init__(self, raw: Any, size: int) -> None:
+        self._raw, self._left = raw, size
+
+    def read(self, n: int = -1) -> bytes:
+        data = self._raw.read(self._left if n < 0 else min(n, self._left))
+        self._left -= len(data)
+        return data
+
+
 def _records(path: Path) -> Iterator[Any]:
-    """Records in file order, chunks opened; stops quietly where a killed recording ends."""
-    with open(path, "rb") as stream:
-        reader = StreamReader(stream, skip_magic=False)
-        yield from reader.records
+    """Records in file order, chunks opened; stops quietly where a killed recording ends.
+
+    Every chunk's CRC (and the data section's, when the file is complete) is checked: a corrupt chunk
+    raises BagError naming the file and the chunk's byte offset, instead of decoding garbage.
+    """
+    with open(path, "rb") as raw:
+        # No record is longer than the file: a damaged length field must not allocate gigabytes.
+        limit = max(os.fstat(raw.fileno()).st_size, 1)
+        stream = _FileBounded(raw, limit)
+        reader = StreamReader(stream, skip_magic=False, emit_chunks=True, validate_crcs=True,
+                              record_size_limit=limit)  # fmt: skip
+        counted = getattr(reader, "_stream", None)  # mcap's ReadDataStream: bytes read so far
+        offset = 0
+        records = reader.records
+        while True:
+            try:
+                record = next(records)
+            except StopIteration:
+                return
+            except CRCValidationError as exc:
+                raise BagError(f"{path}: corrupt data section ({exc}); the bag was damaged") from None
+            if isinstance(record, Chunk):
+                try:
+                    yield from breakup_chunk(record, validate_crc=True)
+                except CRCValidationError:
+                    raise BagError(
+                        f"{path}: chunk at byte {offset}: CRC mismatch, the chunk is corrupt "
+                        "(refused rather than decoded)"
+                    ) from None
+            else:
+                yield record
+            offset = int(getattr(counted, "count", 0))
 
 
 def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBag:
@@ -354,7 +394,9 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBa
             record = next(records)
         except StopIteration:
             break
-        except (McapError, EOFError, ValueError, OSError) as exc:
+        except BagError:
+            raise  # a corrupt chunk: never cut the bag short quietly
+        except (McapError, EOFError, ValueError, OSError, struct.error, IndexError, KeyError) as exc:
             if not bag.messages and not schemas and not bag.metadata:
                 raise BagError(f"{bag_path}: not a readable MCAP file ({exc})") from exc
             break   # a record cut by a kill: keep everything before it
@@ -373,15 +415,26 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBa
                 raise BagError(f"{bag_path}: message on unknown channel id {record.channel_id}")
             if wanted is not None and channel.topic not in wanted:
                 continue
-            schema = schemas[channel.schema_id]
-            decoder = decoders.get(channel.schema_id)
-            if decoder is None:
-                decoder = factory.decoder_for(channel.message_encoding, schema)
-                if decoder is None:
-                    raise BagError(f"{bag_path}: no decoder for {schema.name} ({channel.message_encoding})")
-                decoders[channel.schema_id] = decoder
+            schema = schemas.get(channel.schema_id)
+            if schema is None:
+                raise BagError(f"{bag_path}: channel {channel.topic} refers to unknown schema id "
+                               f"{channel.schema_id}")  # fmt: skip
             data = bytes(record.data)
-            bag.messages.append(BagMessage(channel.topic, schema.name, record.log_time, decoder(data), data))
+            try:
+                decoder = decoders.get(channel.schema_id)
+                if decoder is None:
+                    decoder = factory.decoder_for(channel.message_encoding, schema)
+                    if decoder is None:
+                        raise BagError(f"{bag_path}: no decoder for {schema.name} "
+                                       f"({channel.message_encoding})")  # fmt: skip
+                    decoders[channel.schema_id] = decoder
+                message = decoder(data)
+            except BagError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - the ros2 decoder raises many types on bad bytes
+                raise BagError(f"{bag_path}: message {len(bag.messages)} on {channel.topic} ({schema.name}) "
+                               f"does not decode ({type(exc).__name__}: {exc})") from None  # fmt: skip
+            bag.messages.append(BagMessage(channel.topic, schema.name, record.log_time, message, data))
         elif type(record).__name__ == "Footer":
             bag.truncated = False
     bag.messages.sort(key=lambda m: m.log_time_ns)

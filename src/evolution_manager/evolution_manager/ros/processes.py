@@ -39,13 +39,22 @@ def _die_with_parent() -> None:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)
 
 
+def ros_param_text(value: Any) -> str:
+    """The `-p name:=TEXT` form of a parameter value, typed as given: ROS reads TEXT as YAML, so a string
+    is single-quoted (else a path with " #" is cut, one with ": " breaks the YAML, and "1" is an int)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return "'" + value.replace("'", "''") + "'"
+    return str(value)
+
+
 def start_node(module: str, params: dict[str, Any], domain_id: int, log_path: Path | None = None,
                ros_args: Sequence[str] = ()) -> subprocess.Popen[bytes]:
     """Start `python -m module --ros-args -p k:=v ...` as a child process."""
     args = [sys.executable, "-m", module, "--ros-args", *ros_args]
     for key, value in params.items():
-        text = str(value).lower() if isinstance(value, bool) else str(value)
-        args += ["-p", f"{key}:={text}"]
+        args += ["-p", f"{key}:={ros_param_text(value)}"]
     output = open(log_path, "wb") if log_path is not None else subprocess.DEVNULL  # noqa: SIM115
     try:
         return subprocess.Popen(args, env=ros_environment(domain_id), stdout=output, stderr=subprocess.STDOUT,

@@ -50,6 +50,7 @@ from evolution_manager.run.reporters import (
     StdoutReporter,
 )
 from evolution_manager.run.rundir import (
+    RunDirError,
     check_new_run_dir,
     create_run_dir,
     lock_run_dir,
@@ -97,10 +98,6 @@ TEST_COLUMNS = [
 ]
 WARM_UP_TICKS = 3  # ticks of the warm-up episodes: tick 1, then the controllers act (see _warm_up)
 TOPS_KEPT = (3, 2, 1)  # test picks: top 3 of this generation, top 2 of the previous, top 1 two back
-
-
-class RunDirError(ValueError):
-    """A run directory that cannot be started or resumed (message names the file and problem)."""
 
 
 class Search(Protocol):
@@ -280,6 +277,8 @@ class Evolution:
                 f"test environments: directory {self.test_envs_dir} does not exist "
                 "(give --test-envs DIR, or --test-envs none to skip test evaluations)"
             )
+        if self._tests_enabled:
+            self.test_set()  # loads (and validates) every file now: an empty dir or a bad maze fails here
 
     @property
     def test_envs_dir(self) -> Path:

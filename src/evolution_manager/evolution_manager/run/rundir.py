@@ -26,7 +26,11 @@ LOCK_NAME = ".lock"
 _STALE = re.compile(r"^\..+\.tmp-\d+$")
 
 
-class RunDirBusyError(ValueError):
+class RunDirError(ValueError):
+    """A run directory that cannot be started or resumed (message names the file and problem)."""
+
+
+class RunDirBusyError(RunDirError):
     """Another live process writes the run directory (the message names it and the holder's pid)."""
 
 
@@ -84,7 +88,7 @@ def check_new_run_dir(out_dir: Path) -> None:
     if out_dir.exists() and any(out_dir.iterdir()):
         if (out_dir / LOCK_NAME).exists():
             lock_run_dir(out_dir).release()  # raises RunDirBusyError while a live writer holds it
-        raise ValueError(f"{out_dir}: directory is not empty (resume it with --resume {out_dir})")
+        raise RunDirError(f"{out_dir}: directory is not empty (resume it with --resume {out_dir})")
 
 
 def create_run_dir(out_dir: Path, write_first_files: Callable[[Path], None]) -> RunDirLock:

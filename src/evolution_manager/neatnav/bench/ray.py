@@ -138,7 +138,7 @@ def _serial_seconds(genomes: list[Any], task: Any) -> dict[str, float]:
         decode_s.append(time.perf_counter() - started)
         pop.ask()
         started = time.perf_counter()
-        pop.tell(rng.random(len(genomes)))
+        pop.tell(rng.random(len(genomes)).tolist())
         tell_s.append(time.perf_counter() - started)
     parts = {
         "trials_s": statistics.median(trials_s),

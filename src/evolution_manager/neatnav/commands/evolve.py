@@ -72,6 +72,10 @@ def run(args: argparse.Namespace) -> int:
     if args.resume is not None:
         if args.out is not None:
             raise ValueError("--resume DIR and --out DIR are exclusive")
+        ignored = ignored_by_resume(args)
+        if ignored:  # the run keeps its own settings (config.toml); say so instead of silently dropping them
+            print(f"neatnav evolve: --resume ignores {', '.join(ignored)} (the run keeps the settings in "
+                  f"{args.resume / 'config.toml'})", file=sys.stderr)  # fmt: skip
         # --generations N with --resume extends the run (identical to asking N from the start)
         out = resume_run(args.resume, progress=progress, backend=args.backend, workers=args.workers,
                          generations=args.generations)  # fmt: skip
@@ -91,6 +95,22 @@ def run(args: argparse.Namespace) -> int:
     print_overrides(config, "evolve")
     print(start_run(config, args.out, progress=progress))
     return 0
+
+
+# What --resume honours: the run's own config.toml decides the rest.
+RESUME_OPTIONS = frozenset({"resume", "generations", "backend", "workers", "ray_address", "quiet"})
+
+
+def ignored_by_resume(args: argparse.Namespace) -> list[str]:
+    """The options given with --resume that it ignores (values other than the defaults), as `--name`."""
+    defaults = argparse.ArgumentParser(add_help=False)
+    add_arguments(defaults)
+    default_values = vars(defaults.parse_args([]))
+    return [
+        "--" + name.replace("_", "-")
+        for name, value in vars(args).items()
+        if name in default_values and name not in RESUME_OPTIONS and value != default_values[name]
+    ]
 
 
 def print_overrides(config: Any, command: str) -> None:

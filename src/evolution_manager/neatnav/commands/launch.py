@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
-from neatnav.argtypes import positive_float, positive_int
+from neatnav.argtypes import positive_float, positive_int, ros_name
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,7 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       help="step once per command, as fast as the loop goes (the default)")
     pace.add_argument("--rate", type=positive_float, default=None,
                       help="real time instead of lockstep, scaled by this factor (1 = 10 Hz)")
-    parser.add_argument("--robot", default="bot0", help="robot name (topic prefix)")
+    parser.add_argument("--robot", type=ros_name, default="bot0", help="robot name (topic prefix)")
     parser.add_argument("--sensor-source", choices=("scan", "status"), default="scan",
                         help="controller reads proximity from the LaserScan (float32) or status (exact)")
     parser.add_argument("--time-limit-ticks", dest="time_limit", type=positive_int, default=3000, metavar="N",
