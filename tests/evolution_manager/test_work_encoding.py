@@ -25,8 +25,10 @@ def test_explicit_trials_travel_inline_and_nothing_is_json_text() -> None:
     task = ToyTask(experiment="bearing", seed=11, n_trials=4, time_limit_ticks=10, success_radius_m=0.4)
     genomes = ToyPopulation(4, 1).ask()
     first, second = task.trials(1), task.trials(2)
-    a, b, c = (encode_work(task, trials, g) for trials, g in ((first, genomes[:2]), (first, genomes[2:]),
-                                                               (second, genomes[:2])))
+    a, b, c = (
+        encode_work(task, trials, g)
+        for trials, g in ((first, genomes[:2]), (first, genomes[2:]), (second, genomes[:2]))
+    )
     assert a["trials"] == b["trials"] == {"inline": encode_trials(first)}
     assert c["trials"] == {"inline": encode_trials(second)} != a["trials"]
     assert a["genomes"] == [genome_to_columns(g) for g in genomes[:2]]

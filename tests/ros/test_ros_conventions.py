@@ -149,7 +149,9 @@ def test_clock_tf_map_goal_and_scan_follow_the_ros_conventions(tmp_path: Path, k
 
     env_path = kim209_dir / "rand_env_1.png"
     domain, log = domain_id(), tmp_path / "sim.log"
-    sim = node_process(SIMULATOR, {"environment": str(env_path), "autostart": "false"}, domain, log)
+    # use_sim_time is accepted (the simulator is the clock's source and paces itself on the steady clock).
+    params = {"environment": str(env_path), "autostart": "false", "use_sim_time": "true"}
+    sim = node_process(SIMULATOR, params, domain, log)
     rclpy.init(domain_id=domain)
     probe = LockstepProbe(log)
     for topic, msg_type in (("/clock", Clock), ("/tf", TFMessage), ("bot0/proximity", LaserScan),
@@ -163,8 +165,9 @@ def test_clock_tf_map_goal_and_scan_follow_the_ros_conventions(tmp_path: Path, k
             probe.send(probe.wheels, Float64MultiArray(data=[20.0, 15.0]))
         heard, statuses = probe.heard, probe.statuses
         # Topics are separate readers: the last tick's other messages may still be queued behind its status.
+        # Every frame (also one resent to a listener the simulator saw join) carries each topic once.
         topics = ("/clock", "/tf", "bot0/odom", "bot0/goal_range", "bot0/proximity", "bot0/goal")
-        spin_until(probe.node, lambda: all(len(heard[t]) >= 31 for t in topics), 10.0)
+        spin_until(probe.node, lambda: all(len(heard[t]) == len(statuses) for t in topics), 10.0)
         # /clock: 0.1 s of sim time per tick, exactly, from 0 at the reset (never backwards; a frame resent
         # to a listener that joined repeats its tick's time).
         clock = [stamp_ns(c.clock) for c in heard["/clock"]]

@@ -15,14 +15,20 @@ from launch.actions import DeclareLaunchArgument
 from launch.conditions import LaunchConfigurationEquals
 from launch.substitutions import LaunchConfiguration, PythonExpression
 from launch_ros.actions import Node
+from neatgru_controller.task_io import TASK_IOS
 
 
 def generate_launch_description() -> LaunchDescription:
     config = Path(get_package_share_directory("footbot_sim")) / "config"
     arg = LaunchConfiguration
     ibug = LaunchConfigurationEquals("controller", "ibug")
-    sensors = PythonExpression(["'ibug_24' if '", arg("controller"), "' == 'ibug' else 'evolved_12'"])
-    clamp = PythonExpression(["-1.0 if '", arg("controller"), "' == 'ibug' else 34.35"])
+    # The genome's sensors and wheel clamp are those of its experiment's I/O (neatgru_controller.task_io).
+    genome_sensors = repr({name: io.sensors for name, io in TASK_IOS.items()})
+    genome_clamp = repr({name: io.max_wheel_cm_s for name, io in TASK_IOS.items()})
+    sensors = PythonExpression(["'ibug_24' if '", arg("controller"), "' == 'ibug' else ", genome_sensors,
+                                "['", arg("task_io"), "']"])
+    clamp = PythonExpression(["-1.0 if '", arg("controller"), "' == 'ibug' else ", genome_clamp,
+                              "['", arg("task_io"), "']"])
     robot = {"robot_name": arg("robot_name"), "sensor_source": arg("sensor_source")}
     return LaunchDescription([
         DeclareLaunchArgument("env", description="environment file (JSON or original PNG)"),

@@ -195,8 +195,12 @@ class RosEvaluator(_ChunkedEvaluator):
             from evolution_manager.ros.evaluation_client import RosEvaluationClient
         except ImportError as exc:
             raise ValueError(f"backend 'ros': the ROS 2 evaluation client is not available ({exc})") from None
-        # threads: numba threads per spawned worker (None: the cores shared out among the workers).
-        self._client = RosEvaluationClient(workers=self.workers, threads=threads)
+        # threads: numba threads per spawned worker (None: the cores shared out among the workers). The
+        # client contract is RosEvaluationClient(workers); `threads` is passed only when asked for.
+        if threads is None:
+            self._client = RosEvaluationClient(workers=self.workers)
+        else:
+            self._client = RosEvaluationClient(workers=self.workers, threads=threads)
 
     def _submit(self, requests: list[dict[str, Any]]) -> Callable[[], list[dict[str, Any]]]:
         replies = list(self._client.run(requests))  # the client spins until every batch is answered

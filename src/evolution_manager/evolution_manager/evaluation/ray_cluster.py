@@ -4,8 +4,8 @@
 local Ray owned by this process: loopback only, no dashboard UI, no usage stats, token authentication with
 a fresh per-session token (nothing written under ~/.ray). A local Ray is fate-shared with this process: a
 small reaper process (Linux) kills what Ray leaves behind when this process dies, even by SIGKILL (Ray's
-own agents outlive their raylet). `gather` submits tasks, waits, and resubmits a task whose worker or node
-died, with a logged warning; an error raised by the task itself is re-raised unchanged.
+own agents outlive their raylet). `submit_tasks` submits tasks and waits for them, resubmitting a task whose
+worker or node died, with a logged warning; an error raised by the task itself is re-raised unchanged.
 
 Ray is imported here only, and only when one of these functions runs, so that importing the evaluators or
 the CLI stays fast and works without Ray installed.
@@ -39,6 +39,10 @@ _state: dict[str, Any] = {"reaper": None, "atexit": False}
 
 class RayConnectError(ValueError):
     """No Ray to use: unreachable address, version mismatch, failed start (one line)."""
+
+
+class RayTaskLostError(ValueError):
+    """A task whose worker or node died more often than it may be resubmitted (one line)."""
 
 
 def one_line(text: object) -> str:
@@ -239,7 +243,7 @@ def _system_errors(ray: Any) -> tuple[type[BaseException], ...]:
     return tuple(getattr(exc, n) for n in names if hasattr(exc, n))
 
 
-def gather(
+def submit_tasks(
     submit: Callable[[int], Any],
     n_tasks: int,
     *,
@@ -247,11 +251,13 @@ def gather(
     retries: int = TASK_RETRIES,
     max_in_flight: int | None = None,
     on_result: Callable[[int, Any], None] | None = None,
-) -> list[Any]:
-    """Results of tasks 0..n_tasks-1 (`submit(i)` returns an ObjectRef), in index order.
+) -> Callable[[], list[Any]]:
+    """Submit tasks 0..n_tasks-1 now (`submit(i)` returns an ObjectRef); the call returned waits for their
+    results, in index order.
 
     A task whose worker or node died is resubmitted (a warning is logged) up to `retries` times; an
     exception raised by the task is re-raised as itself. `on_result(i, result)` runs as each one arrives.
+    At most `max_in_flight` tasks are submitted at a time (default: all at once).
     """
     ray = ray_module()
     system_errors = _system_errors(ray)
@@ -265,33 +271,36 @@ def gather(
         while len(pending) < limit and (index := next(queue, None)) is not None:
             pending[submit(index)] = index
 
+    def wait() -> list[Any]:
+        while pending:
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            for ref in ready:
+                index = pending.pop(ref)
+                try:
+                    results[index] = ray.get(ref)
+                except ray.exceptions.RayTaskError as exc:
+                    cause = getattr(exc, "cause", None)
+                    raise (cause if isinstance(cause, Exception) else exc) from None
+                except system_errors as exc:
+                    attempts[index] += 1
+                    if attempts[index] > retries:
+                        raise RayTaskLostError(
+                            f"{what} {index}: lost its worker {attempts[index]} times, last: {one_line(exc)}"
+                        ) from None
+                    log.warning(
+                        "%s %d: lost its worker (%s); resubmitted (retry %d of %d)",
+                        what,
+                        index,
+                        type(exc).__name__,
+                        attempts[index],
+                        retries,
+                    )
+                    pending[submit(index)] = index
+                    continue
+                if on_result is not None:
+                    on_result(index, results[index])
+            top_up()
+        return results
+
     top_up()
-    while pending:
-        ready, _ = ray.wait(list(pending), num_returns=1)
-        for ref in ready:
-            index = pending.pop(ref)
-            try:
-                results[index] = ray.get(ref)
-            except ray.exceptions.RayTaskError as exc:
-                cause = getattr(exc, "cause", None)
-                raise (cause if isinstance(cause, Exception) else exc) from None
-            except system_errors as exc:
-                attempts[index] += 1
-                if attempts[index] > retries:
-                    raise RuntimeError(
-                        f"{what} {index}: failed {attempts[index]} times, last: {one_line(exc)}"
-                    ) from None
-                log.warning(
-                    "%s %d: lost its worker (%s); resubmitted (retry %d of %d)",
-                    what,
-                    index,
-                    type(exc).__name__,
-                    attempts[index],
-                    retries,
-                )
-                pending[submit(index)] = index
-                continue
-            if on_result is not None:
-                on_result(index, results[index])
-        top_up()
-    return results
+    return wait

@@ -8,22 +8,22 @@ Per `run` (one generation, or one test-set evaluation):
   workers: a worker that is slow, or on a slower node, takes fewer of them instead of holding up the
   generation);
 - each batch is a task of 1 CPU (numba limited to 1 thread in it: Ray runs one task per CPU); a batch
-  whose worker or node dies is resubmitted with a logged warning (`ray_cluster.gather`), so the outcomes,
-  which depend only on (genome, trial), are unchanged.
-Results are bit-identical to the in-process backend (work items carry floats exactly).
+  whose worker or node dies is resubmitted with a logged warning (`ray_cluster.submit_tasks`), so the
+  outcomes, which depend only on (genome, trial), are unchanged.
+The work items are those of the other chunked backends (`_ChunkedEvaluator`: this process builds its own
+copy of a generation's mazes, with the A* lengths scoring needs, while the batches run). Results are
+bit-identical to the in-process backend (work items carry floats exactly).
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable
 from typing import Any
 
 from evolution_manager.evaluation import ray_cluster
-from evolution_manager.evaluation.evaluator import Evaluator, InProcessEvaluator, split_evenly
-from evolution_manager.evaluation.genome_columns import genome_to_columns
-from evolution_manager.evaluation.work import decode_outcomes, encode_trial_source, run_work, work_item
-from evolution_manager.experiment.tasks import Outcomes, SimOptions, Task, TrialSet
+from evolution_manager.evaluation.evaluator import _ChunkedEvaluator
+from evolution_manager.evaluation.work import run_work
 
 BATCHES_PER_WORKER = 4
 
@@ -31,8 +31,8 @@ BATCHES_PER_WORKER = 4
 _shared: dict[str, dict[str, Any]] = {}
 
 
-def run_batch(shared: list[Any], genomes: list[dict[str, Any]]) -> tuple[dict[str, Any], float]:
-    """Ray task: one batch of genomes (column form) on the shared work item -> (reply, compute seconds).
+def run_batch(shared: list[Any], genomes: list[dict[str, Any]]) -> tuple[dict[str, Any], float, float]:
+    """Ray task: one batch of genomes (column form) on the shared work item -> (reply, wall s, CPU s).
 
     `shared` is a one-element list so that Ray hands over the reference, not the value: the value is
     fetched and decoded once per worker process and generation.
@@ -45,13 +45,13 @@ def run_batch(shared: list[Any], genomes: list[dict[str, Any]]) -> tuple[dict[st
         _shared.clear()
         _shared[key] = ray.get(shared[0])
     numba.set_num_threads(1)  # the task holds 1 CPU; Ray runs as many tasks as the node has CPUs
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     reply = run_work({**_shared[key], "genomes": genomes})  # same trials object: decoded once (work._trials)
-    return reply, time.perf_counter() - started
+    return reply, time.perf_counter() - started, time.process_time() - cpu
 
 
-class RayEvaluator(Evaluator):
-    """Evaluation over Ray; `workers` = parallel batches to plan for (default: the cluster's CPUs)."""
+class RayEvaluator(_ChunkedEvaluator):
+    """Evaluation over Ray: `workers` CPUs to plan for (default: the cluster's), 4 batches each."""
 
     name = "ray"
 
@@ -63,38 +63,44 @@ class RayEvaluator(Evaluator):
         batches_per_worker: int = BATCHES_PER_WORKER,
         retries: int = ray_cluster.TASK_RETRIES,
     ) -> None:
-        super().__init__()
         # Joins the Ray this process is already connected to (the CLI connects first); else starts one.
         self._owns_ray = ray_cluster.connect(address, num_cpus=workers or None)
-        self.workers = workers or None
-        self.batches_per_worker = max(1, int(batches_per_worker))
+        self.cpus = workers or ray_cluster.cluster_cpus()
+        # The chunking splits a run into this many work items: more batches than workers.
+        super().__init__(self.cpus * max(1, int(batches_per_worker)))
         self.retries = retries
         self._remote: Any = None
-        self.batch_seconds: list[float] = []  # compute time of each batch of the last run (in its worker)
-        self.overhead_s = 0.0  # last run's wall time minus its batches' compute time per worker
+        # Last run: each batch's compute time in its worker (wall, and CPU: what a busy machine inflates
+        # less), and the wall time of the batches minus their compute time per CPU (scheduling overhead).
+        self.batch_seconds: list[float] = []
+        self.batch_cpu_seconds: list[float] = []
+        self.overhead_s = 0.0
 
-    def _run(self, genomes: Sequence[Any], task: Task, trials: TrialSet, options: SimOptions) -> Outcomes:
-        if not genomes:
-            return InProcessEvaluator().run([], task, trials)
+    def _submit(self, requests: list[dict[str, Any]]) -> Callable[[], list[dict[str, Any]]]:
         ray = ray_cluster.ray_module()
         if self._remote is None:
-            self._remote = ray.remote(num_cpus=1, max_retries=0)(run_batch)  # retries: gather's, logged
+            self._remote = ray.remote(num_cpus=1, max_retries=0)(run_batch)  # retries: submit_tasks', logged
+        first = requests[0]
+        if any(r["trials"] is not first["trials"] or r["task"] != first["task"] for r in requests):
+            raise ValueError("ray backend: the work items of one run must share their task and trials")
+        # What every batch shares (task, trial source, options) goes into the object store once.
+        shared = [ray.put({key: value for key, value in first.items() if key != "genomes"})]
         started = time.perf_counter()
-        workers = self.workers or ray_cluster.cluster_cpus()  # a cluster may have grown since
-        shared = [ray.put(work_item(task, encode_trial_source(trials), [], options))]
-        batches = [
-            [genome_to_columns(g) for g in genomes[a:b]]
-            for a, b in split_evenly(len(genomes), workers * self.batches_per_worker)
-        ]
-        results = ray_cluster.gather(
-            lambda i: self._remote.remote(shared, batches[i]),
-            len(batches),
+        wait = ray_cluster.submit_tasks(
+            lambda i: self._remote.remote(shared, requests[i]["genomes"]),
+            len(requests),
             what="evaluation batch",
             retries=self.retries,
         )
-        self.batch_seconds = [seconds for _, seconds in results]
-        self.overhead_s = time.perf_counter() - started - sum(self.batch_seconds) / workers
-        return Outcomes.concatenate([decode_outcomes(reply) for reply, _ in results])
+
+        def replies() -> list[dict[str, Any]]:
+            results = wait()
+            self.batch_seconds = [wall for _, wall, _ in results]
+            self.batch_cpu_seconds = [cpu for _, _, cpu in results]
+            self.overhead_s = time.perf_counter() - started - sum(self.batch_seconds) / self.cpus
+            return [reply for reply, _, _ in results]
+
+        return replies
 
     def close(self) -> None:
         """Stop the Ray this evaluator started (a Ray the caller connected stays)."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 import contextlib
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import rclpy
@@ -26,12 +26,14 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Bool, Float64, Float64MultiArray
 from tf2_msgs.msg import TFMessage
 
-from evolution_manager.ros.bag import EpisodeRecorder, SimTimeLog, qos_profiles_yaml
+from evolution_manager.ros.bag import EpisodeRecorder, SimTimeLog, cdr_stamp_ns, qos_profiles_yaml
 from neatnav_interfaces.msg import EpisodeStatus
 from neatnav_interfaces.srv import GetEpisodeStatus, ResetEpisode
 
 # Commands come from the controller; every other topic of an episode from the simulator.
 COMMAND_TOPICS = 2
+TICK_NS = 100_000_000  # one control tick of sim time (10 Hz)
+LATCHED_TOPICS = frozenset({common.TF_STATIC, common.MAP})  # published once, not per tick
 
 
 def episode_topics(robot: str, sensors: str) -> list[tuple[str, Any, str, QoSProfile]]:
@@ -85,6 +87,8 @@ class EpisodeOutcome:
     wall_s: float                      # from the reset call to the final status
     timed_out: bool
     recorded_messages: int
+    # Recording only: per stamped per-tick topic, how many of the ticks 0..final tick are not in the bag.
+    dropped_ticks: dict[str, int] = field(default_factory=dict)
 
 
 class EpisodeWatcher(Node):
@@ -98,6 +102,7 @@ class EpisodeWatcher(Node):
         self.sim_time = SimTimeLog()
         self.subs = []
         self._qos: dict[str, str] = {}
+        self.ticks: dict[str, set[int]] = {}  # stamped topics: the ticks recorded (completeness check)
         # Without a recorder nothing is heard: the status is polled (every listener costs the simulator).
         for topic, msg_type, datatype, qos in episode_topics(robot, sensors) if recorder is not None else ():
             callback = self._recording(topic, datatype, msg_type is EpisodeStatus)
@@ -114,9 +119,18 @@ class EpisodeWatcher(Node):
                     infos = self.get_publishers_info_by_topic(topic)
                     qos = self._qos[topic] = qos_profiles_yaml([offered_qos(i.qos_profile) for i in infos])
                 self.recorder.write(topic, datatype, data, self.sim_time.log_time(datatype, data), qos)
+                stamp = cdr_stamp_ns(datatype, data)
+                if stamp is not None and topic not in LATCHED_TOPICS:
+                    self.ticks.setdefault(topic, set()).add(round(stamp / TICK_NS))
             if is_status:
                 self.status = status_to_dict(deserialize_message(data, EpisodeStatus))
         return on_message
+
+    def dropped_ticks(self, final_tick: int) -> dict[str, int]:
+        """Per stamped topic, the ticks of 0..final_tick that never reached the recorder (none: {})."""
+        expected = set(range(final_tick + 1))
+        missing = {topic: len(expected - ticks) for topic, ticks in self.ticks.items()}
+        return {topic: n for topic, n in sorted(missing.items()) if n}
 
     def ready(self, recording: bool) -> bool:
         """The simulator serves resets, a controller publishes, and (if recording) every topic matched."""
@@ -195,6 +209,7 @@ def watch_episode(robot: str, recorder: EpisodeRecorder | None, timeout_s: float
         while recorder is not None and time.monotonic() - node.last_message_at < 0.3:
             rclpy.spin_once(node, timeout_sec=0.05)
         count = recorder.message_count if recorder is not None else 0
-        return EpisodeOutcome(node.status, wall_s, timed_out, count)
+        dropped = node.dropped_ticks(int(node.status["tick"])) if recorder and node.status else {}
+        return EpisodeOutcome(node.status, wall_s, timed_out, count, dropped)
     finally:
         node.destroy_node()

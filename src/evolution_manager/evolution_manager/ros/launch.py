@@ -137,6 +137,7 @@ def launch_episode(env: Path, controller: str, *, record: Path | None = None, lo
         "domain_id": domain_id, "wall_s": round(outcome.wall_s, 3), "timed_out": outcome.timed_out,
         "status": outcome.status, "exit_codes": codes,
         "record": str(record) if record else None, "recorded_messages": outcome.recorded_messages,
+        "dropped_ticks": outcome.dropped_ticks,  # recording: ticks missing from the bag per topic ({}: none)
     }
 
 

@@ -49,16 +49,26 @@ def ros_param_text(value: Any) -> str:
     return str(value)
 
 
-def start_node(module: str, params: dict[str, Any], domain_id: int, log_path: Path | None = None,
-               ros_args: Sequence[str] = ()) -> subprocess.Popen[bytes]:
+def start_node(
+    module: str,
+    params: dict[str, Any],
+    domain_id: int,
+    log_path: Path | None = None,
+    ros_args: Sequence[str] = (),
+) -> subprocess.Popen[bytes]:
     """Start `python -m module --ros-args -p k:=v ...` as a child process."""
     args = [sys.executable, "-m", module, "--ros-args", *ros_args]
     for key, value in params.items():
         args += ["-p", f"{key}:={ros_param_text(value)}"]
     output = open(log_path, "wb") if log_path is not None else subprocess.DEVNULL  # noqa: SIM115
     try:
-        return subprocess.Popen(args, env=ros_environment(domain_id), stdout=output, stderr=subprocess.STDOUT,
-                                preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None)
+        return subprocess.Popen(
+            args,
+            env=ros_environment(domain_id),
+            stdout=output,
+            stderr=subprocess.STDOUT,
+            preexec_fn=_die_with_parent if sys.platform.startswith("linux") else None,
+        )
     finally:
         if log_path is not None:
             output.close()  # type: ignore[union-attr]  # the child holds its own copy

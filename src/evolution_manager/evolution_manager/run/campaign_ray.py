@@ -57,7 +57,7 @@ def run_on_ray(
     owned = ray_cluster.connect(address, num_cpus=jobs)
     try:
         ray = ray_cluster.ray_module()
-        remote = ray.remote(num_cpus=1, max_retries=0)(run_task)  # retries: gather's, with a warning
+        remote = ray.remote(num_cpus=1, max_retries=0)(run_task)  # retries: submit_tasks', logged
         # Absolute paths: a worker's working directory is not the driver's (and on another node not even
         # the same machine's).
         where = str(Path(campaign_dir).resolve())
@@ -73,13 +73,13 @@ def run_on_ray(
             status[work[index][0]] = result
             print(f"  [{len(status)}/{len(work)}] {work[index][0]}: {result}", file=progress, flush=True)
 
-        ray_cluster.gather(
+        ray_cluster.submit_tasks(
             lambda i: remote.remote(run_one, where, *runs[i]),
             len(work),
             what="campaign run",
             max_in_flight=jobs,
             on_result=report,
-        )
+        )()
         return {run_dir: status[run_dir] for run_dir, _ in work}
     finally:
         if owned:

@@ -38,7 +38,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit-s", dest="time_limit", type=positive_float, default=300.0, metavar="S",
                         help="episode limit in seconds")
     parser.add_argument("--repeats", type=positive_int, default=3, metavar="N",
-                        help="timed generations per backend (after one warm-up)")  # fmt: skip
+                        help="timed generations per backend and round (after one warm-up)")  # fmt: skip
+    parser.add_argument("--rounds", type=positive_int, default=2, metavar="N",
+                        help="rounds of part 1, the backends interleaved")  # fmt: skip
     parser.add_argument("--workers", type=positive_int, default=2, metavar="W",
                         help="worker processes / local Ray CPUs of part 1")  # fmt: skip
     parser.add_argument("--scale-cpus", type=positive_int, default=4, metavar="K",
@@ -50,25 +52,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
 
 
-def _generations(backend: str, workers: int, genomes: list[Any], task: Any, repeats: int) -> Iterator[Any]:
+def _generations(
+    backend: str, workers: int, genomes: list[Any], task: Any, repeats: int, worker_threads: int | None
+) -> Iterator[Any]:
     """Yield (seconds, evaluator) per timed generation, after one warm-up generation."""
     from evolution_manager.evaluation.evaluator import make_evaluator
 
-    with make_evaluator(backend, workers) as evaluator:
-        evaluator.evaluate(genomes, task, generation=1)  # kernels loaded, workers started
-        for repeat in range(repeats):
-            started = time.perf_counter()
-            evaluator.evaluate(genomes, task, generation=2 + repeat)
-            yield time.perf_counter() - started, evaluator
+    saved = os.environ.get("NUMBA_NUM_THREADS")
+    if worker_threads:  # read by the worker processes spawned during the warm-up generation
+        os.environ["NUMBA_NUM_THREADS"] = str(worker_threads)
+    try:
+        with make_evaluator(backend, workers) as evaluator:
+            evaluator.evaluate(genomes, task, generation=1)  # kernels loaded, workers started
+            for repeat in range(repeats):
+                started = time.perf_counter()
+                evaluator.evaluate(genomes, task, generation=2 + repeat)
+                yield time.perf_counter() - started, evaluator
+    finally:
+        os.environ.pop("NUMBA_NUM_THREADS", None)
+        if saved is not None:
+            os.environ["NUMBA_NUM_THREADS"] = saved
 
 
-def _timed(backend: str, workers: int, genomes: list[Any], task: Any, repeats: int) -> dict[str, Any]:
+def _timed(
+    backend: str, workers: int, genomes: list[Any], task: Any, repeats: int, worker_threads: int | None = None
+) -> dict[str, Any]:
     seconds, overhead, compute, batches = [], [], [], []
-    for s, evaluator in _generations(backend, workers, genomes, task, repeats):
+    for s, evaluator in _generations(backend, workers, genomes, task, repeats, worker_threads):
         seconds.append(s)
         if backend == "ray":
             overhead.append(evaluator.overhead_s)
-            compute.append(sum(evaluator.batch_seconds))
+            compute.append(sum(evaluator.batch_cpu_seconds))
             batches.append(len(evaluator.batch_seconds))
     out: dict[str, Any] = {"s_per_gen": statistics.median(seconds), "seconds": [round(s, 3) for s in seconds]}
     if backend == "ray":
@@ -77,6 +91,16 @@ def _timed(backend: str, workers: int, genomes: list[Any], task: Any, repeats: i
             compute_s=statistics.median(compute),
             batches=batches[0],
         )
+    return out
+
+
+def _merged(rounds: list[dict[str, Any]]) -> dict[str, Any]:
+    """One backend's rounds as one: the median over every timed generation (ray: of each measure)."""
+    seconds = [s for r in rounds for s in r["seconds"]]
+    out = dict(rounds[0], seconds=seconds, s_per_gen=statistics.median(seconds))
+    for key in ("overhead_ms", "compute_s"):
+        if key in out:
+            out[key] = statistics.median(r[key] for r in rounds)
     return out
 
 
@@ -167,6 +191,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         genomes = grown_population(args.population, args.seed, 10.0)[0]
     report: dict[str, Any] = {
+        "load_average_start": os.getloadavg()[0],
         "machine_cores": cores,
         "usable_cores": usable,
         "generation": f"{args.population} genomes x {args.trials} envs x {args.time_limit:g} s "
@@ -175,16 +200,26 @@ def run(args: argparse.Namespace) -> int:
     print(f"bench ray: bearing NEAT-GRU, {report['generation']}; {cores} cores ({usable} usable); "
           f"medians of {args.repeats} generations after a warm-up")  # fmt: skip
 
-    processes = _timed("processes", args.workers, genomes, task, args.repeats)
-    ray = _timed("ray", args.workers, genomes, task, args.repeats)
-    report["processes"], report["ray"] = processes, ray
+    # Interleaved, so that a change in the machine's load hits every backend alike.
+    runs: dict[str, list[dict[str, Any]]] = {"processes": [], "processes_1_thread": [], "ray": []}
+    for _ in range(args.rounds):
+        runs["processes"].append(_timed("processes", args.workers, genomes, task, args.repeats))
+        runs["processes_1_thread"].append(_timed("processes", args.workers, genomes, task, args.repeats, 1))
+        runs["ray"].append(_timed("ray", args.workers, genomes, task, args.repeats))
+    processes, one_thread, ray = (_merged(runs[name]) for name in runs)
+    report.update(processes=processes, processes_1_thread=one_thread, ray=ray)
     report["ray_over_processes"] = ray["s_per_gen"] / processes["s_per_gen"]
-    print(f"1. processes ({args.workers} workers): {processes['s_per_gen']:.2f} s/gen {processes['seconds']}")
-    print(f"   ray ({args.workers} CPUs, {ray['batches']} batches): {ray['s_per_gen']:.2f} s/gen "
+    report["ray_over_processes_1_thread"] = ray["s_per_gen"] / one_thread["s_per_gen"]
+    print(f"1. processes ({args.workers} workers, numba default threads): {processes['s_per_gen']:.2f} s/gen "
+          f"{processes['seconds']}")  # fmt: skip
+    print(f"   processes ({args.workers} workers, 1 numba thread each): {one_thread['s_per_gen']:.2f} s/gen "
+          f"{one_thread['seconds']}")  # fmt: skip
+    print(f"   ray ({args.workers} CPUs = 1-thread tasks, {ray['batches']} batches): {ray['s_per_gen']:.2f} s/gen "
           f"{ray['seconds']}")  # fmt: skip
-    print(f"   ratio ray/processes {report['ray_over_processes']:.3f} (target <= 1.10)")
-    print(f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall - compute/{args.workers}; "
-          f"batch compute {ray['compute_s']:.2f} CPU-s/gen)")  # fmt: skip
+    print(f"   ratio ray / processes {report['ray_over_processes']:.3f}, ray / processes with the same threads "
+          f"{report['ray_over_processes_1_thread']:.3f} (target <= 1.10)")  # fmt: skip
+    print(f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall of the batches - their compute / "
+          f"{args.workers}; compute {ray['compute_s']:.2f} CPU-s/gen)")  # fmt: skip
 
     per_batch = _batch_overhead(task, args.workers)
     report["per_batch"] = per_batch
@@ -214,6 +249,10 @@ def run(args: argparse.Namespace) -> int:
           f"CPU-s/gen, o = {o * 1000:.2f} ms/batch")  # fmt: skip
     for n, p in projection.items():
         print(f"   {n:3d} cores: {p['s_per_gen']:.3f} s/gen, speed-up {p['speedup']:.1f}x over 1 core")
+    report["load_average_end"] = os.getloadavg()[0]
+    print(f"load average (1 min) at the start {report['load_average_start']:.1f}, at the end "
+          f"{report['load_average_end']:.1f}: above {usable}, other work shares the cores and more threads get a "
+          "larger share (timings of threaded and 1-thread workers are then not comparable)")  # fmt: skip
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float) + "\n", encoding="utf-8")
     return 0

@@ -84,4 +84,7 @@ def run(args: argparse.Namespace) -> int:
         log_dir=args.log_dir, announce=announce, progress=ProgressLine(),
     )
     print(json.dumps(report, sort_keys=True))
+    if report.get("dropped_ticks"):
+        lost = ", ".join(f"{topic} {n}" for topic, n in report["dropped_ticks"].items())
+        print(f"neatnav launch: warning: the bag misses ticks ({lost})", file=sys.stderr)
     return 1 if report["timed_out"] else 0

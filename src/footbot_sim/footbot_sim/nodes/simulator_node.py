@@ -35,6 +35,7 @@ from std_msgs.msg import Bool, Float64, Float64MultiArray
 from tf2_msgs.msg import TFMessage
 
 from footbot_sim import engine
+from footbot_sim.constants import MAX_WHEEL_CM_S
 from footbot_sim.environment import Environment, generate_environment, load_environment
 from footbot_sim.nodes import common
 from footbot_sim.ros_msgs import (
@@ -80,7 +81,7 @@ class SimulatorNode(Node):
         declare("robot_name", "bot0")
         declare("success_radius_m", 1.0)
         declare("time_limit_ticks", 3000)
-        declare("max_wheel_cm_s", 34.35)
+        declare("max_wheel_cm_s", MAX_WHEEL_CM_S)
         declare("physics", "argos")
         declare("autostart", True)
         declare("min_subscribers", 1)
