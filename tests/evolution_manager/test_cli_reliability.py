@@ -38,7 +38,8 @@ def test_zero_and_infinite_limits_are_errors(argv: list[str], capsys: pytest.Cap
 
 
 def test_robot_name_is_checked(capsys: pytest.CaptureFixture[str]) -> None:
-    _one_line_error(capsys, ["launch", "--genome", "g", "--robot", "1bad"], "argument --robot: must be")
+    argv = ["launch", "--env", "e.png", "--controller", "ibug", "--robot", "1bad"]
+    _one_line_error(capsys, argv, "argument --robot: must be")
 
 
 def test_huge_node_id_is_refused_by_show_and_evaluate(

@@ -130,3 +130,35 @@ def test_traj_astar_ratio_and_summaries() -> None:
     assert success_rate([True, False, True, True]) == 0.75
     summary = summarize_episodes([True, False], [9.0, 29.0], [10.0, 10.0])
     assert summary == {"n": 2, "success_rate": 0.5, "traj_astar_mean": 2.0, "traj_astar_median": 2.0}
+
+
+class NaNEveryOtherTickPolicy:
+    """Robot 0 sends NaN (then +inf) on odd ticks, full speed otherwise; robot 1 always full speed."""
+
+    def reset(self, n: int) -> int:
+        return 0
+
+    def act(self, tick: int, obs: Observation) -> tuple[int, np.ndarray]:
+        command = np.full((obs.x.shape[0], 2), MAX_WHEEL_CM_S)
+        if tick % 2 == 1:
+            command[0] = [np.nan, np.inf]
+        return tick + 1, command
+
+
+class ZeroEveryOtherTickPolicy(NaNEveryOtherTickPolicy):
+    def act(self, tick: int, obs: Observation) -> tuple[int, np.ndarray]:
+        tick, command = super().act(tick, obs)
+        return tick, np.where(np.isfinite(command), command, 0.0)
+
+
+def test_non_finite_commands_drive_as_zero_and_are_counted_in_the_results() -> None:
+    worlds = WorldBatch.from_environments([empty_arena()])
+    params = EpisodeParams(success_radius_m=1.0, time_limit_ticks=40)
+    start = np.array([[-2.5, -2.5, 0.0], [-2.5, -2.0, 0.0]])
+    faulty = run_episodes(worlds, RANGE_ONLY, params, NaNEveryOtherTickPolicy(), [0, 0], start=start)
+    zeros = run_episodes(worlds, RANGE_ONLY, params, ZeroEveryOtherTickPolicy(), [0, 0], start=start)
+    # 39 commands are applied (ticks 2..40), the policy's odd calls 1, 3, ..., 37 are non-finite: 19.
+    assert faulty.non_finite_commands.tolist() == [19, 0]
+    assert zeros.non_finite_commands.tolist() == [0, 0]
+    np.testing.assert_array_equal(faulty.path_length_m, zeros.path_length_m)
+    np.testing.assert_array_equal(faulty.final_distance_m, zeros.final_distance_m)

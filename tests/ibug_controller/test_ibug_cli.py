@@ -22,8 +22,8 @@ def test_generated_environments_run_and_are_deterministic(tmp_path) -> None:
     runs = []
     for name in ("a", "b"):
         out = tmp_path / name
-        args = ["ibug", "--generate", "2", "--seed", "5", "--time-limit-s", "20", "--out", str(out), "--quiet",
-                "--no-render"]
+        args = ["ibug", "--generate", "2", "--seed", "5", "--time-limit-s", "20", "--out", str(out),
+                "--quiet", "--no-render"]
         assert main(args) == 0
         runs.append(read_per_env_csv(out / "per_env.csv"))
         summary = json.loads((out / "summary.json").read_text())

@@ -34,6 +34,8 @@ class EpisodeResults:
     final_distance_m: np.ndarray  # float64 [N], centre to goal at the end
     trajectories: list[np.ndarray] | None  # float64 [steps_i + 1, 2] per robot, or None
     world_index: np.ndarray | None = None  # int32 [N], the world each robot ran in
+    # int32 [N]: ticks the robot drove with a non-finite (NaN/±inf) wheel command, read as 0 cm/s
+    non_finite_commands: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -69,6 +71,7 @@ def run_episodes(
     ys: list[np.ndarray] = [state.y.copy()] if record_trajectories else []
     tick = 0
     n_done = 0
+    non_finite = np.zeros(n, dtype=np.int32)
     while n_done < n:
         n_done = stepper.step(command)
         tick += 1
@@ -81,6 +84,10 @@ def run_episodes(
             break
         pstate, command = policy.act(pstate, stepper.observation())
         command = check_wheels(command, n)
+        # A controller fault: the engine drives such a wheel at 0 cm/s; the results count it per robot.
+        faulty = ~np.isfinite(command).all(axis=1)
+        if faulty.any():
+            non_finite += faulty & ~state.done
     trajectories = None
     if record_trajectories:
         x_all = np.stack(xs)
@@ -98,4 +105,5 @@ def run_episodes(
         final_distance_m=np.hypot(goal[:, 0] - state.x, goal[:, 1] - state.y),
         trajectories=trajectories,
         world_index=state.world.copy(),
+        non_finite_commands=non_finite,
     )

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from footbot_sim.engine import Engine, EpisodeParams, RobotState, new_state, wrap_angles
+from footbot_sim.engine import STATE_ARRAYS, Engine, EpisodeParams, RobotState, new_state, wrap_angles
 from footbot_sim.episode import run_episodes
 from footbot_sim.policy import BatchedPolicy
 from footbot_sim.sensors import EVOLVED_12
@@ -153,12 +153,7 @@ def _single(worlds: WorldBatch, world: int) -> RobotState:
 
 def _rows(state: RobotState, rows: np.ndarray) -> RobotState:
     """A RobotState made of the given rows of `state`."""
-    return RobotState(
-        state.world[rows].copy(), state.x[rows].copy(), state.y[rows].copy(), state.yaw[rows].copy(),
-        state.collided[rows].copy(), state.done[rows].copy(), state.success[rows].copy(),
-        state.steps[rows].copy(), state.path_length[rows].copy(), state.vx[rows].copy(),
-        state.vy[rows].copy(), state.omega[rows].copy(),
-    )  # fmt: skip
+    return RobotState(*(getattr(state, name)[rows].copy() for name in STATE_ARRAYS))
 
 
 def predict_one_step(log: ArgosLog, worlds: WorldBatch, world: int, physics: str = "argos") -> Prediction:
@@ -187,24 +182,8 @@ def predict_one_step(log: ArgosLog, worlds: WorldBatch, world: int, physics: str
     near = np.any((log.proximity_m > 0.0) & (log.proximity_m < FREE_RAY_MIN_M), axis=1)
     free = ~touched & ~near & ~np.concatenate([[False], near[:-1]])
     starts = before[:-1]
-    stacked = RobotState(*(np.concatenate([getattr(s, f) for s in starts]) for f in _FIELDS))
+    stacked = RobotState(*(np.concatenate([getattr(s, name) for s in starts]) for name in STATE_ARRAYS))
     return Prediction(range_cm, bearing, touched, free, stacked, log_xy)
-
-
-_FIELDS = (
-    "world",
-    "x",
-    "y",
-    "yaw",
-    "collided",
-    "done",
-    "success",
-    "steps",
-    "path_length",
-    "vx",
-    "vy",
-    "omega",
-)
 
 
 def errors(log: ArgosLog, rows: np.ndarray, range_cm: np.ndarray, bearing: np.ndarray) -> np.ndarray:

@@ -30,6 +30,7 @@ from typing import Any
 from evolution_manager.report import figures as fig
 from evolution_manager.report.controllers import (
     Controller,
+    best_label,
     compare_on_test_set,
     paper_genome_files,
     render_controllers,
@@ -61,6 +62,7 @@ class _Writer:
         self.out = out
         self.blocks: list[Block] = []
         self.files: list[Path] = []
+        self.headlines: list[str] = []  # the key numbers, shown in "Summary" at the top
 
     def figure(self, paths: list[Path], caption: str, note: str = "") -> None:
         """A figure block; `note` (incomplete runs it includes) goes in front of the caption too."""
@@ -121,6 +123,7 @@ def build_report(
     for line in intro or []:
         w.say(line)
     _provenance(w, root, runs, command)
+    summary_at = len(w.blocks)
     incomplete = [r for r in runs if not r.complete]
     if incomplete:
         w.blocks.append(H2("Incomplete runs"))
@@ -155,6 +158,8 @@ def build_report(
             )
         else:
             _no_bearing(w, subset, out, render_envs=render_envs)
+    if w.headlines:
+        w.blocks[summary_at:summary_at] = [H2("Summary"), *(Para(line) for line in w.headlines)]
     w.blocks.append(H2("Every run"))
     w.table(runs_table(runs, reference))
     w.files += _copy_best_genomes(runs, out)
@@ -223,8 +228,11 @@ def _bearing(
             note,
         )
         complete_methods = {m: [r.name for r in group] for m, group in by_method(complete).items()}
-        w.table(test_success_table(test_success(complete), complete_methods))
-        w.table(winners_table(by_method(complete), reference))
+        success_table = test_success_table(test_success(complete), complete_methods)
+        w.table(success_table)
+        winners = winners_table(by_method(complete), reference)
+        w.table(winners)
+        w.headlines += _bearing_headlines(success_table, winners, reference)
         mean_png, median_png = fig.scatter_figures(
             {m: t for m, t in tests.items() if t}, reference, out, note
         )
@@ -240,6 +248,11 @@ def _bearing(
     if controllers:
         w.blocks.append(H2(f"bearing: controllers on the same {test.description}"))
         w.table(controllers_table(controllers, test.description, PAPER_IBUG))
+        w.headlines.append(
+            f"On the {test.description}: "
+            + "; ".join(f"{c.label} {100 * c.success.mean():.1f} % success" for c in controllers)
+            + "."
+        )
         w.figure(
             fig.box_figure(controllers, out),
             "traj/A* of each controller over its successful episodes only.",
@@ -256,6 +269,27 @@ def _bearing(
     return reference
 
 
+def _bearing_headlines(success: Table, winners: Table, reference: dict[str, Any]) -> list[str]:
+    """One line on test success at the last test generation, one on the winners (from the tables)."""
+    lines = []
+    methods = [h.removesuffix(" median %") for h in success.header if h.endswith(" median %")]
+    if success.rows:
+        last = success.rows[-1]
+        parts = [f"{m} {last[success.header.index(f'{m} median %')]:.1f} %" for m in methods]
+        p = f" (Mann–Whitney p = {last[-2]:.3g})" if "Mann–Whitney p (two-sided)" in success.header else ""
+        lines.append(
+            f"bearing, test success of the best tested genome at generation {last[0]}, median over "
+            f"runs: {', '.join(parts)}{p}; {reference['label']}: {100 * reference['success_rate']:.1f} %."
+        )
+    rows = [r for r in winners.rows if r[1] != ""]
+    if rows:
+        text = ", ".join(f"{r[0]} {r[2]}/{r[1]} (2-metric) and {r[6]}/{r[1]} (3-metric)" for r in rows)
+        fisher = winners.rows[-1] if winners.rows[-1][1] == "" else None
+        p = f"; Fisher p = {fisher[2]:.3g} and {fisher[6]:.3g}" if fisher else ""
+        lines.append(f"bearing, runs with a winner against {reference['label']}: {text}{p}.")
+    return lines
+
+
 def _no_bearing(w: _Writer, runs: list[RunData], out: Path, *, render_envs: int) -> None:
     note = _incomplete_note(runs)
     w.figure(
@@ -264,7 +298,14 @@ def _no_bearing(w: _Writer, runs: list[RunData], out: Path, *, render_envs: int)
         "reached the goal in all 5 trials of a generation).",
         note,
     )
-    w.table(solved_table(by_method([r for r in runs if r.complete])))
+    solved = solved_table(by_method([r for r in runs if r.complete]))
+    w.table(solved)
+    w.headlines.append(
+        "no-bearing: "
+        + ", ".join(f"{row[0]} solved {row[2]} of {row[1]} runs" for row in solved.rows if row[1] != "")
+        + (f" (Fisher p = {solved.rows[-1][2]:.3g})" if solved.rows and solved.rows[-1][1] == "" else "")
+        + "."
+    )
     if render_envs > 0:
         for method, genome, grid in render_no_bearing(runs, out / "renders"):
             w.figure([grid], f"Trajectories of the {method} best genome ({genome.name}) on the 5 trials.")
@@ -276,7 +317,7 @@ def _networks(w: _Writer, runs: list[RunData], out: Path, experiment: str) -> No
         path = best_genome_path(group)
         if path is None:
             continue
-        title = f"{experiment}, {method} best genome: {path.parent.parent.name}/{path.name}"
+        title = f"{experiment}: {best_label(method, path)}"
         png = fig.network_figure(path, title, out / f"network_{slug(experiment)}_{slug(method)}.png")
         w.figure(
             [png],

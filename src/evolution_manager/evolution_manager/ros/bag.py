@@ -351,7 +351,7 @@ def _records(path: Path) -> Iterator[Any]:
     with open(path, "rb") as raw:
         # No record is longer than the file: a damaged length field must not allocate gigabytes.
         limit = max(os.fstat(raw.fileno()).st_size, 1)
-        stream = _FileBounded(raw, limit)
+        stream: Any = _FileBounded(raw, limit)  # mcap reads any object with read(); it annotates files
         reader = StreamReader(stream, skip_magic=False, emit_chunks=True, validate_crcs=True,
                               record_size_limit=limit)  # fmt: skip
         counted = getattr(reader, "_stream", None)  # mcap's ReadDataStream: bytes read so far

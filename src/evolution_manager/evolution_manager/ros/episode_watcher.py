@@ -209,7 +209,9 @@ def watch_episode(robot: str, recorder: EpisodeRecorder | None, timeout_s: float
         while recorder is not None and time.monotonic() - node.last_message_at < 0.3:
             rclpy.spin_once(node, timeout_sec=0.05)
         count = recorder.message_count if recorder is not None else 0
-        dropped = node.dropped_ticks(int(node.status["tick"])) if recorder and node.status else {}
+        dropped: dict[str, int] = (
+            node.dropped_ticks(int(node.status["tick"])) if recorder and node.status else {}
+        )
         return EpisodeOutcome(node.status, wall_s, timed_out, count, dropped)
     finally:
         node.destroy_node()

@@ -214,12 +214,12 @@ def run(args: argparse.Namespace) -> int:
           f"{processes['seconds']}")  # fmt: skip
     print(f"   processes ({args.workers} workers, 1 numba thread each): {one_thread['s_per_gen']:.2f} s/gen "
           f"{one_thread['seconds']}")  # fmt: skip
-    print(f"   ray ({args.workers} CPUs = 1-thread tasks, {ray['batches']} batches): {ray['s_per_gen']:.2f} s/gen "
-          f"{ray['seconds']}")  # fmt: skip
-    print(f"   ratio ray / processes {report['ray_over_processes']:.3f}, ray / processes with the same threads "
-          f"{report['ray_over_processes_1_thread']:.3f} (target <= 1.10)")  # fmt: skip
-    print(f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall of the batches - their compute / "
-          f"{args.workers}; compute {ray['compute_s']:.2f} CPU-s/gen)")  # fmt: skip
+    print(f"   ray ({args.workers} CPUs = 1-thread tasks, {ray['batches']} batches): "
+          f"{ray['s_per_gen']:.2f} s/gen {ray['seconds']}")  # fmt: skip
+    print(f"   ratio ray / processes {report['ray_over_processes']:.3f}, ray / processes with the same "
+          f"threads {report['ray_over_processes_1_thread']:.3f} (target <= 1.10)")  # fmt: skip
+    print(f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall of the batches - their "
+          f"compute / {args.workers}; compute {ray['compute_s']:.2f} CPU-s/gen)")  # fmt: skip
 
     per_batch = _batch_overhead(task, args.workers)
     report["per_batch"] = per_batch
@@ -232,7 +232,8 @@ def run(args: argparse.Namespace) -> int:
     report["scale_out"] = {"cpus_1": one, f"cpus_{args.scale_cpus}": many, "speedup": speedup}
     print(f"3. scale-out: ray 1 CPU {one['s_per_gen']:.2f} s/gen, {args.scale_cpus} CPUs "
           f"{many['s_per_gen']:.2f} s/gen: speed-up {speedup:.2f}x "
-          f"(bounded by the {usable} usable cores)")  # fmt: skip
+          f"(bounded by the {usable} usable cores); compute {one['compute_s']:.2f} and "
+          f"{many['compute_s']:.2f} CPU-s/gen")  # fmt: skip
 
     serial = _serial_seconds(genomes, task)
     compute = ray["compute_s"]
@@ -251,8 +252,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"   {n:3d} cores: {p['s_per_gen']:.3f} s/gen, speed-up {p['speedup']:.1f}x over 1 core")
     report["load_average_end"] = os.getloadavg()[0]
     print(f"load average (1 min) at the start {report['load_average_start']:.1f}, at the end "
-          f"{report['load_average_end']:.1f}: above {usable}, other work shares the cores and more threads get a "
-          "larger share (timings of threaded and 1-thread workers are then not comparable)")  # fmt: skip
+          f"{report['load_average_end']:.1f}: above {usable}, other work shares the cores and more threads "
+          "get a larger share (threaded and 1-thread workers then do not compare)")  # fmt: skip
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float) + "\n", encoding="utf-8")
     return 0
