@@ -231,3 +231,27 @@ def test_resume_removes_stale_temporary_files(tmp_path: Path) -> None:
     resume_run(out, hooks=toy_hooks(), progress=QUIET)
     assert not any(p.exists() for p in stale)
     assert (out / "DONE").exists()
+
+
+
+_CAMPAIGN = """
+import sys
+from evolution_manager.run.campaign import make_spec, run_campaign
+spec = make_spec("bearing", ["neat"], 2, 1, generations=1000, population=6, trials=1, time_limit_s=5.0,
+                 test_envs="none")
+run_campaign(spec, sys.argv[1], jobs=2, progress_every_s=0.5)
+"""
+
+
+def test_campaign_workers_die_with_the_campaign(tmp_path: Path) -> None:
+    child = subprocess.Popen([sys.executable, "-c", _CAMPAIGN, str(tmp_path / "campaign")],
+                             stderr=subprocess.DEVNULL)  # fmt: skip
+    try:
+        _wait_for(lambda: len(_children_of(child.pid)) >= 2)
+        workers = _children_of(child.pid)
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait(timeout=30)
+        _wait_for(lambda: not any(_alive(w) for w in workers), timeout_s=15)
+    finally:
+        child.kill()
+        child.wait()

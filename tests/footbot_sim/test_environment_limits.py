@@ -27,20 +27,8 @@ from footbot_sim.environment import (
 from footbot_sim.environment_io import MAX_PNG_BYTES
 from footbot_sim.environment_model import MAX_GRID_CELLS
 from footbot_sim.generator import MAX_SIZE_M, GeneratorParams, generate_environment, generate_pixels
-from PIL import Image
-
-
-def _bordered() -> np.ndarray:
-    """A 140x140 grey image (0 free / 255 wall) with the original 3 px border."""
-    image = np.zeros((140, 140), dtype=np.uint8)
-    image[:3, :] = image[-3:, :] = image[:, :3] = image[:, -3:] = 255
-    return image
-
-
-def _png(path: Path, image: np.ndarray) -> Path:
-    Image.fromarray(image).save(path)
-    return path
-
+from test_environment import _bordered
+from test_environment import _write_png as _png
 
 # ------------------------------------------------------------------------------------- item 7: solvable
 
@@ -126,10 +114,10 @@ def test_huge_png_is_refused_before_decoding(tmp_path: Path) -> None:
     assert len(data) < MAX_PNG_BYTES
     path = tmp_path / "bomb.png"
     path.write_bytes(data)
-    began = time.perf_counter()
+    began = time.process_time()
     with pytest.raises(EnvironmentFormatError, match=r"bomb.png: image is 20000x20000 px"):
         load_environment(path)
-    assert time.perf_counter() - began < 1.0
+    assert time.process_time() - began < 1.0
 
 
 def test_png_over_the_byte_limit_is_refused(tmp_path: Path, kim209_dir: Path) -> None:
@@ -163,10 +151,10 @@ def test_huge_declared_grid_is_refused_without_allocating(tmp_path: Path) -> Non
 def test_grid_over_the_cell_limit_is_refused_quickly(tmp_path: Path) -> None:
     side = 5000  # the issue's 40 kB file for a 5000^2 grid, which hung in validation
     path = _env_json(tmp_path, size_px=[side, side], grid={"encoding": "rle-rows", "rows": [[side]] * side})
-    began = time.perf_counter()
+    began = time.process_time()
     with pytest.raises(EnvironmentFormatError, match="5000x5000 is too large"):
         load_environment(path)
-    assert time.perf_counter() - began < 1.0
+    assert time.process_time() - began < 1.0
     assert side * side > MAX_GRID_CELLS
 
 
@@ -179,12 +167,12 @@ def test_validation_is_linear_in_the_cell_count() -> None:
                           astar_goal_px=(side - 10, side - 10))
         best = np.inf
         for _ in range(2):
-            began = time.perf_counter()
+            began = time.process_time()
             validate_environment(env, "open")
-            best = min(best, time.perf_counter() - began)
+            best = min(best, time.process_time() - began)
         return best
 
-    timed(64)  # warm the numba cache
+    timed(64)  # warm the numba cache; CPU time, so that the machine's load does not count
     small, large = timed(256), timed(1024)
     # 16x the cells: linear stays near 16x; the old dilation loop (path-length passes) took >100x.
     assert large < 60 * small + 0.05, (small, large)

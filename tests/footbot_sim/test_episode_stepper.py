@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from footbot_sim.engine import (
     PARALLEL_MIN_ROBOTS,
+    STATE_ARRAYS,
     EpisodeParams,
     EpisodeStepper,
     Observation,
@@ -61,7 +62,7 @@ def test_stepper_matches_step_while_robots_finish(kim209_dir, n: int, sensors) -
         n_done = stepper.step(wheels)
         mine = stepper.observation()
         assert n_done == int(state.done.sum())
-        for name in ("x", "y", "yaw", "collided", "done", "success", "steps", "path_length"):
+        for name in STATE_ARRAYS:  # the drive's velocity state included
             assert _same(getattr(stepper.state, name), getattr(state, name)), name
         for a, b in zip(mine, obs, strict=True):
             assert _same(a, b)

@@ -7,4 +7,6 @@ genome_controller:
     task_io: bearing         # bearing (EVOLVED_12 rays + range + bearing) | no-bearing (range only)
     robot_name: bot0
     sensor_source: scan      # scan: LaserScan + status | status: status alone (float64, exact)
-    use_sim_time: true       # log times follow /clock
+    # true works (the node's clock and log times follow /clock) but adds a /clock callback per tick,
+    # about 0.3 ms of CPU here, a quarter of the lockstep loop. The episode's stamps are sim time anyway.
+    use_sim_time: false

@@ -361,6 +361,25 @@ def slide_on_walls(
 
 
 @njit(cache=True)
+def argos_substep(
+    x: float, y: float, yaw: float, vx: float, vy: float, omega: float, target_vx: float, target_vy: float
+) -> tuple[float, float, float, float, float]:
+    """One 0.01 s substep without contact: the pose advances with the current velocity, then the velocity
+    moves toward the target by at most the 15 N joint's 0.0892857 m/s; (x, y, yaw, vx, vy)."""
+    x += vx * ARGOS_SUBSTEP_S
+    y += vy * ARGOS_SUBSTEP_S
+    yaw += omega * ARGOS_SUBSTEP_S
+    dvx = target_vx - vx
+    dvy = target_vy - vy
+    dv2 = dvx * dvx + dvy * dvy
+    if dv2 > ARGOS_MAX_DV_M_S * ARGOS_MAX_DV_M_S:
+        scale = ARGOS_MAX_DV_M_S / math.sqrt(dv2)
+        dvx *= scale
+        dvy *= scale
+    return x, y, yaw, vx + dvx, vy + dvy
+
+
+@njit(cache=True)
 def drive_argos(
     solid: np.ndarray,
     clearance: np.ndarray,
@@ -401,33 +420,23 @@ def drive_argos(
     # substep that can reach a wall, and there are none when no wall is in reach this tick.
     speed_max = max(math.sqrt(vx * vx + vy * vy), math.sqrt(target_vx * target_vx + target_vy * target_vy))
     reach = radius + 2.0 * CONTACT_EPS_M + DT_S * speed_max
-    first_query = ARGOS_SUBSTEPS + 1
-    cells = np.empty((0, 5))
-    count = 0
+    touched = False
     if wall_margin(clearance, world, left_x, low_y, cell, x, y) <= reach:
         cells, count, nearest = wall_cells(solid, world, left_x, low_y, cell, x, y, reach)
         gap = nearest - radius - 2.0 * CONTACT_EPS_M
+        first_query = ARGOS_SUBSTEPS + 1
         if gap <= DT_S * speed_max:
             first_query = max(1, int(gap / (ARGOS_SUBSTEP_S * speed_max))) if gap > 0.0 else 1
-    touched = False
-    cap2 = ARGOS_MAX_DV_M_S * ARGOS_MAX_DV_M_S
-    for sub in range(1, ARGOS_SUBSTEPS + 1):
-        x += vx * ARGOS_SUBSTEP_S
-        y += vy * ARGOS_SUBSTEP_S
-        yaw += omega * ARGOS_SUBSTEP_S
-        dvx = target_vx - vx
-        dvy = target_vy - vy
-        dv2 = dvx * dvx + dvy * dvy
-        if dv2 > cap2:
-            scale = ARGOS_MAX_DV_M_S / math.sqrt(dv2)
-            dvx *= scale
-            dvy *= scale
-        vx += dvx
-        vy += dvy
-        if sub >= first_query:
-            vx, vy, touching = slide_on_walls(cells, count, x, y, vx, vy, radius, ARGOS_WALL_MU)
-            touched = touched or touching
-        omega = target_omega
+        for sub in range(1, ARGOS_SUBSTEPS + 1):
+            x, y, yaw, vx, vy = argos_substep(x, y, yaw, vx, vy, omega, target_vx, target_vy)
+            if sub >= first_query:
+                vx, vy, touching = slide_on_walls(cells, count, x, y, vx, vy, radius, ARGOS_WALL_MU)
+                touched = touched or touching
+            omega = target_omega
+    else:
+        for _ in range(ARGOS_SUBSTEPS):
+            x, y, yaw, vx, vy = argos_substep(x, y, yaw, vx, vy, omega, target_vx, target_vy)
+            omega = target_omega
     return x, y, yaw, vx, vy, omega, touched
 
 

@@ -18,8 +18,10 @@ The Foot-bot, configured as argos-dynamics-facts §2-§3 say:
 Walls. One `pymunk.Space` per world used. For contact the walls are the boundary of the `WorldBatch`'s
 solid cells (the union of the wall squares, outside the grid solid) as static segments, collinear edges
 merged into one segment per straight face: a flat wall has no seams whose box corners would tilt the
-contact normal, as in the original's one box per Hough line. Robots collide with walls only (shape
-filters), so several robots share one space without meeting. For proximity rays the walls are the
+contact normal, as in the original's one box per Hough line, and the segments' end caps are set so that
+a convex corner is met once and only by a disc beyond both its faces (`boundary_segments`); this is the
+batched engine's contact geometry. Robots collide with walls only (shape filters), so several robots
+share one space without meeting. For proximity rays the walls are the
 individual 0.2 m squares (one static box per wall pixel, in a separate query space). pymunk reports a
 hit at distance 0 for a ray that starts inside a box, unlike Chipmunk 6, so the rays apply ARGoS's rule
 themselves: boxes that contain the ray's start are skipped, and the nearest remaining entry is read.

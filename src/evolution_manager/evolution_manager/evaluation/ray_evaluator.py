@@ -7,9 +7,12 @@ Per `run` (one generation, or one test-set evaluation):
 - the genomes are split into `batches_per_worker` x workers contiguous batches (more batches than
   workers: a worker that is slow, or on a slower node, takes fewer of them instead of holding up the
   generation);
-- each batch is a task of 1 CPU (numba limited to 1 thread in it: Ray runs one task per CPU); a batch
-  whose worker or node dies is resubmitted with a logged warning (`ray_cluster.submit_tasks`), so the
-  outcomes, which depend only on (genome, trial), are unchanged.
+- each batch is a task of 1 CPU whose numba threads are those of a process-pool worker (the node's cores;
+  `threads_per_batch` pins them): numba's threaded kernels, used from 128 robots with more than one
+  thread, need about a third less CPU time than the 1-thread ones here (measured), and they wait
+  passively, so the oversubscription costs little; a batch whose worker or node dies is resubmitted
+  with a logged warning (`ray_cluster.submit_tasks`), so the outcomes, which depend only on (genome,
+  trial), are unchanged.
 The work items are those of the other chunked backends (`_ChunkedEvaluator`: this process builds its own
 copy of a generation's mazes, with the A* lengths scoring needs, while the batches run). Results are
 bit-identical to the in-process backend (work items carry floats exactly).
@@ -31,11 +34,14 @@ BATCHES_PER_WORKER = 4
 _shared: dict[str, dict[str, Any]] = {}
 
 
-def run_batch(shared: list[Any], genomes: list[dict[str, Any]]) -> tuple[dict[str, Any], float, float]:
+def run_batch(
+    shared: list[Any], genomes: list[dict[str, Any]], threads: int = 0
+) -> tuple[dict[str, Any], float, float]:
     """Ray task: one batch of genomes (column form) on the shared work item -> (reply, wall s, CPU s).
 
     `shared` is a one-element list so that Ray hands over the reference, not the value: the value is
-    fetched and decoded once per worker process and generation.
+    fetched and decoded once per worker process and generation. `threads`: numba threads (0: numba's
+    default, the node's cores, as in a process-pool worker).
     """
     import numba
 
@@ -44,7 +50,8 @@ def run_batch(shared: list[Any], genomes: list[dict[str, Any]]) -> tuple[dict[st
     if key not in _shared:
         _shared.clear()
         _shared[key] = ray.get(shared[0])
-    numba.set_num_threads(1)  # the task holds 1 CPU; Ray runs as many tasks as the node has CPUs
+    most = numba.config.NUMBA_NUM_THREADS
+    numba.set_num_threads(min(threads, most) if threads else most)  # explicit: a reused worker may differ
     started, cpu = time.perf_counter(), time.process_time()
     reply = run_work({**_shared[key], "genomes": genomes})  # same trials object: decoded once (work._trials)
     return reply, time.perf_counter() - started, time.process_time() - cpu
@@ -62,6 +69,7 @@ class RayEvaluator(_ChunkedEvaluator):
         address: str | None = None,
         batches_per_worker: int = BATCHES_PER_WORKER,
         retries: int = ray_cluster.TASK_RETRIES,
+        threads_per_batch: int = 0,
     ) -> None:
         # Joins the Ray this process is already connected to (the CLI connects first); else starts one.
         self._owns_ray = ray_cluster.connect(address, num_cpus=workers or None)
@@ -69,6 +77,7 @@ class RayEvaluator(_ChunkedEvaluator):
         # The chunking splits a run into this many work items: more batches than workers.
         super().__init__(self.cpus * max(1, int(batches_per_worker)))
         self.retries = retries
+        self.threads_per_batch = threads_per_batch
         self._remote: Any = None
         # Last run: each batch's compute time in its worker (wall, and CPU: what a busy machine inflates
         # less), and the wall time of the batches minus their compute time per CPU (scheduling overhead).
@@ -87,7 +96,7 @@ class RayEvaluator(_ChunkedEvaluator):
         shared = [ray.put({key: value for key, value in first.items() if key != "genomes"})]
         started = time.perf_counter()
         wait = ray_cluster.submit_tasks(
-            lambda i: self._remote.remote(shared, requests[i]["genomes"]),
+            lambda i: self._remote.remote(shared, requests[i]["genomes"], self.threads_per_batch),
             len(requests),
             what="evaluation batch",
             retries=self.retries,

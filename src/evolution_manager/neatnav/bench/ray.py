@@ -2,16 +2,18 @@
 
 All on this machine, in one run, with the same genomes and trials (bearing NEAT-GRU, the full-size
 generation by default: 150 genomes x 10 environments x 300 s):
-1. `processes` (W worker processes) and `ray` (a local Ray of W CPUs): seconds per generation (median of
-   --repeats after a warm-up generation), the ratio, and Ray's scheduling overhead per generation
-   (wall time - the batches' compute time / W: dispatch, object store, result transfer and imbalance);
+1. `processes` (W worker processes) and `ray` (a local Ray of W CPUs), interleaved for --rounds rounds:
+   seconds per generation (median of --repeats per round, each after a warm-up generation), the ratio,
+   and Ray's scheduling overhead per generation (wall time of the batches - their compute time / W:
+   dispatch, object store, result transfer and imbalance);
 2. the per-batch cost of Ray itself: no-op batches (no genome) on the same shared work item, one at a time
    (round trip) and all at once (driver time per batch);
-3. a simulated scale-out: a local Ray of --scale-cpus CPUs (as many 1-CPU worker processes) against one
-   of 1 CPU; on a machine with fewer cores the speed-up is bounded by its core count;
-4. a projection to N cores from the measured parts: per generation, the driver's serial work S (the
-   generation's mazes and A*, encoding, decoding, reproduction), the batches' compute C and the per-batch
-   driver cost o with 4N batches: T(N) = S + C/N + 4N·o. A campaign runs one run per core instead.
+3. a simulated scale-out: a local Ray of --scale-cpus CPUs (as many worker processes running 1-CPU
+   tasks) against one of 1 CPU; on a machine with fewer cores the speed-up is bounded by its core count;
+4. a projection to N cores from the measured parts: per generation, the driver's own work (the
+   generation's mazes and A* M, overlapped with the batches; encoding, decoding and reproduction R), the
+   batches' compute C (CPU-s) and the per-batch driver cost o with 4N batches:
+   T(N) = max(M, C/N) + R + 4N·o. A campaign runs one run per CPU instead (no such limit).
 The numbers are noisy on a small shared machine: medians and ratios, not single timings.
 """
 
@@ -27,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from evolution_manager.evaluation.ray_evaluator import BATCHES_PER_WORKER
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,33 +55,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
 
 
-def _generations(
-    backend: str, workers: int, genomes: list[Any], task: Any, repeats: int, worker_threads: int | None
-) -> Iterator[Any]:
+def _generations(backend: str, workers: int, genomes: list[Any], task: Any, repeats: int) -> Iterator[Any]:
     """Yield (seconds, evaluator) per timed generation, after one warm-up generation."""
     from evolution_manager.evaluation.evaluator import make_evaluator
 
-    saved = os.environ.get("NUMBA_NUM_THREADS")
-    if worker_threads:  # read by the worker processes spawned during the warm-up generation
-        os.environ["NUMBA_NUM_THREADS"] = str(worker_threads)
-    try:
-        with make_evaluator(backend, workers) as evaluator:
-            evaluator.evaluate(genomes, task, generation=1)  # kernels loaded, workers started
-            for repeat in range(repeats):
-                started = time.perf_counter()
-                evaluator.evaluate(genomes, task, generation=2 + repeat)
-                yield time.perf_counter() - started, evaluator
-    finally:
-        os.environ.pop("NUMBA_NUM_THREADS", None)
-        if saved is not None:
-            os.environ["NUMBA_NUM_THREADS"] = saved
+    with make_evaluator(backend, workers) as evaluator:
+        evaluator.evaluate(genomes, task, generation=1)  # kernels loaded, workers started
+        for repeat in range(repeats):
+            started = time.perf_counter()
+            evaluator.evaluate(genomes, task, generation=2 + repeat)
+            yield time.perf_counter() - started, evaluator
 
 
-def _timed(
-    backend: str, workers: int, genomes: list[Any], task: Any, repeats: int, worker_threads: int | None = None
-) -> dict[str, Any]:
+def _timed(backend: str, workers: int, genomes: list[Any], task: Any, repeats: int) -> dict[str, Any]:
     seconds, overhead, compute, batches = [], [], [], []
-    for s, evaluator in _generations(backend, workers, genomes, task, repeats, worker_threads):
+    for s, evaluator in _generations(backend, workers, genomes, task, repeats):
         seconds.append(s)
         if backend == "ray":
             overhead.append(evaluator.overhead_s)
@@ -174,6 +165,12 @@ def _serial_seconds(genomes: list[Any], task: Any) -> dict[str, float]:
     return parts
 
 
+def _projected_s(serial: dict[str, float], compute_s: float, per_batch_s: float, cores: int) -> float:
+    """Seconds per generation on `cores` CPUs: the driver builds the mazes (+A*) while the batches run."""
+    rest = serial["serial_s"] - serial["trials_s"]  # encoding, decoding, reproduction: not overlapped
+    return max(serial["trials_s"], compute_s / cores) + rest + BATCHES_PER_WORKER * cores * per_batch_s
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the four parts and print them (and --json)."""
     from evolution_manager.experiment.tasks import make_task
@@ -201,23 +198,16 @@ def run(args: argparse.Namespace) -> int:
           f"medians of {args.repeats} generations after a warm-up")  # fmt: skip
 
     # Interleaved, so that a change in the machine's load hits every backend alike.
-    runs: dict[str, list[dict[str, Any]]] = {"processes": [], "processes_1_thread": [], "ray": []}
+    runs: dict[str, list[dict[str, Any]]] = {"processes": [], "ray": []}
     for _ in range(args.rounds):
-        runs["processes"].append(_timed("processes", args.workers, genomes, task, args.repeats))
-        runs["processes_1_thread"].append(_timed("processes", args.workers, genomes, task, args.repeats, 1))
-        runs["ray"].append(_timed("ray", args.workers, genomes, task, args.repeats))
-    processes, one_thread, ray = (_merged(runs[name]) for name in runs)
-    report.update(processes=processes, processes_1_thread=one_thread, ray=ray)
-    report["ray_over_processes"] = ray["s_per_gen"] / processes["s_per_gen"]
-    report["ray_over_processes_1_thread"] = ray["s_per_gen"] / one_thread["s_per_gen"]
-    print(f"1. processes ({args.workers} workers, numba default threads): {processes['s_per_gen']:.2f} s/gen "
-          f"{processes['seconds']}")  # fmt: skip
-    print(f"   processes ({args.workers} workers, 1 numba thread each): {one_thread['s_per_gen']:.2f} s/gen "
-          f"{one_thread['seconds']}")  # fmt: skip
-    print(f"   ray ({args.workers} CPUs = 1-thread tasks, {ray['batches']} batches): "
-          f"{ray['s_per_gen']:.2f} s/gen {ray['seconds']}")  # fmt: skip
-    print(f"   ratio ray / processes {report['ray_over_processes']:.3f}, ray / processes with the same "
-          f"threads {report['ray_over_processes_1_thread']:.3f} (target <= 1.10)")  # fmt: skip
+        for backend, rounds in runs.items():
+            rounds.append(_timed(backend, args.workers, genomes, task, args.repeats))
+    processes, ray = _merged(runs["processes"]), _merged(runs["ray"])
+    report.update(processes=processes, ray=ray, ray_over_processes=ray["s_per_gen"] / processes["s_per_gen"])
+    print(f"1. processes ({args.workers} workers): {processes['s_per_gen']:.2f} s/gen {processes['seconds']}")
+    print(f"   ray ({args.workers} CPUs, {ray['batches']} batches): {ray['s_per_gen']:.2f} s/gen "
+          f"{ray['seconds']}")  # fmt: skip
+    print(f"   ratio ray / processes {report['ray_over_processes']:.3f} (target <= 1.10)")
     print(f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall of the batches - their "
           f"compute / {args.workers}; compute {ray['compute_s']:.2f} CPU-s/gen)")  # fmt: skip
 
@@ -238,22 +228,21 @@ def run(args: argparse.Namespace) -> int:
     serial = _serial_seconds(genomes, task)
     compute = ray["compute_s"]
     o = per_batch["per_batch_ms"] / 1000
-    one_core = serial["serial_s"] + compute + 4 * o
     projection = {}
-    for n in [int(x) for x in args.project.split(",") if x.strip()]:
-        t = serial["serial_s"] + compute / n + 4 * n * o
-        projection[n] = {"s_per_gen": t, "speedup": one_core / t}
+    for n in [1] + [int(x) for x in args.project.split(",") if x.strip()]:
+        projection[n] = {"s_per_gen": _projected_s(serial, compute, o, n)}
+        projection[n]["speedup"] = projection[1]["s_per_gen"] / projection[n]["s_per_gen"]
     report["serial"], report["projection"] = serial, projection
-    print(f"4. projection (one run): serial S = {serial['serial_s'] * 1000:.0f} ms/gen (mazes+A* "
-          f"{serial['trials_s'] * 1000:.0f}, encode {serial['encode_s'] * 1000:.0f}, decode "
-          f"{serial['decode_s'] * 1000:.0f}, tell {serial['tell_s'] * 1000:.0f}), compute C = {compute:.2f} "
-          f"CPU-s/gen, o = {o * 1000:.2f} ms/batch")  # fmt: skip
-    for n, p in projection.items():
+    print(f"4. projection (one run): mazes+A* M = {serial['trials_s'] * 1000:.0f} ms/gen (overlapped), "
+          f"R = {(serial['serial_s'] - serial['trials_s']) * 1000:.0f} ms/gen (encode "
+          f"{serial['encode_s'] * 1000:.0f}, decode {serial['decode_s'] * 1000:.0f}, tell "
+          f"{serial['tell_s'] * 1000:.0f}), compute C = {compute:.2f} CPU-s/gen, o = {o * 1000:.2f} "
+          f"ms/batch; 1 core {projection[1]['s_per_gen']:.2f} s/gen")  # fmt: skip
+    for n, p in list(projection.items())[1:]:
         print(f"   {n:3d} cores: {p['s_per_gen']:.3f} s/gen, speed-up {p['speedup']:.1f}x over 1 core")
     report["load_average_end"] = os.getloadavg()[0]
     print(f"load average (1 min) at the start {report['load_average_start']:.1f}, at the end "
-          f"{report['load_average_end']:.1f}: above {usable}, other work shares the cores and more threads "
-          "get a larger share (threaded and 1-thread workers then do not compare)")  # fmt: skip
+          f"{report['load_average_end']:.1f} (above {usable}: other work shared the cores)")  # fmt: skip
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float) + "\n", encoding="utf-8")
     return 0

@@ -73,7 +73,7 @@ def _lockstep_over_topics(env_path: Path, genome_path: Path, repeats: int, domai
     from evolution_manager.ros.processes import start_node, stop_node
     from footbot_sim.ros_config import GENOME_CONTROLLER, SIMULATOR
 
-    # The parameter files of `neatnav launch` (the controller runs with use_sim_time, so /clock is heard).
+    # The parameter files of `neatnav launch`, so that the loop measured is the one it runs.
     sim = start_node("footbot_sim.nodes.simulator_node",
                      simulator_params(env_path, "evolved_12", True, 1.0, "bot0", True, 3000), domain,
                      ros_args=params_file(SIMULATOR))
