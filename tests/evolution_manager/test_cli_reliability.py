@@ -107,3 +107,18 @@ def test_resume_names_the_options_it_ignores(tmp_path: Path, capsys: pytest.Capt
     err = capsys.readouterr().err
     assert "--resume ignores --population, --trials" in err
     assert (out / "DONE").read_text().strip() == "2"  # --generations extends the run
+
+
+@pytest.mark.parametrize("bad", ["inf", "nan", "1e400", "x"])
+def test_report_reads_a_malformed_complete_row_without_a_traceback(tmp_path: Path, bad: str) -> None:
+    from evolution_manager.report.discovery import load_run
+
+    out = tmp_path / "runs" / "neat" / "seed_001"
+    assert main(["evolve", *TINY, "--generations", "2", "--out", str(out)]) == 0
+    lines = (out / "generations.csv").read_text().splitlines()
+    fields = lines[-1].split(",")
+    fields[0] = bad  # a complete row whose generation is not a finite number
+    (out / "generations.csv").write_text("\n".join([*lines, ",".join(fields)]) + "\n")
+    run = load_run(out, tmp_path / "runs")
+    assert len(run.generations) == 2
+    assert any("line 4" in note and "is not a number" in note for note in run.notes), run.notes

@@ -97,8 +97,8 @@ def test_local_ray_listens_on_loopback_only_and_ray_loads_lazily(local_ray: str)
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
 
 
-def _bearing(n_genomes: int, seed: int, time_limit_s: float) -> tuple[Any, list[Any]]:
-    task = make_task("bearing", seed, n_trials=2, time_limit_s=time_limit_s)
+def _bearing(n_genomes: int, seed: int, time_limit_s: float, trials: int = 2) -> tuple[Any, list[Any]]:
+    task = make_task("bearing", seed, n_trials=trials, time_limit_s=time_limit_s)
     genomes = Population(PRESETS["ap_35"].replace(pop_size=n_genomes), seed, start=start_genome(15, 2)).ask()
     return task, genomes
 
@@ -109,7 +109,8 @@ def _assert_same_outcomes(got: Any, expected: Any) -> None:
 
 
 def test_fitness_is_bit_identical_to_inprocess(local_ray: str, kim209_dir: Path) -> None:
-    task, genomes = _bearing(10, 5, 20.0)
+    # 160 robots: the in-process batch runs numba's threaded kernels, each Ray batch (<= 24) the serial ones.
+    task, genomes = _bearing(40, 5, 20.0, trials=4)
     inprocess = make_evaluator("inprocess")
     expected = inprocess.evaluate(genomes, task, generation=3)
     with make_evaluator("ray", 2) as ray:

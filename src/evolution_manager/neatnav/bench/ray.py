@@ -13,7 +13,12 @@ generation by default: 150 genomes x 10 environments x 300 s):
 4. a projection to N cores from the measured parts: per generation, the driver's own work (the
    generation's mazes and A* M, overlapped with the batches; encoding, decoding and reproduction R), the
    batches' compute C (CPU-s) and the per-batch driver cost o with 4N batches:
-   T(N) = max(M, C/N) + R + 4N·o. A campaign runs one run per CPU instead (no such limit).
+   T(N) = max(M, C/N) + R + 4N·o. A campaign runs one run per CPU instead (no such limit):
+5. the campaign projection: the CPU time of one run as a campaign task runs it (in-process, 1 numba
+   thread): --campaign-generations x (CPU-s of a generation, mean of the early and grown states, + one
+   reproduction) + a test evaluation (7 genomes x the 209 test mazes) every 25 generations; the
+   campaign's wall time on N CPUs is ceil(runs / N) x that (CPU seconds: what other load on this machine
+   inflates least).
 The numbers are noisy on a small shared machine: medians and ratios, not single timings.
 """
 
@@ -21,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import statistics
 import time
@@ -52,6 +58,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--state", choices=("early", "complex"), default="early",
                         help="generation-0 genomes or grown ones (see bench evolve)")  # fmt: skip
     parser.add_argument("--seed", type=non_negative_int, default=1, metavar="N", help="seed of the genomes")
+    parser.add_argument("--parts", default="1,2,3,4,5", help="which parts to run (see the description)")
+    parser.add_argument("--campaign-runs", type=positive_int, default=40, metavar="N",
+                        help="runs of the projected campaign (the paper's: 20 per method)")  # fmt: skip
+    parser.add_argument("--campaign-generations", type=positive_int, default=1000, metavar="N")
+    parser.add_argument("--campaign-cores", default="2,8,16,32,40,64", help="core counts of part 5")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
 
 
@@ -165,38 +176,46 @@ def _serial_seconds(genomes: list[Any], task: Any) -> dict[str, float]:
     return parts
 
 
+def _run_cpu_seconds(task: Any, early: list[Any], grown: list[Any], generations: int) -> dict[str, float]:
+    """CPU seconds of one run at 1 numba thread (a campaign task's setting): generations and tests."""
+    import numba
+    from evolution_manager.evaluation.evaluator import make_evaluator
+    from evolution_manager.experiment.tasks import (
+        BEARING_TICKS,
+        TEST_RADIUS_M,
+        default_test_envs_dir,
+        load_test_set,
+    )
+
+    numba.set_num_threads(1)
+    evaluator = make_evaluator("inprocess")
+    evaluator.evaluate(early[:2], task, generation=1)  # kernels loaded
+    per_state = []
+    for genomes in (early, grown):
+        started = time.process_time()
+        evaluator.evaluate(genomes, task, generation=2)
+        per_state.append(time.process_time() - started)
+    test_set = load_test_set(default_test_envs_dir())
+    started = time.process_time()
+    evaluator.run(grown[:7], task, test_set, success_radius_m=TEST_RADIUS_M, time_limit_ticks=BEARING_TICKS)
+    test_s = time.process_time() - started
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    generation_s = statistics.mean(per_state)
+    return {
+        "early_cpu_s": per_state[0],
+        "grown_cpu_s": per_state[1],
+        "test_eval_cpu_s": test_s,
+        "run_cpu_h": (generations * generation_s + generations // 25 * test_s) / 3600,
+    }
+
+
 def _projected_s(serial: dict[str, float], compute_s: float, per_batch_s: float, cores: int) -> float:
     """Seconds per generation on `cores` CPUs: the driver builds the mazes (+A*) while the batches run."""
     rest = serial["serial_s"] - serial["trials_s"]  # encoding, decoding, reproduction: not overlapped
     return max(serial["trials_s"], compute_s / cores) + rest + BATCHES_PER_WORKER * cores * per_batch_s
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run the four parts and print them (and --json)."""
-    from evolution_manager.experiment.tasks import make_task
-    from neatgru_controller.config import PRESETS
-    from neatgru_controller.population import Population, start_genome
-
-    from neatnav.bench.evolve import grown_population
-
-    cores = os.cpu_count() or 1
-    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else cores
-    task = make_task("bearing", args.seed, n_trials=args.trials, time_limit_s=args.time_limit)
-    if args.state == "early":
-        config = PRESETS["ap_35"].replace(pop_size=args.population)
-        genomes = Population(config, args.seed, start=start_genome(15, 2)).ask()
-    else:
-        genomes = grown_population(args.population, args.seed, 10.0)[0]
-    report: dict[str, Any] = {
-        "load_average_start": os.getloadavg()[0],
-        "machine_cores": cores,
-        "usable_cores": usable,
-        "generation": f"{args.population} genomes x {args.trials} envs x {args.time_limit:g} s "
-        f"({args.state})",
-    }
-    print(f"bench ray: bearing NEAT-GRU, {report['generation']}; {cores} cores ({usable} usable); "
-          f"medians of {args.repeats} generations after a warm-up")  # fmt: skip
-
+def _part1(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict[str, Any]) -> None:
     # Interleaved, so that a change in the machine's load hits every backend alike.
     runs: dict[str, list[dict[str, Any]]] = {"processes": [], "ray": []}
     for _ in range(args.rounds):
@@ -211,24 +230,22 @@ def run(args: argparse.Namespace) -> int:
     print(f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall of the batches - their "
           f"compute / {args.workers}; compute {ray['compute_s']:.2f} CPU-s/gen)")  # fmt: skip
 
-    per_batch = _batch_overhead(task, args.workers)
-    report["per_batch"] = per_batch
-    print(f"2. ray per batch: round trip {per_batch['round_trip_ms']:.2f} ms, "
-          f"driver time {per_batch['per_batch_ms']:.2f} ms (no-op batches, all in flight)")  # fmt: skip
 
+def _part3(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict[str, Any]) -> None:
     one = _timed("ray", 1, genomes, task, args.repeats)
     many = _timed("ray", args.scale_cpus, genomes, task, args.repeats)
     speedup = one["s_per_gen"] / many["s_per_gen"]
     report["scale_out"] = {"cpus_1": one, f"cpus_{args.scale_cpus}": many, "speedup": speedup}
     print(f"3. scale-out: ray 1 CPU {one['s_per_gen']:.2f} s/gen, {args.scale_cpus} CPUs "
           f"{many['s_per_gen']:.2f} s/gen: speed-up {speedup:.2f}x "
-          f"(bounded by the {usable} usable cores); compute {one['compute_s']:.2f} and "
+          f"(bounded by the {report['usable_cores']} usable cores); compute {one['compute_s']:.2f} and "
           f"{many['compute_s']:.2f} CPU-s/gen")  # fmt: skip
 
+
+def _part4(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict[str, Any]) -> None:
     serial = _serial_seconds(genomes, task)
-    compute = ray["compute_s"]
-    o = per_batch["per_batch_ms"] / 1000
-    projection = {}
+    compute, o = report["ray"]["compute_s"], report["per_batch"]["per_batch_ms"] / 1000
+    projection: dict[int, dict[str, float]] = {}
     for n in [1] + [int(x) for x in args.project.split(",") if x.strip()]:
         projection[n] = {"s_per_gen": _projected_s(serial, compute, o, n)}
         projection[n]["speedup"] = projection[1]["s_per_gen"] / projection[n]["s_per_gen"]
@@ -240,6 +257,62 @@ def run(args: argparse.Namespace) -> int:
           f"ms/batch; 1 core {projection[1]['s_per_gen']:.2f} s/gen")  # fmt: skip
     for n, p in list(projection.items())[1:]:
         print(f"   {n:3d} cores: {p['s_per_gen']:.3f} s/gen, speed-up {p['speedup']:.1f}x over 1 core")
+
+
+def _part5(args: argparse.Namespace, early: list[Any], task: Any, report: dict[str, Any]) -> None:
+    from neatnav.bench.evolve import grown_population
+
+    grown = grown_population(len(early), args.seed, 10.0)[0]
+    run_cost = _run_cpu_seconds(task, early, grown, args.campaign_generations)
+    hours = {n: math.ceil(args.campaign_runs / n) * run_cost["run_cpu_h"]
+             for n in (int(x) for x in args.campaign_cores.split(",") if x.strip())}  # fmt: skip
+    report["campaign"] = dict(run_cost, wall_h=hours)
+    print(f"5. campaign: one run at 1 thread = {args.campaign_generations} x "
+          f"{statistics.mean([run_cost['early_cpu_s'], run_cost['grown_cpu_s']]):.2f} CPU-s/gen (early "
+          f"{run_cost['early_cpu_s']:.2f}, grown {run_cost['grown_cpu_s']:.2f}) + "
+          f"{args.campaign_generations // 25} tests x {run_cost['test_eval_cpu_s']:.1f} CPU-s = "
+          f"{run_cost['run_cpu_h']:.2f} CPU-h")  # fmt: skip
+    for n, h in hours.items():
+        print(f"   {args.campaign_runs} runs on {n:3d} CPUs: {h:.1f} h")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the parts asked for and print them (and --json)."""
+    from evolution_manager.experiment.tasks import make_task
+    from neatgru_controller.config import PRESETS
+    from neatgru_controller.population import Population, start_genome
+
+    from neatnav.bench.evolve import grown_population
+
+    parts = {int(p) for p in args.parts.split(",") if p.strip()}
+    cores = os.cpu_count() or 1
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else cores
+    task = make_task("bearing", args.seed, n_trials=args.trials, time_limit_s=args.time_limit)
+    early = Population(
+        PRESETS["ap_35"].replace(pop_size=args.population), args.seed, start=start_genome(15, 2)
+    ).ask()
+    genomes = early if args.state == "early" else grown_population(args.population, args.seed, 10.0)[0]
+    report: dict[str, Any] = {
+        "load_average_start": os.getloadavg()[0],
+        "machine_cores": cores,
+        "usable_cores": usable,
+        "generation": f"{args.population} genomes x {args.trials} envs x {args.time_limit:g} s "
+        f"({args.state})",
+    }
+    print(f"bench ray: bearing NEAT-GRU, {report['generation']}; {cores} cores ({usable} usable); "
+          f"medians of {args.repeats} generations after a warm-up")  # fmt: skip
+    if parts & {1, 4}:
+        _part1(args, genomes, task, report)
+    if parts & {2, 4}:
+        report["per_batch"] = per_batch = _batch_overhead(task, args.workers)
+        print(f"2. ray per batch: round trip {per_batch['round_trip_ms']:.2f} ms, "
+              f"driver time {per_batch['per_batch_ms']:.2f} ms (no-op batches, all in flight)")  # fmt: skip
+    if 3 in parts:
+        _part3(args, genomes, task, report)
+    if 4 in parts:
+        _part4(args, genomes, task, report)
+    if 5 in parts:
+        _part5(args, early, task, report)
     report["load_average_end"] = os.getloadavg()[0]
     print(f"load average (1 min) at the start {report['load_average_start']:.1f}, at the end "
           f"{report['load_average_end']:.1f} (above {usable}: other work shared the cores)")  # fmt: skip
