@@ -12,8 +12,8 @@ with the venv as the install prefix. The result is laid out like the wheels' own
 subscribes and serves them over rmw_fastrtps_cpp and mcap/rosbags readers decode them.
 
 Needs a C/C++ compiler and the Python headers (CMake comes from the pinned `cmake` wheel). A package whose
-sources, interpreter and prefix are unchanged since its last build is skipped (a stamp under
-`<prefix>/.build/interfaces`). Errors are one line naming the package and the log file.
+sources, pins (requirements.lock), interpreter and prefix are unchanged since its last build is skipped (a
+stamp under `<prefix>/.build/interfaces`). Errors are one line naming the package and the log file.
 """
 
 from __future__ import annotations
@@ -36,6 +36,8 @@ PACKAGES: tuple[tuple[str, Path], ...] = (
 )
 # What each package must import afterwards (the proof that generation, compilation and install worked).
 IMPORT_CHECK = "import tf2_msgs.msg, neatnav_interfaces.msg, neatnav_interfaces.srv"
+# requirements.lock lines whose change means a rebuild: the generators, type supports and message wheels.
+BUILD_PINS = ("ros-jazzy-", "cmake==", "numpy==")
 
 
 class BuildError(RuntimeError):
@@ -43,11 +45,14 @@ class BuildError(RuntimeError):
 
 
 def source_digest(source: Path, python: Path, prefix: Path) -> str:
-    """Hash of every file of the package, the fix-up file, the interpreter and the prefix."""
+    """Hash of every file of the package, the fix-up file, the pins the build uses (ROS wheels, cmake,
+    numpy's headers), the interpreter and the prefix."""
     digest = hashlib.sha256()
     for file in sorted(p for p in source.rglob("*") if p.is_file()) + [FIXES]:
         digest.update(str(file.relative_to(ROOT)).encode())
         digest.update(file.read_bytes())
+    pins = (ROOT / "requirements.lock").read_text().splitlines()
+    digest.update("\n".join(p for p in pins if p.startswith(BUILD_PINS)).encode())
     digest.update(f"{python.resolve()}|{prefix.resolve()}".encode())
     return digest.hexdigest()
 

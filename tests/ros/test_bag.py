@@ -121,7 +121,8 @@ def test_a_recording_killed_mid_episode_stays_readable(tmp_path: Path, kim209_di
         env=ros_env(domain_id()), cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 180   # generous: a cold numba cache compiles first
-        while (not bag_path.exists() or bag_path.stat().st_size < 60_000) and time.monotonic() < deadline:
+        # ~150 kB: the latched map (~20 kB) and some 100 ticks of every topic.
+        while (not bag_path.exists() or bag_path.stat().st_size < 150_000) and time.monotonic() < deadline:
             time.sleep(0.2)
     finally:
         launch.send_signal(signal.SIGKILL)

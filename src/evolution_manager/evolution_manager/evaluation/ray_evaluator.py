@@ -50,7 +50,7 @@ def run_batch(
     if key not in _shared:
         _shared.clear()
         _shared[key] = ray.get(shared[0])
-    most = numba.config.NUMBA_NUM_THREADS
+    most = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009 (numba.config is untyped)
     numba.set_num_threads(min(threads, most) if threads else most)  # explicit: a reused worker may differ
     started, cpu = time.perf_counter(), time.process_time()
     reply = run_work({**_shared[key], "genomes": genomes})  # same trials object: decoded once (work._trials)

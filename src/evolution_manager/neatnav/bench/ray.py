@@ -9,7 +9,8 @@ generation by default: 150 genomes x 10 environments x 300 s):
 2. the per-batch cost of Ray itself: no-op batches (no genome) on the same shared work item, one at a time
    (round trip) and all at once (driver time per batch);
 3. a simulated scale-out: a local Ray of --scale-cpus CPUs (as many worker processes running 1-CPU
-   tasks) against one of 1 CPU; on a machine with fewer cores the speed-up is bounded by its core count;
+   tasks of 1 numba thread) against one of 1 CPU; on a machine with fewer cores the speed-up is bounded
+   by its core count;
 4. a projection to N cores from the measured parts: per generation, the driver's own work (the
    generation's mazes and A* M, overlapped with the batches; encoding, decoding and reproduction R), the
    batches' compute C (CPU-s) and the per-batch driver cost o with 4N batches:
@@ -66,11 +67,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
 
 
-def _generations(backend: str, workers: int, genomes: list[Any], task: Any, repeats: int) -> Iterator[Any]:
+def _generations(
+    backend: str, workers: int, genomes: list[Any], task: Any, repeats: int, threads: int
+) -> Iterator[Any]:
     """Yield (seconds, evaluator) per timed generation, after one warm-up generation."""
     from evolution_manager.evaluation.evaluator import make_evaluator
+    from evolution_manager.evaluation.ray_evaluator import RayEvaluator
 
-    with make_evaluator(backend, workers) as evaluator:
+    if backend == "ray" and threads:
+        evaluator: Any = RayEvaluator(workers, threads_per_batch=threads)
+    else:
+        evaluator = make_evaluator(backend, workers)
+    with evaluator:
         evaluator.evaluate(genomes, task, generation=1)  # kernels loaded, workers started
         for repeat in range(repeats):
             started = time.perf_counter()
@@ -78,9 +86,11 @@ def _generations(backend: str, workers: int, genomes: list[Any], task: Any, repe
             yield time.perf_counter() - started, evaluator
 
 
-def _timed(backend: str, workers: int, genomes: list[Any], task: Any, repeats: int) -> dict[str, Any]:
+def _timed(
+    backend: str, workers: int, genomes: list[Any], task: Any, repeats: int, threads: int = 0
+) -> dict[str, Any]:
     seconds, overhead, compute, batches = [], [], [], []
-    for s, evaluator in _generations(backend, workers, genomes, task, repeats):
+    for s, evaluator in _generations(backend, workers, genomes, task, repeats, threads):
         seconds.append(s)
         if backend == "ray":
             overhead.append(evaluator.overhead_s)
@@ -199,7 +209,7 @@ def _run_cpu_seconds(task: Any, early: list[Any], grown: list[Any], generations:
     started = time.process_time()
     evaluator.run(grown[:7], task, test_set, success_radius_m=TEST_RADIUS_M, time_limit_ticks=BEARING_TICKS)
     test_s = time.process_time() - started
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(int(getattr(numba.config, "NUMBA_NUM_THREADS")))  # noqa: B009 (untyped)
     generation_s = statistics.mean(per_state)
     return {
         "early_cpu_s": per_state[0],
@@ -232,11 +242,12 @@ def _part1(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict
 
 
 def _part3(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict[str, Any]) -> None:
-    one = _timed("ray", 1, genomes, task, args.repeats)
-    many = _timed("ray", args.scale_cpus, genomes, task, args.repeats)
+    # 1 numba thread per task: K workers of 1 CPU each against 1 (threaded tasks would use more).
+    one = _timed("ray", 1, genomes, task, args.repeats, threads=1)
+    many = _timed("ray", args.scale_cpus, genomes, task, args.repeats, threads=1)
     speedup = one["s_per_gen"] / many["s_per_gen"]
     report["scale_out"] = {"cpus_1": one, f"cpus_{args.scale_cpus}": many, "speedup": speedup}
-    print(f"3. scale-out: ray 1 CPU {one['s_per_gen']:.2f} s/gen, {args.scale_cpus} CPUs "
+    print(f"3. scale-out (1-thread tasks): ray 1 CPU {one['s_per_gen']:.2f} s/gen, {args.scale_cpus} CPUs "
           f"{many['s_per_gen']:.2f} s/gen: speed-up {speedup:.2f}x "
           f"(bounded by the {report['usable_cores']} usable cores); compute {one['compute_s']:.2f} and "
           f"{many['compute_s']:.2f} CPU-s/gen")  # fmt: skip
