@@ -42,10 +42,11 @@ RESULTS_RUNS ?= 4
 RESULTS_GENERATIONS ?= 60
 RESULTS_NB_RUNS ?= 3
 RESULTS_NB_GENERATIONS ?= 300
+RESULTS_TEST_EVERY ?= 25
 RESULTS_RUNS_DIR ?= runs/results
 RESULTS_OUT ?= results
 results: venv
-	$(VENV)/bin/neatnav campaign --experiment bearing --runs $(RESULTS_RUNS) --generations $(RESULTS_GENERATIONS) --out $(RESULTS_RUNS_DIR)/bearing
+	$(VENV)/bin/neatnav campaign --experiment bearing --runs $(RESULTS_RUNS) --generations $(RESULTS_GENERATIONS) --test-every $(RESULTS_TEST_EVERY) --out $(RESULTS_RUNS_DIR)/bearing
 	$(VENV)/bin/neatnav campaign --experiment no-bearing --runs $(RESULTS_NB_RUNS) --generations $(RESULTS_NB_GENERATIONS) --out $(RESULTS_RUNS_DIR)/no-bearing
 	$(VENV)/bin/neatnav report $(RESULTS_RUNS_DIR) --out $(RESULTS_OUT) --paper-genomes ../shared/genomes/bearing_neat_gru
 

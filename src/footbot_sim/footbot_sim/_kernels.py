@@ -149,9 +149,10 @@ def cast_ray(
 
 @njit(cache=True)
 def box_entry(
-    x0: float, x1: float, y0: float, y1: float, ox: float, oy: float, dx: float, dy: float
+    x0: float, x1: float, y0: float, y1: float, ox: float, oy: float, inv_dx: float, inv_dy: float
 ) -> float:
-    """Distance along the ray at which it enters the box [x0, x1] × [y0, y1] from outside; -1 if it misses.
+    """Distance along the ray (unit direction with inverse components inv_dx, inv_dy; inf for a zero
+    component) at which it enters the box [x0, x1] × [y0, y1] from outside; -1 if it misses.
 
     A box that strictly contains the start is ignored (-1), as Chipmunk 6 ignores it (argos-dynamics-facts
     §4); a start on the boundary reads 0, as in Chipmunk.
@@ -160,16 +161,16 @@ def box_entry(
         return -1.0
     near = -math.inf
     far = math.inf
-    if dx != 0.0:
-        ta = (x0 - ox) / dx
-        tb = (x1 - ox) / dx
+    if math.isfinite(inv_dx):
+        ta = (x0 - ox) * inv_dx
+        tb = (x1 - ox) * inv_dx
         near = max(near, min(ta, tb))
         far = min(far, max(ta, tb))
     elif not (x0 <= ox <= x1):
         return -1.0
-    if dy != 0.0:
-        ta = (y0 - oy) / dy
-        tb = (y1 - oy) / dy
+    if math.isfinite(inv_dy):
+        ta = (y0 - oy) * inv_dy
+        tb = (y1 - oy) * inv_dy
         near = max(near, min(ta, tb))
         far = min(far, max(ta, tb))
     elif not (y0 <= oy <= y1):
@@ -218,6 +219,8 @@ def cast_ray_boxes(
     if step_j != 0:
         t_y = (low_y + (j + (1 if step_j > 0 else 0)) * cell - oy) / dy
         delta_y = cell / abs(dy)
+    inv_dx = 1.0 / dx if dx != 0.0 else math.inf
+    inv_dy = 1.0 / dy if dy != 0.0 else math.inf
     best = math.inf
     t_cell = 0.0  # where the ray enters cell (i, j)
     while t_cell <= length and t_cell <= best:
@@ -240,7 +243,7 @@ def cast_ray_boxes(
                     covered = True
                     hit = box_entry(
                         left_x + bi * cell, left_x + (bi + box_cells) * cell,
-                        low_y + bj * cell, low_y + (bj + box_cells) * cell, ox, oy, dx, dy,
+                        low_y + bj * cell, low_y + (bj + box_cells) * cell, ox, oy, inv_dx, inv_dy,
                     )  # fmt: skip
                     if hit >= 0.0 and hit < best:
                         best = hit
@@ -261,42 +264,31 @@ def cast_ray_boxes(
 def wall_cells(
     solid: np.ndarray, world: int, left_x: float, low_y: float, cell: float, x: float, y: float, reach: float
 ) -> tuple[np.ndarray, int, float]:
-    """The surface cells within `reach` (Chebyshev) of (x, y): (rows [x0, x1, y0, y1, corners], count,
-    distance from (x, y) to the nearest of them). A surface cell is a solid one with a free neighbour.
-
-    `corners` has bit 1·[right] + 2·[top] set where that corner of the cell is a corner of the union (both
-    neighbours beside it free); a cell corner on the face of a solid neighbour is no corner of the union (it
-    would tilt the normal of a flat wall at every seam between squares).
-    """
+    """The solid cells within `reach` (Chebyshev) of (x, y): (rows [x0, x1, y0, y1, i, j], count, distance
+    from (x, y) to the nearest of them)."""
     i0 = int(math.floor((x - reach - left_x) / cell))
     i1 = int(math.floor((x + reach - left_x) / cell))
     j0 = int(math.floor((y - reach - low_y) / cell))
     j1 = int(math.floor((y + reach - low_y) / cell))
-    cells = np.empty(((i1 - i0 + 1) * (j1 - j0 + 1), 5))
+    cells = np.empty(((i1 - i0 + 1) * (j1 - j0 + 1), 6))
     count = 0
     nearest = math.inf
     for i in range(i0, i1 + 1):
         x0 = left_x + i * cell
         x1 = x0 + cell
+        ddx = x - min(max(x, x0), x1)
         for j in range(j0, j1 + 1):
             if not is_solid(solid, world, i, j):
                 continue
             y0 = low_y + j * cell
             y1 = y0 + cell
-            left = not is_solid(solid, world, i - 1, j)
-            right = not is_solid(solid, world, i + 1, j)
-            below = not is_solid(solid, world, i, j - 1)
-            above = not is_solid(solid, world, i, j + 1)
-            if not (left or right or below or above):
-                continue  # inside the walls: 0.1 m behind the surface, never within reach of an outside disc
             cells[count, 0] = x0
             cells[count, 1] = x1
             cells[count, 2] = y0
             cells[count, 3] = y1
-            corners = (left and below) + 2 * (right and below)
-            cells[count, 4] = corners + 4 * (left and above) + 8 * (right and above)
+            cells[count, 4] = i
+            cells[count, 5] = j
             count += 1
-            ddx = x - min(max(x, x0), x1)
             ddy = y - min(max(y, y0), y1)
             nearest = min(nearest, math.sqrt(ddx * ddx + ddy * ddy))
     return cells, count, nearest
@@ -304,7 +296,16 @@ def wall_cells(
 
 @njit(cache=True)
 def slide_on_walls(
-    cells: np.ndarray, count: int, x: float, y: float, vx: float, vy: float, radius: float, mu: float
+    solid: np.ndarray,
+    world: int,
+    cells: np.ndarray,
+    count: int,
+    x: float,
+    y: float,
+    vx: float,
+    vy: float,
+    radius: float,
+    mu: float,
 ) -> tuple[float, float, bool]:
     """The ARGoS contact rule at one substep against `wall_cells`: the new velocity, and whether the disc
     touches a wall.
@@ -312,7 +313,9 @@ def slide_on_walls(
     For each wall contact with outward normal n and V·n < 0 (argos-dynamics-facts §3): the inward part
     j = −V·n is removed, then the tangential part shrinks by min(|V_t|, μ·j). Nothing pushes the disc
     out (Chipmunk's 0.1 m slop), so an overlap made by the substep that hit is kept and the robot only
-    stops approaching. Contacts are with the union of the cells: a face, or a corner of the union.
+    stops approaching. Contacts are with the union of the cells: a face, or a corner of the union. A cell
+    corner on the face of a solid neighbour is no corner of the union (it would tilt the normal of a flat
+    wall at every seam between squares), so it is left to that neighbour.
     """
     touching = False
     reach = radius + CONTACT_EPS_M
@@ -325,8 +328,12 @@ def slide_on_walls(
         d2 = ddx * ddx + ddy * ddy
         if d2 > reach * reach:
             continue
-        if cx != x and cy != y and (int(cells[c, 4]) >> ((cx == x1) + 2 * (cy == y1))) & 1 == 0:
-            continue  # the nearest point is a cell corner that is no corner of the union
+        if cx != x and cy != y:
+            i, j = int(cells[c, 4]), int(cells[c, 5])
+            if is_solid(solid, world, i - 1 if cx == x0 else i + 1, j) or is_solid(
+                solid, world, i, j - 1 if cy == y0 else j + 1
+            ):
+                continue
         touching = True
         if d2 >= radius * radius:
             continue
@@ -430,7 +437,8 @@ def drive_argos(
         for sub in range(1, ARGOS_SUBSTEPS + 1):
             x, y, yaw, vx, vy = argos_substep(x, y, yaw, vx, vy, omega, target_vx, target_vy)
             if sub >= first_query:
-                vx, vy, touching = slide_on_walls(cells, count, x, y, vx, vy, radius, ARGOS_WALL_MU)
+                vx, vy, touching = slide_on_walls(solid, world, cells, count, x, y, vx, vy, radius,
+                                                  ARGOS_WALL_MU)  # fmt: skip
                 touched = touched or touching
             omega = target_omega
     else:
