@@ -36,9 +36,10 @@ def _neatnav(*args: str) -> list[str]:
     return [sys.executable, "-c", "import sys; from neatnav.cli import main; sys.exit(main())", *args]
 
 
-def _wait_gone(marker: str | None, timeout_s: float = 20.0) -> list[int]:
+def _wait_gone(marker: str, raylets: list[int], timeout_s: float = 20.0) -> list[int]:
+    """Processes of a local Ray (its agents included) still alive after `timeout_s`."""
     deadline = time.monotonic() + timeout_s
-    while (left := ray_cluster.session_processes(marker)) and time.monotonic() < deadline:
+    while (left := ray_cluster.session_processes(marker, raylets)) and time.monotonic() < deadline:
         time.sleep(0.2)
     return left
 
@@ -48,11 +49,11 @@ def local_ray() -> Iterator[str]:
     started = time.monotonic()
     assert ray_cluster.connect(num_cpus=2)
     assert time.monotonic() - started < START_LIMIT_S
-    marker = ray_cluster.local_session()
-    assert marker is not None
-    yield marker
+    session = ray_cluster.local_session()
+    assert session is not None and session[1], "no raylet found for the local Ray"
+    yield session[0]
     ray_cluster.shutdown()
-    assert _wait_gone(marker) == [], "processes of the module's local Ray outlived its shutdown"
+    assert _wait_gone(*session) == [], "processes of the module's local Ray outlived its shutdown"
 
 
 def _listening(pids: list[int]) -> list[str]:
@@ -86,7 +87,9 @@ def _loopback(entry: str) -> bool:
 
 
 def test_local_ray_listens_on_loopback_only_and_ray_loads_lazily(local_ray: str) -> None:
-    sockets = _listening(ray_cluster.session_processes(local_ray))
+    session = ray_cluster.local_session()
+    assert session is not None
+    sockets = _listening(ray_cluster.session_processes(*session))  # the raylet's agents included
     assert sockets, "found no socket of the local Ray (the check would pass vacuously)"
     assert [s for s in sockets if not _loopback(s)] == []
     assert not (Path.home() / ".ray" / "auth_token").exists() or os.environ.get("RAY_AUTH_TOKEN")
@@ -246,13 +249,14 @@ def test_ray_campaign_killed_and_resumed_equals_uninterrupted(local_ray: str, tm
     while time.monotonic() < deadline and not list(killed.glob("*/seed_*/checkpoints/gen_000002.json")):
         time.sleep(0.01)
     marker = _ray_started_by(child.pid)
+    assert marker is not None, "the killed driver had started no local Ray"
+    raylets = ray_cluster.raylets_of(marker)
     os.kill(child.pid, signal.SIGKILL)
     child.wait()
-    assert marker is not None, "the killed driver had started no local Ray"
     runs = [killed / method / f"seed_{seed:03d}" for method in ("neat", "neat-gru") for seed in (1, 2)]
     resumable = [d for d in runs if (d / "config.toml").exists() and not (d / "DONE").exists()]
     assert resumable, "no run was killed between its first checkpoint and its end"
-    assert _wait_gone(marker) == [], "processes of the killed driver's local Ray survived it"
+    assert raylets and _wait_gone(marker, raylets) == [], "processes of the killed driver's Ray survived it"
     # Started again, joining a running Ray (this module's) as a driver on a cluster's node does.
     gcs = ray_cluster.ray_module().get_runtime_context().gcs_address
     resumed = subprocess.run(

@@ -25,7 +25,8 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
 from typing import Any
 
 log = logging.getLogger("neatnav.ray")
@@ -87,7 +88,7 @@ def shutdown() -> None:
     ray = sys.modules.get("ray")
     if ray is not None and ray.is_initialized():
         ray.shutdown()
-    _state.pop("marker", None)
+    _state.pop("session", None)
     reaper = _state.pop("reaper", None)
     if reaper is not None:
         with contextlib.suppress(OSError):  # "now": Ray is down, kill what it left at once (no grace period)
@@ -135,7 +136,8 @@ def _start_local(num_cpus: int | None) -> None:
     if not gcs.startswith("127.0.0.1:"):
         ray.shutdown()
         raise RayConnectError(f"local Ray: bound to {gcs}, not to loopback; nothing was run")
-    _state["reaper"], _state["marker"] = _start_reaper(marker), marker
+    raylets = raylets_of(marker)
+    _state["reaper"], _state["session"] = _start_reaper(marker, raylets), (marker, raylets)
 
 
 def _probe(address: str, timeout_s: float) -> None:
@@ -187,27 +189,41 @@ def _with_deadline(init: Callable[[], Any], address: str, timeout_s: float) -> N
         raise RayConnectError(f"ray address {address}: {one_line(box['error'])}") from None
 
 
-def session_processes(marker: str | None = None) -> list[int]:
-    """PIDs of live processes of the local Ray with `marker` (None: of any local Ray started by neatnav)."""
-    tag = f"{_SESSION_ENV}={marker}\0" if marker else f"{_SESSION_ENV}="
+def session_processes(marker: str | None = None, raylets: Iterable[int] = ()) -> list[int]:
+    """PIDs of live processes of the local Ray with `marker` (None: of any local Ray started by neatnav),
+    and of the agents of the raylets `raylets` (a raylet starts its agents with an environment of their own,
+    without the marker but with RAY_RAYLET_PID)."""
+    tags = [(f"{_SESSION_ENV}={marker}\0" if marker else f"{_SESSION_ENV}=").encode()]
+    tags += [f"RAY_RAYLET_PID={pid}\0".encode() for pid in raylets]
     found = []
     for name in os.listdir("/proc") if sys.platform.startswith("linux") else []:
         if name.isdigit() and int(name) != os.getpid():
             try:
                 with open(f"/proc/{name}/environ", "rb") as f:
-                    if tag.encode() in f.read():
-                        found.append(int(name))
+                    environ = f.read()
             except OSError:  # gone, or not ours to read
-                pass
+                continue
+            if any(tag in environ for tag in tags):
+                found.append(int(name))
     return found
 
 
-def local_session() -> str | None:
-    """The marker of the local Ray this process started (None: none, or joined a cluster)."""
-    return _state.get("marker")
+def raylets_of(marker: str) -> list[int]:
+    """PIDs of the raylets of the local Ray with `marker`."""
+    found = []
+    for pid in session_processes(marker):
+        with contextlib.suppress(OSError):
+            if b"raylet/raylet" in Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")[0]:
+                found.append(pid)
+    return found
 
 
-def reap(marker: str) -> None:
+def local_session() -> tuple[str, list[int]] | None:
+    """(marker, raylet PIDs) of the local Ray this process started (None: none, or joined a cluster)."""
+    return _state.get("session")
+
+
+def reap(marker: str, raylets: list[int]) -> None:
     """The reaper's body: wait for stdin to close, then kill every process of the local Ray `marker`.
 
     "now" on stdin: this process shut Ray down, kill what is left at once; a bare end of file: it died,
@@ -215,16 +231,16 @@ def reap(marker: str) -> None:
     """
     now = sys.stdin.buffer.read().strip() == b"now"
     for sig, wait_s in (() if now else ((signal.SIGTERM, 3.0),)) + ((signal.SIGKILL, 0.0),):
-        for pid in session_processes(marker):
+        for pid in session_processes(marker, raylets):
             with contextlib.suppress(OSError):  # already gone
                 os.kill(pid, sig)
         time.sleep(wait_s)
 
 
-def _start_reaper(marker: str) -> subprocess.Popen[bytes] | None:
+def _start_reaper(marker: str, raylets: list[int]) -> subprocess.Popen[bytes] | None:
     if not sys.platform.startswith("linux"):
         return None
-    code = f"from evolution_manager.evaluation.ray_cluster import reap; reap({marker!r})"
+    code = f"from evolution_manager.evaluation.ray_cluster import reap; reap({marker!r}, {raylets!r})"
     # Own session: a Ctrl-C in the terminal must not kill the reaper before it has reaped.
     return subprocess.Popen(
         [sys.executable, "-c", code],

@@ -62,7 +62,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--parts", default="1,2,3,4,5", help="which parts to run (see the description)")
     parser.add_argument("--campaign-runs", type=positive_int, default=40, metavar="N",
                         help="runs of the projected campaign (the paper's: 20 per method)")  # fmt: skip
-    parser.add_argument("--campaign-generations", type=positive_int, default=1000, metavar="N")
+    parser.add_argument("--campaign-generations", type=positive_int, default=1000, metavar="N",
+                        help="generations per run of the projected campaign")  # fmt: skip
     parser.add_argument("--campaign-cores", default="2,8,16,32,40,64", help="core counts of part 5")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
 
