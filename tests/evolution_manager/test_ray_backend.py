@@ -36,12 +36,23 @@ def _neatnav(*args: str) -> list[str]:
     return [sys.executable, "-c", "import sys; from neatnav.cli import main; sys.exit(main())", *args]
 
 
-def _wait_gone(marker: str, raylets: list[int], timeout_s: float = 20.0) -> list[int]:
-    """Processes of a local Ray (its agents included) still alive after `timeout_s`."""
+def _processes(marker: str, raylets: list[int]) -> dict[int, str]:
+    """A local Ray's processes now, its agents included (children of its raylets): PID -> start time."""
+    known = {pid: "" for pid in ray_cluster.session_processes(marker)}  # found by their marker
+    known.update(ray_cluster.children(raylets))
+    return known
+
+
+def _wait_gone(marker: str, known: dict[int, str], timeout_s: float = 20.0) -> list[int]:
+    """Processes of a local Ray (with `marker`, or noted in `known`) still alive after `timeout_s`."""
     deadline = time.monotonic() + timeout_s
-    while (left := ray_cluster.session_processes(marker, raylets)) and time.monotonic() < deadline:
+    agents = {pid: started for pid, started in known.items() if started}  # the raylets' children
+    while time.monotonic() < deadline:
+        left = set(ray_cluster.session_processes(marker)) | set(ray_cluster.still_alive(agents))
+        if not left:
+            break
         time.sleep(0.2)
-    return left
+    return sorted(left)
 
 
 @pytest.fixture(scope="module")
@@ -52,8 +63,10 @@ def local_ray() -> Iterator[str]:
     session = ray_cluster.local_session()
     assert session is not None and session[1], "no raylet found for the local Ray"
     yield session[0]
+    known = _processes(*session)
+    assert len(known) > len(ray_cluster.session_processes(session[0])), "found no agent of the raylet"
     ray_cluster.shutdown()
-    assert _wait_gone(*session) == [], "processes of the module's local Ray outlived its shutdown"
+    assert _wait_gone(session[0], known) == [], "processes of the module's local Ray outlived its shutdown"
 
 
 def _listening(pids: list[int]) -> list[str]:
@@ -89,10 +102,11 @@ def _loopback(entry: str) -> bool:
 def test_local_ray_listens_on_loopback_only_and_ray_loads_lazily(local_ray: str) -> None:
     session = ray_cluster.local_session()
     assert session is not None
-    sockets = _listening(ray_cluster.session_processes(*session))  # the raylet's agents included
+    sockets = _listening(list(_processes(*session)))  # the raylet's agents included
     assert sockets, "found no socket of the local Ray (the check would pass vacuously)"
     assert [s for s in sockets if not _loopback(s)] == []
-    assert not (Path.home() / ".ray" / "auth_token").exists() or os.environ.get("RAY_AUTH_TOKEN")
+    # token authentication with a per-session token in the environment (none written to ~/.ray)
+    assert os.environ.get("RAY_AUTH_MODE") == "token" and len(os.environ.get("RAY_AUTH_TOKEN", "")) == 64
     code = (
         "import sys, neatnav.cli, evolution_manager.evaluation.evaluator, evolution_manager.run.campaign\n"
         "assert 'ray' not in sys.modules, 'ray imported'"
@@ -250,13 +264,13 @@ def test_ray_campaign_killed_and_resumed_equals_uninterrupted(local_ray: str, tm
         time.sleep(0.01)
     marker = _ray_started_by(child.pid)
     assert marker is not None, "the killed driver had started no local Ray"
-    raylets = ray_cluster.raylets_of(marker)
+    known = _processes(marker, ray_cluster.raylets_of(marker))
     os.kill(child.pid, signal.SIGKILL)
     child.wait()
     runs = [killed / method / f"seed_{seed:03d}" for method in ("neat", "neat-gru") for seed in (1, 2)]
     resumable = [d for d in runs if (d / "config.toml").exists() and not (d / "DONE").exists()]
     assert resumable, "no run was killed between its first checkpoint and its end"
-    assert raylets and _wait_gone(marker, raylets) == [], "processes of the killed driver's Ray survived it"
+    assert _wait_gone(marker, known) == [], "processes of the killed driver's Ray survived it"
     # Started again, joining a running Ray (this module's) as a driver on a cluster's node does.
     gcs = ray_cluster.ray_module().get_runtime_context().gcs_address
     resumed = subprocess.run(

@@ -1,6 +1,6 @@
 """The `neatnav` command-line tool: the dispatcher over `neatnav.commands`.
 
-Each subcommand is a thin module (`neatnav.commands.<name>`; `env` is still footbot_sim.cli_env) that is
+Each subcommand is a thin module (`neatnav.commands.<name>`) that is
 imported only when it is run, so that `neatnav --help` or a command that simulates nothing answers fast
 (no numba, rclpy or matplotlib import up front). A subcommand module exposes `add_arguments(parser)` and
 `run(args) -> int`.
@@ -19,7 +19,7 @@ from neatnav.parsers import apply_help_format, new_parser
 
 # name -> (module implementing it, one-line help). The module is imported lazily.
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
-    "env": ("footbot_sim.cli_env", "generate, render and measure (A*) environments"),
+    "env": ("neatnav.commands.env", "generate, render and measure (A*) environments"),
     "bench": ("neatnav.commands.bench", "speed benchmarks (sim, network, evaluation)"),
     "fidelity": (
         "neatnav.commands.fidelity",

@@ -18,6 +18,7 @@ import contextlib
 import logging
 import os
 import secrets
+import select
 import signal
 import socket
 import subprocess
@@ -189,23 +190,48 @@ def _with_deadline(init: Callable[[], Any], address: str, timeout_s: float) -> N
         raise RayConnectError(f"ray address {address}: {one_line(box['error'])}") from None
 
 
-def session_processes(marker: str | None = None, raylets: Iterable[int] = ()) -> list[int]:
-    """PIDs of live processes of the local Ray with `marker` (None: of any local Ray started by neatnav),
-    and of the agents of the raylets `raylets` (a raylet starts its agents with an environment of their own,
-    without the marker but with RAY_RAYLET_PID)."""
-    tags = [(f"{_SESSION_ENV}={marker}\0" if marker else f"{_SESSION_ENV}=").encode()]
-    tags += [f"RAY_RAYLET_PID={pid}\0".encode() for pid in raylets]
+def session_processes(marker: str | None = None) -> list[int]:
+    """PIDs of live processes of the local Ray with `marker` (None: of any local Ray started by neatnav).
+
+    Ray's agents are not among them: a raylet starts them with an environment of their own, and their
+    process titles overwrite it (see `children`).
+    """
+    tag = (f"{_SESSION_ENV}={marker}\0" if marker else f"{_SESSION_ENV}=").encode()
     found = []
     for name in os.listdir("/proc") if sys.platform.startswith("linux") else []:
         if name.isdigit() and int(name) != os.getpid():
-            try:
-                with open(f"/proc/{name}/environ", "rb") as f:
-                    environ = f.read()
-            except OSError:  # gone, or not ours to read
-                continue
-            if any(tag in environ for tag in tags):
-                found.append(int(name))
+            with contextlib.suppress(OSError):  # gone, or not ours to read
+                if tag in Path(f"/proc/{name}/environ").read_bytes():
+                    found.append(int(name))
     return found
+
+
+def _stat(pid: int) -> list[str]:
+    """Fields of /proc/PID/stat after the command name (index 1: ppid, 19: start time)."""
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+
+
+def children(parents: Iterable[int]) -> dict[int, str]:
+    """Live children of `parents`: PID -> start time (which tells a PID reused later from the child)."""
+    wanted = {str(pid) for pid in parents}
+    found = {}
+    for name in os.listdir("/proc") if sys.platform.startswith("linux") else []:
+        if name.isdigit():
+            with contextlib.suppress(OSError, IndexError):
+                fields = _stat(int(name))
+                if fields[1] in wanted:
+                    found[int(name)] = fields[19]
+    return found
+
+
+def still_alive(known: dict[int, str]) -> list[int]:
+    """The PIDs of `known` (PID -> start time) that still run the same process."""
+    alive = []
+    for pid, started in known.items():
+        with contextlib.suppress(OSError, IndexError):
+            if _stat(pid)[19] == started:
+                alive.append(pid)
+    return alive
 
 
 def raylets_of(marker: str) -> list[int]:
@@ -224,14 +250,24 @@ def local_session() -> tuple[str, list[int]] | None:
 
 
 def reap(marker: str, raylets: list[int]) -> None:
-    """The reaper's body: wait for stdin to close, then kill every process of the local Ray `marker`.
+    """The reaper's body: until stdin closes, note the raylets' children (the agents, the workers); then
+    kill every process of the local Ray `marker` and every noted child still alive.
 
     "now" on stdin: this process shut Ray down, kill what is left at once; a bare end of file: it died,
     SIGTERM first and a grace period for Ray's own shutdown, then SIGKILL.
     """
-    now = sys.stdin.buffer.read().strip() == b"now"
+    known: dict[int, str] = {}
+    received = b""
+    while True:
+        known.update(children(raylets))
+        if select.select([0], [], [], 2.0)[0]:  # a /proc scan every 2 s: ~0.1 % of a core
+            chunk = os.read(0, 64)
+            received += chunk
+            if not chunk:
+                break
+    now = received.strip() == b"now"
     for sig, wait_s in (() if now else ((signal.SIGTERM, 3.0),)) + ((signal.SIGKILL, 0.0),):
-        for pid in session_processes(marker, raylets):
+        for pid in set(session_processes(marker)) | set(still_alive(known)):
             with contextlib.suppress(OSError):  # already gone
                 os.kill(pid, sig)
         time.sleep(wait_s)
