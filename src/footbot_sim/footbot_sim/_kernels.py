@@ -264,8 +264,8 @@ def cast_ray_boxes(
 def wall_cells(
     solid: np.ndarray, world: int, left_x: float, low_y: float, cell: float, x: float, y: float, reach: float
 ) -> tuple[np.ndarray, int, float]:
-    """The solid cells within `reach` (Chebyshev) of (x, y): (rows [x0, x1, y0, y1, i, j], count, distance
-    from (x, y) to the nearest of them)."""
+    """The solid cells within `reach` of (x, y): (rows [x0, x1, y0, y1, i, j], count, distance from (x, y)
+    to the nearest of them, inf if none)."""
     i0 = int(math.floor((x - reach - left_x) / cell))
     i1 = int(math.floor((x + reach - left_x) / cell))
     j0 = int(math.floor((y - reach - low_y) / cell))
@@ -282,6 +282,11 @@ def wall_cells(
                 continue
             y0 = low_y + j * cell
             y1 = y0 + cell
+            ddy = y - min(max(y, y0), y1)
+            distance = math.sqrt(ddx * ddx + ddy * ddy)
+            if distance > reach:
+                continue  # out of reach for the whole tick
+            nearest = min(nearest, distance)
             cells[count, 0] = x0
             cells[count, 1] = x1
             cells[count, 2] = y0
@@ -289,8 +294,6 @@ def wall_cells(
             cells[count, 4] = i
             cells[count, 5] = j
             count += 1
-            ddy = y - min(max(y, y0), y1)
-            nearest = min(nearest, math.sqrt(ddx * ddx + ddy * ddy))
     return cells, count, nearest
 
 
