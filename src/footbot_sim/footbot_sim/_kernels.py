@@ -107,16 +107,17 @@ def cast_ray(
     dx: float,
     dy: float,
     length: float,
+    i: int,
+    j: int,
 ) -> float:
-    """Distance from (ox, oy) along the unit direction (dx, dy) to the first solid cell; -1 if none ≤ length.
+    """Distance from (ox, oy) in cell (i, j) along the unit direction (dx, dy) to the first solid cell; -1
+    if none ≤ length.
 
     Amanatides–Woo traversal with incremental crossing distances; the returned hit distance is recomputed
     from the exact face coordinate, so it agrees with an exact box query to ~1e-15 m. The start must lie
     in a free cell (`cast_ray_boxes` handles starts inside walls): then no wall square contains it, and the
     first solid cell entered is the nearest entry into any square.
     """
-    i = int(math.floor((ox - left_x) / cell))
-    j = int(math.floor((oy - low_y) / cell))
     step_i = 1 if dx > 0.0 else (-1 if dx < 0.0 else 0)
     step_j = 1 if dy > 0.0 else (-1 if dy < 0.0 else 0)
     t_x = math.inf
@@ -194,6 +195,8 @@ def cast_ray_boxes(
     dx: float,
     dy: float,
     length: float,
+    i: int,
+    j: int,
 ) -> float:
     """`cast_ray` for a start inside the walls: the nearest entry into a wall square not containing the start.
 
@@ -205,8 +208,6 @@ def cast_ray_boxes(
     """
     rows = solid.shape[1]
     cols = solid.shape[2]
-    i = int(math.floor((ox - left_x) / cell))
-    j = int(math.floor((oy - low_y) / cell))
     step_i = 1 if dx > 0.0 else (-1 if dx < 0.0 else 0)
     step_j = 1 if dy > 0.0 else (-1 if dy < 0.0 else 0)
     t_x = math.inf
@@ -566,9 +567,9 @@ def sense_one(
         if is_solid(solid, world, i, j):
             # The start lies in a wall (a robot touching it): box by box, skipping the boxes around it.
             hit = cast_ray_boxes(solid, boxes, world, box_cells, left_x, low_y, cell, ox, oy, dx, dy,
-                                 ray_length)  # fmt: skip
+                                 ray_length, i, j)  # fmt: skip
         else:
-            hit = cast_ray(solid, world, left_x, low_y, cell, ox, oy, dx, dy, ray_length)
+            hit = cast_ray(solid, world, left_x, low_y, cell, ox, oy, dx, dy, ray_length, i, j)
         proximity_row[r] = hit if hit > 0.0 else 0.0
     off_x = gx - x
     off_y = gy - y
