@@ -39,8 +39,9 @@ def _population(n_genomes: int) -> list[Any]:
     return [pool[g % len(pool)].copy() for g in range(n_genomes)]
 
 
-def _reference_loop(worlds: Any, sensors: Any, params: Any, policy: Any, world_index: np.ndarray,
-                    start: np.ndarray) -> np.ndarray:
+def _reference_loop(
+    worlds: Any, sensors: Any, params: Any, policy: Any, world_index: np.ndarray, start: np.ndarray
+) -> np.ndarray:
     """The episode loop on the public per-tick API; returns the path lengths (to check agreement)."""
     from footbot_sim.engine import check_wheels, reset, step
     from neatgru_controller.policy import network_inputs_reference, wheel_speeds
@@ -97,8 +98,11 @@ def _measure(robots: list[int], n_envs: int, ticks: int, repeats: int) -> dict[i
         n_ticks = runs[0]["ticks"]
         loop = statistics.median(r["loop_s"] for r in runs) / n_ticks * 1e6
         reference = statistics.median(r["reference_s"] for r in runs) / n_ticks * 1e6
-        rows[n] = {"us_per_tick": round(loop, 1), "reference_us_per_tick": round(reference, 1),
-                   "ratio_reference_vs_loop": round(reference / loop, 3)}  # fmt: skip
+        rows[n] = {
+            "us_per_tick": round(loop, 1),
+            "reference_us_per_tick": round(reference, 1),
+            "ratio_reference_vs_loop": round(reference / loop, 3),
+        }
     return rows
 
 
@@ -134,8 +138,19 @@ def main() -> int:
     report: dict[str, Any] = {"envs": args.envs, "ticks": args.ticks, "repeats": args.repeats}
     for threads in args.threads:
         env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
-        cmd = [sys.executable, __file__, "--child", "--envs", str(args.envs), "--ticks", str(args.ticks),
-               "--repeats", str(args.repeats), "--robots", *map(str, args.robots)]  # fmt: skip
+        cmd = [
+            sys.executable,
+            __file__,
+            "--child",
+            "--envs",
+            str(args.envs),
+            "--ticks",
+            str(args.ticks),
+            "--repeats",
+            str(args.repeats),
+            "--robots",
+            *map(str, args.robots),
+        ]
         out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout
         report[f"threads_{threads}"] = json.loads(out.strip().splitlines()[-1])
     print(json.dumps(report, indent=2))

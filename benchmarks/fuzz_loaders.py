@@ -44,8 +44,9 @@ def run_case(case: LoaderCase, shared: Path, examples: int, rng_seed: int) -> di
         slowest = 0.0
 
         @seed(rng_seed)
-        @settings(max_examples=examples, database=None, deadline=None,
-                  suppress_health_check=list(HealthCheck))
+        @settings(
+            max_examples=examples, database=None, deadline=None, suppress_health_check=list(HealthCheck)
+        )
         @given(data=strategy(case, seeds))
         def fuzz(data: bytes) -> None:
             nonlocal slowest
@@ -61,8 +62,13 @@ def run_case(case: LoaderCase, shared: Path, examples: int, rng_seed: int) -> di
         began = time.perf_counter()
         fuzz()
         wall = time.perf_counter() - began
-    return {"counts": counts, "violations": violations, "slowest_s": slowest, "wall_s": wall,
-            "peak_rss_mib": baseline_rss() >> 20}
+    return {
+        "counts": counts,
+        "violations": violations,
+        "slowest_s": slowest,
+        "wall_s": wall,
+        "peak_rss_mib": baseline_rss() >> 20,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,8 +91,11 @@ def main(argv: list[str] | None = None) -> int:
         result = run_case(case, args.shared, args.examples, rng_seed)
         counts = result["counts"]
         total = sum(counts.values())
-        print(f"{case.name:<16}{total:>8}{counts['ok']:>8}{counts['refused']:>9}{counts['violation']:>12}"
-              f"{result['slowest_s']:>11.3f}{result['wall_s']:>8.0f}", flush=True)
+        print(
+            f"{case.name:<16}{total:>8}{counts['ok']:>8}{counts['refused']:>9}{counts['violation']:>12}"
+            f"{result['slowest_s']:>11.3f}{result['wall_s']:>8.0f}",
+            flush=True,
+        )
         for line in result["violations"]:
             print(f"    {line}")
         failed |= counts["violation"] > 0

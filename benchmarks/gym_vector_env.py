@@ -52,16 +52,21 @@ def main() -> int:
     vector_rates = steps_per_s(vector, args.seconds, args.repeats)
     sync_rates = steps_per_s(sync, args.seconds, args.repeats)
     vector_median, sync_median = statistics.median(vector_rates), statistics.median(sync_rates)
-    print(json.dumps({
-        "envs": args.envs,
-        "vector_env_steps_per_s": round(vector_median),
-        "sync_vector_env_steps_per_s": round(sync_median),
-        "ratio": round(vector_median / sync_median, 1),
-        "vector_repeats": [round(r) for r in vector_rates],
-        "sync_repeats": [round(r) for r in sync_rates],
-        "vector_class": type(vector.unwrapped).__name__,
-        "sync_class": type(sync.unwrapped).__name__,
-    }, indent=1))  # fmt: skip
+    print(
+        json.dumps(
+            {
+                "envs": args.envs,
+                "vector_env_steps_per_s": round(vector_median),
+                "sync_vector_env_steps_per_s": round(sync_median),
+                "ratio": round(vector_median / sync_median, 1),
+                "vector_repeats": [round(r) for r in vector_rates],
+                "sync_repeats": [round(r) for r in sync_rates],
+                "vector_class": type(vector.unwrapped).__name__,
+                "sync_class": type(sync.unwrapped).__name__,
+            },
+            indent=1,
+        )
+    )
     return 0
 
 

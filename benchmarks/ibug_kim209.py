@@ -77,8 +77,17 @@ def main(argv: list[str] | None = None) -> int:
 
     started = time.perf_counter()
     files = args.out is not None
-    summary = run_experiment(envs, IBugPolicy(IBUG_24), IBUG_24, params, args.out, label="ibug2",
-                             progress=False, write_trajectories=files, render=files)
+    summary = run_experiment(
+        envs,
+        IBugPolicy(IBUG_24),
+        IBUG_24,
+        params,
+        args.out,
+        label="ibug2",
+        progress=False,
+        write_trajectories=files,
+        render=files,
+    )
     experiment_s = time.perf_counter() - started
 
     # Speed: the same batch with I-Bug and with the engine alone, interleaved so load changes hit both.
@@ -104,14 +113,20 @@ def main(argv: list[str] | None = None) -> int:
     ibug_s = statistics.median(ibug_times)
     base_s = statistics.median(base_times)
     print(f"experiment wall time  {experiment_s:.2f} s (A* of every environment, simulation, files)")
-    print(f"I-Bug batch           median {ibug_s:.2f} s of {args.repeats} ({n} robots x {batch_ticks} ticks, "
-          f"{1e3 * ibug_s / batch_ticks:.2f} ms per tick)")
-    print(f"baseline engine only  median {base_s:.2f} s of {args.repeats} ({n} robots x "
-          f"{params.time_limit_ticks} ticks, zero command: stepping and 24-ray sensing only)")
+    print(
+        f"I-Bug batch           median {ibug_s:.2f} s of {args.repeats} ({n} robots x {batch_ticks} ticks, "
+        f"{1e3 * ibug_s / batch_ticks:.2f} ms per tick)"
+    )
+    print(
+        f"baseline engine only  median {base_s:.2f} s of {args.repeats} ({n} robots x "
+        f"{params.time_limit_ticks} ticks, zero command: stepping and 24-ray sensing only)"
+    )
     act_s = statistics.median(act_times)
     print(f"  of which I-Bug act  median {act_s:.2f} s ({1e3 * act_s / batch_ticks:.3f} ms per tick)")
-    print(f"ratio                 I-Bug batch / engine-only batch = {ibug_s / base_s:.2f}; "
-          f"controller share of the I-Bug batch = {act_s / ibug_s:.2f}")
+    print(
+        f"ratio                 I-Bug batch / engine-only batch = {ibug_s / base_s:.2f}; "
+        f"controller share of the I-Bug batch = {act_s / ibug_s:.2f}"
+    )
     return 0
 
 

@@ -106,8 +106,14 @@ def run_one(job: tuple[str, int, int, tuple[int, ...], str]) -> dict:
             grus = len(winner.gru_nodes)
             hidden = sum(1 for n in winner.nodes if n.kind.value == "hidden")
             recurrent = sum(1 for c in winner.connections if c.enabled and c.recurrent)
-            return dict(seed=seed, generations=generation, gru=grus, hidden=hidden, recurrent=recurrent,
-                        held_out=float(np.mean(held_out)))  # fmt: skip
+            return dict(
+                seed=seed,
+                generations=generation,
+                gru=grus,
+                hidden=hidden,
+                recurrent=recurrent,
+                held_out=float(np.mean(held_out)),
+            )
         population.tell(fitness.tolist())
     return {"seed": seed, "generations": None}
 

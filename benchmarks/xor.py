@@ -94,8 +94,13 @@ def run_one(job: tuple[str, int, int, int]) -> dict:
         if solved.any():
             winner = genomes[int(np.flatnonzero(solved)[0])]
             hidden = sum(1 for n in winner.nodes if n.kind.value in ("hidden", "gru"))
-            return {"method": method, "seed": seed, "generations": generation, "hidden": hidden,
-                    "evaluations": (generation + 1) * len(genomes)}  # fmt: skip
+            return {
+                "method": method,
+                "seed": seed,
+                "generations": generation,
+                "hidden": hidden,
+                "evaluations": (generation + 1) * len(genomes),
+            }
         population.tell(fitness.tolist())
     return {"method": method, "seed": seed, "generations": None, "hidden": None, "evaluations": None}
 
@@ -131,8 +136,10 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"XOR, population 150, cap {args.cap} generations, {args.seeds} seeds, {args.ticks} ticks per pattern"
     )
-    print(f"{'method':<10} {'runs':>5} {'mean':>8} {'median':>8} {'failures':>9} {'max':>8} {'hidden':>8} "
-          f"{'evals':>10}")  # fmt: skip
+    print(
+        f"{'method':<10} {'runs':>5} {'mean':>8} {'median':>8} {'failures':>9} {'max':>8} {'hidden':>8} "
+        f"{'evals':>10}"
+    )
     with Pool(args.workers) as pool:
         for method in methods:
             start = time.perf_counter()

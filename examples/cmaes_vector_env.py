@@ -88,10 +88,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     k = args.train_mazes
     envs = gymnasium.make_vec(
-        "neatnav/FootbotMaze-v0", num_envs=es.popsize * k, vectorization_mode="vector_entry_point",
-        generator_seed=10_000, n_mazes=args.generations * k, time_limit_s=args.time_limit_s,
+        "neatnav/FootbotMaze-v0",
+        num_envs=es.popsize * k,
+        vectorization_mode="vector_entry_point",
+        generator_seed=10_000,
+        n_mazes=args.generations * k,
+        time_limit_s=args.time_limit_s,
         progress_reward=0.02,  # reward units per metre closer to the goal: a signal before any success
-    )  # fmt: skip
+    )
     best_params, best_fitness = None, -np.inf
     for generation in range(args.generations):
         candidates = np.array(es.ask())
@@ -103,23 +107,33 @@ def main(argv: list[str] | None = None) -> int:
         if fitness.max() > best_fitness:
             best_fitness, best_params = float(fitness.max()), candidates[int(fitness.argmax())]
         successes = f"{outcome['success'].sum()}/{outcome['success'].size}"
-        print(f"CMA-ES generation {generation + 1}/{args.generations}: best {fitness.max():.3f}, "
-              f"mean {fitness.mean():.3f}, successes {successes}")  # fmt: skip
+        print(
+            f"CMA-ES generation {generation + 1}/{args.generations}: best {fitness.max():.3f}, "
+            f"mean {fitness.mean():.3f}, successes {successes}"
+        )
 
     mazes = test_mazes(args.test_mazes)
-    test = gymnasium.make_vec("neatnav/FootbotMaze-v0", num_envs=len(mazes),
-                              vectorization_mode="vector_entry_point", maze=mazes,
-                              time_limit_s=args.time_limit_s)  # fmt: skip
+    test = gymnasium.make_vec(
+        "neatnav/FootbotMaze-v0",
+        num_envs=len(mazes),
+        vectorization_mode="vector_entry_point",
+        maze=mazes,
+        time_limit_s=args.time_limit_s,
+    )
     outcome = run_once(test, np.tile(best_params, (len(mazes), 1)), np.arange(len(mazes)), args.hidden)
     ratio = (outcome["path_m"] + 1.0) / test.unwrapped.settings.astar_m  # the paper's trajectory / A*
     ibug = run_ibug(
         mazes, None, success_radius_m=1.0, time_limit_ticks=round(args.time_limit_s * TICKS_PER_S)
     )
     print(f"test on {len(mazes)} mazes (1 m goal radius, {args.time_limit_s:g} s):")
-    print(f"  CMA-ES policy: success {100 * outcome['success'].mean():.1f} %, "
-          f"trajectory/A* mean {ratio.mean():.3f}, median {np.median(ratio):.3f}")  # fmt: skip
-    print(f"  I-Bug 2:       success {100 * ibug['success_rate']:.1f} %, trajectory/A* mean "
-          f"{ibug['traj_astar_mean']:.3f}, median {ibug['traj_astar_median']:.3f}")  # fmt: skip
+    print(
+        f"  CMA-ES policy: success {100 * outcome['success'].mean():.1f} %, "
+        f"trajectory/A* mean {ratio.mean():.3f}, median {np.median(ratio):.3f}"
+    )
+    print(
+        f"  I-Bug 2:       success {100 * ibug['success_rate']:.1f} %, trajectory/A* mean "
+        f"{ibug['traj_astar_mean']:.3f}, median {ibug['traj_astar_median']:.3f}"
+    )
     return 0
 
 

@@ -33,9 +33,11 @@ def main(argv: list[str] | None = None) -> int:
     results = run_episodes(worlds, EVOLVED_12, params, policy, np.arange(len(envs)))
     astar = np.array([astar_original_m(env) for env in envs])
     ratio = (results.path_length_m + 1.0) / astar
-    print(f"{args.genome.name}: success {100 * results.success.mean():.1f} % of {len(envs)} mazes, "
-          f"trajectory/A* mean {ratio.mean():.3f}, median {np.median(ratio):.3f}, "
-          f"crashed {results.collided.sum()}")  # fmt: skip
+    print(
+        f"{args.genome.name}: success {100 * results.success.mean():.1f} % of {len(envs)} mazes, "
+        f"trajectory/A* mean {ratio.mean():.3f}, median {np.median(ratio):.3f}, "
+        f"crashed {results.collided.sum()}"
+    )
     return 0
 
 

@@ -49,10 +49,18 @@ def main(argv: list[str] | None = None) -> int:
 
     # NEAT (preset ap_39, crossover on) at the NEAT paper's XOR settings (benchmarks/xor.py has the table).
     config = PRESETS["ap_39"].replace(
-        pop_size=args.population, mutate_add_node_prob=0.03, mutate_add_link_prob=0.05, mutate_only_prob=0.25,
-        mutate_link_weights_prob=0.9, mutate_gene_rate_prob=1.0, weight_mut_power=2.5, mutdiff_coeff=0.4,
-        excess_coeff=1.0, survival_thresh=0.2, dropoff_age=15,
-    )  # fmt: skip
+        pop_size=args.population,
+        mutate_add_node_prob=0.03,
+        mutate_add_link_prob=0.05,
+        mutate_only_prob=0.25,
+        mutate_link_weights_prob=0.9,
+        mutate_gene_rate_prob=1.0,
+        weight_mut_power=2.5,
+        mutdiff_coeff=0.4,
+        excess_coeff=1.0,
+        survival_thresh=0.2,
+        dropoff_age=15,
+    )
     stats = StatisticsReporter()
     result = evolve(
         eval_genomes,

@@ -43,8 +43,10 @@ def main(argv: list[str] | None = None) -> int:
     worlds = WorldBatch.from_environments(envs)
     policy = FunctionPolicy(seek_goal)  # any function of the observations returning wheel speeds
     results = run_episodes(worlds, EVOLVED_12, EpisodeParams(), policy, np.arange(len(envs)))
-    print(f"seek_goal: success {results.success.sum()}/{len(envs)}, crashed {results.collided.sum()}, "
-          f"median path {np.median(results.path_length_m):.1f} m")  # fmt: skip
+    print(
+        f"seek_goal: success {results.success.sum()}/{len(envs)}, crashed {results.collided.sum()}, "
+        f"median path {np.median(results.path_length_m):.1f} m"
+    )
     return 0
 
 

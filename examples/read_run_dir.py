@@ -16,8 +16,16 @@ def tiny_run(out: Path) -> Path:
     from evolution_manager.run.config import RunConfig
     from evolution_manager.run.loop import start_run
 
-    config = RunConfig(experiment="bearing", method="neat-gru", seed=1, generations=3, population=12,
-                       trials=2, time_limit_s=20.0, test_envs="none")  # fmt: skip
+    config = RunConfig(
+        experiment="bearing",
+        method="neat-gru",
+        seed=1,
+        generations=3,
+        population=12,
+        trials=2,
+        time_limit_s=20.0,
+        test_envs="none",
+    )
     return start_run(config, out)
 
 
@@ -35,16 +43,22 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         run = args.run or tiny_run(Path(tmp) / "run")
         config = RunConfig.load(run / "config.toml")  # [run], [neat] and [sources] tables
-        print(f"{run}: {config.experiment} / {config.method}, seed {config.seed}, "
-              f"{config.population} genomes x {config.generations} generations")  # fmt: skip
+        print(
+            f"{run}: {config.experiment} / {config.method}, seed {config.seed}, "
+            f"{config.population} genomes x {config.generations} generations"
+        )
         for key in ("run.population", "run.generations", "run.trials"):
             print(f"  {key} from {config.sources.get(key, '?')}")
         for row in read_rows(run / "generations.csv"):  # one row per generation; values are strings
-            print(f"  generation {row['generation']}: best {float(row['best']):.4f}, "
-                  f"mean {float(row['mean']):.4f}, species {row['species']}")  # fmt: skip
+            print(
+                f"  generation {row['generation']}: best {float(row['best']):.4f}, "
+                f"mean {float(row['mean']):.4f}, species {row['species']}"
+            )
         best = load_genome(run / "genomes" / "best.json")
-        print(f"  best genome: {len(best.nodes)} nodes, {len(best.gru_nodes)} GRU, "
-              f"{sum(c.enabled for c in best.connections)} enabled genes")  # fmt: skip
+        print(
+            f"  best genome: {len(best.nodes)} nodes, {len(best.gru_nodes)} GRU, "
+            f"{sum(c.enabled for c in best.connections)} enabled genes"
+        )
     return 0
 
 

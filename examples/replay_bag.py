@@ -29,8 +29,10 @@ def main(argv: list[str] | None = None) -> int:
     xy = bag_trajectory(bag)  # (x, y) in m, one row per tick
     status = final_status(bag) or {}
     path_m = float(status.get("path_length_m", "nan"))
-    print(f"{env.name}: {len(xy) - 1} ticks, success {status.get('success')}, path {path_m:.2f} m, "
-          f"truncated recording {bag.truncated}")  # fmt: skip
+    print(
+        f"{env.name}: {len(xy) - 1} ticks, success {status.get('success')}, path {path_m:.2f} m, "
+        f"truncated recording {bag.truncated}"
+    )
     if args.out:
         print(f"wrote {render(args.bag, args.out)}")
     return 0

@@ -33,7 +33,7 @@ def main(prefix: str, packages: list[str]) -> None:
         share = prefix_path / "share" / pkg
         share.mkdir(parents=True, exist_ok=True)
         shutil.copy2(src / "package.xml", share / "package.xml")
-        for data in ("launch", "config"):   # what setup.cfg's data_files install under share/<pkg>
+        for data in ("launch", "config"):  # what setup.cfg's data_files install under share/<pkg>
             if (src / data).is_dir():
                 shutil.copytree(src / data, share / data, dirs_exist_ok=True)
         libdir = prefix_path / "lib" / pkg

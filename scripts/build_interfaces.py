@@ -117,14 +117,23 @@ def build_package(name: str, source: Path, prefix: Path, force: bool) -> bool:
         raise BuildError("no C compiler (cc/gcc) on PATH: the message type supports are compiled C/C++")
     build_dir = work / name
     if build_dir.exists():
-        shutil.rmtree(build_dir)   # a fresh configure: cached paths of an older venv must not survive
+        shutil.rmtree(build_dir)  # a fresh configure: cached paths of an older venv must not survive
     build_dir.mkdir(parents=True)
     log = work / f"{name}.log"
     log.write_text("")
     configure = [
-        cmake, "-S", str(source), "-B", str(build_dir), "-DCMAKE_BUILD_TYPE=Release", "-DBUILD_TESTING=OFF",
-        f"-DCMAKE_INSTALL_PREFIX={prefix}", f"-DCMAKE_PREFIX_PATH={prefix}", f"-DPython3_EXECUTABLE={python}",
-        f"-DCMAKE_PROJECT_INCLUDE={FIXES}", f"-DNEATNAV_PYTHON_INCLUDE={include}",
+        cmake,
+        "-S",
+        str(source),
+        "-B",
+        str(build_dir),
+        "-DCMAKE_BUILD_TYPE=Release",
+        "-DBUILD_TESTING=OFF",
+        f"-DCMAKE_INSTALL_PREFIX={prefix}",
+        f"-DCMAKE_PREFIX_PATH={prefix}",
+        f"-DPython3_EXECUTABLE={python}",
+        f"-DCMAKE_PROJECT_INCLUDE={FIXES}",
+        f"-DNEATNAV_PYTHON_INCLUDE={include}",
         f"-DNEATNAV_NUMPY_INCLUDE={numpy_include}",
     ]
     run_step("cmake configure", name, configure, env, log)
@@ -147,8 +156,13 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     try:
         built = [name for name, source in PACKAGES if build_package(name, source, prefix, args.force)]
-        check = subprocess.run([str(prefix / "bin" / "python"), "-c", IMPORT_CHECK], capture_output=True,
-                               text=True, env=build_environment(prefix), check=False)
+        check = subprocess.run(
+            [str(prefix / "bin" / "python"), "-c", IMPORT_CHECK],
+            capture_output=True,
+            text=True,
+            env=build_environment(prefix),
+            check=False,
+        )
         if check.returncode != 0:
             last = check.stderr.strip().splitlines()[-1:] or ["no output"]
             raise BuildError(f"the generated packages do not import: {last[0]}")

@@ -11,8 +11,23 @@ import pytest
 from neatgru_controller.formats import format_original, read_original
 from neatnav.cli import main
 
-TINY = ["--experiment", "bearing", "--method", "neat", "--seed", "2", "--population", "6", "--trials", "1",
-        "--time-limit-s", "5", "--test-envs", "none", "--quiet"]  # fmt: skip
+TINY = [
+    "--experiment",
+    "bearing",
+    "--method",
+    "neat",
+    "--seed",
+    "2",
+    "--population",
+    "6",
+    "--trials",
+    "1",
+    "--time-limit-s",
+    "5",
+    "--test-envs",
+    "none",
+    "--quiet",
+]
 
 
 def _one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str], pattern: str) -> None:
@@ -54,16 +69,28 @@ def test_huge_node_id_is_refused_by_show_and_evaluate(
     huge = tmp_path / "huge"
     huge.write_text(format_original(genome))  # format only: the writer's own check would refuse it
     _one_line_error(capsys, ["genome", "show", str(huge)], "must be an integer in [0, 2147483647]")
-    _one_line_error(capsys, ["evaluate", "--genome", str(huge), "--out", str(tmp_path / "o"),
-                             "--envs", str(genomes_dir.parent / "datasets" / "kim209" / "envs" /
-                                           "rand_env_1.png")],
-                    "must be an integer in [0, 2147483647]")  # fmt: skip
+    _one_line_error(
+        capsys,
+        [
+            "evaluate",
+            "--genome",
+            str(huge),
+            "--out",
+            str(tmp_path / "o"),
+            "--envs",
+            str(genomes_dir.parent / "datasets" / "kim209" / "envs" / "rand_env_1.png"),
+        ],
+        "must be an integer in [0, 2147483647]",
+    )
 
 
 def test_generate_size_is_bounded_with_progress(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = str(tmp_path / "e.json")
-    _one_line_error(capsys, ["env", "generate", "--seed", "1", "--size", "150", "--out", out],
-                    "--size must lie in (0, 60] m, got 150")  # fmt: skip
+    _one_line_error(
+        capsys,
+        ["env", "generate", "--seed", "1", "--size", "150", "--out", out],
+        "--size must lie in (0, 60] m, got 150",
+    )
     assert main(["env", "generate", "--seed", "22", "--size", "60", "--out", str(tmp_path / "e.json")]) == 0
     captured = capsys.readouterr()
     assert captured.out.strip() == str(tmp_path / "e.json")
@@ -72,8 +99,14 @@ def test_generate_size_is_bounded_with_progress(tmp_path: Path, capsys: pytest.C
 
 def test_output_piped_to_head_has_no_broken_pipe(kim209_dir: Path) -> None:
     files = [str(kim209_dir / f"rand_env_{i}.png") for i in range(1, 60)]
-    command = [sys.executable, "-c", "import sys; from neatnav.cli import main; sys.exit(main())",
-               "env", "astar", *files]  # fmt: skip
+    command = [
+        sys.executable,
+        "-c",
+        "import sys; from neatnav.cli import main; sys.exit(main())",
+        "env",
+        "astar",
+        *files,
+    ]
     producer = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert producer.stdout is not None and producer.stderr is not None
     first = producer.stdout.readline()
@@ -102,8 +135,23 @@ def test_resume_names_the_options_it_ignores(tmp_path: Path, capsys: pytest.Capt
     out = tmp_path / "run"
     assert main(["evolve", *TINY, "--generations", "1", "--out", str(out)]) == 0
     capsys.readouterr()
-    assert main(["evolve", "--resume", str(out), "--generations", "2", "--population", "50", "--trials", "3",
-                 "--quiet"]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "evolve",
+                "--resume",
+                str(out),
+                "--generations",
+                "2",
+                "--population",
+                "50",
+                "--trials",
+                "3",
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     err = capsys.readouterr().err
     assert "--resume ignores --population, --trials" in err
     assert (out / "DONE").read_text().strip() == "2"  # --generations extends the run

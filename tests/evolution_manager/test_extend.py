@@ -44,8 +44,22 @@ def test_envs(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_evolve_resume_extends_a_finished_run_identically(
     tmp_path: Path, test_envs: Path, experiment: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    common = ["evolve", "--experiment", experiment, "--method", "neat-gru", "--seed", "3",
-              "--population", "8", "--time-limit-s", "10", "--checkpoint-every", "2", "--quiet"]  # fmt: skip
+    common = [
+        "evolve",
+        "--experiment",
+        experiment,
+        "--method",
+        "neat-gru",
+        "--seed",
+        "3",
+        "--population",
+        "8",
+        "--time-limit-s",
+        "10",
+        "--checkpoint-every",
+        "2",
+        "--quiet",
+    ]
     if experiment == "bearing":  # test evaluations at generations 2 and 4 (one after the extension)
         common += ["--test-every", "2", "--test-envs", str(test_envs)]
     assert main([*common, "--generations", "5", "--out", str(tmp_path / "full")]) == 0
@@ -63,8 +77,17 @@ def test_evolve_resume_extends_a_finished_run_identically(
 
 
 def _spec(runs: int, generations: int, **extra: object):
-    return make_spec("no-bearing", ["neat", "neat-gru"], runs, 1, generations=generations, population=8,
-                     time_limit_s=10.0, checkpoint_every=2, **extra)  # fmt: skip
+    return make_spec(
+        "no-bearing",
+        ["neat", "neat-gru"],
+        runs,
+        1,
+        generations=generations,
+        population=8,
+        time_limit_s=10.0,
+        checkpoint_every=2,
+        **extra,
+    )
 
 
 def test_campaign_extends_runs_and_generations_identically(tmp_path: Path) -> None:
@@ -82,8 +105,11 @@ def test_campaign_extends_runs_and_generations_identically(tmp_path: Path) -> No
     assert set(again.values()) == {"already done"}
     unset = run_campaign(_spec(2, 0), tmp_path / "grown", jobs=2, progress=log)  # no --generations: keep 5
     assert set(unset.values()) == {"already done"}
-    for spec, message in ((_spec(1, 5), "cannot remove runs"), (_spec(2, 4), "cannot shorten"),
-                          (_spec(2, 5, aggregation="median"), "another campaign")):  # fmt: skip
+    for spec, message in (
+        (_spec(1, 5), "cannot remove runs"),
+        (_spec(2, 4), "cannot shorten"),
+        (_spec(2, 5, aggregation="median"), "another campaign"),
+    ):
         with pytest.raises(ValueError, match=message):
             run_campaign(spec, tmp_path / "grown", jobs=2, progress=log)
 
@@ -102,8 +128,9 @@ def test_campaign_progress_line_and_eta(tmp_path: Path) -> None:
     progress = CampaignProgress(runs, tmp_path, clock=lambda: now[0])
     first, second, third = runs
     line = progress.line([first, second], set())
-    assert line == ("campaign 0/3 done, 2 running (neat/seed_001 gen 0/10, neat-gru/seed_001 gen 0/10), "
-                    "1 left, ETA ?")  # fmt: skip
+    assert line == (
+        "campaign 0/3 done, 2 running (neat/seed_001 gen 0/10, neat-gru/seed_001 gen 0/10), 1 left, ETA ?"
+    )
     # after the first generation of each running job (compile, start-up) the rate is measured
     write(first, 1)
     write(second, 1)

@@ -41,8 +41,9 @@ def test_vector_env_equals_single_envs_step_for_step() -> None:
     rng = np.random.default_rng(5)
     turn = rng.uniform(-0.5, 0.5, size=(steps, n, 1))
     actions = np.concatenate([1.1 - turn, 1.1 + turn], axis=2)  # forward to the walls; > 1 is clipped
-    vector = gymnasium.make_vec(MAZE, num_envs=n, vectorization_mode="vector_entry_point",
-                                generator_seed=11, n_mazes=1)  # fmt: skip
+    vector = gymnasium.make_vec(
+        MAZE, num_envs=n, vectorization_mode="vector_entry_point", generator_seed=11, n_mazes=1
+    )
     singles = [gymnasium.make(MAZE, generator_seed=11, n_mazes=1) for _ in range(n)]
     obs, _ = vector.reset(seed=1)
     for i, env in enumerate(singles):
@@ -137,8 +138,9 @@ def test_bad_actions_and_options() -> None:
 
 
 def test_maze_files_and_ibug_sensors(kim209_dir) -> None:
-    env = gymnasium.make(MAZE, maze=[kim209_dir / "rand_env_1.png", kim209_dir / "rand_env_2.png"],
-                         sensors="ibug_24")  # fmt: skip
+    env = gymnasium.make(
+        MAZE, maze=[kim209_dir / "rand_env_1.png", kim209_dir / "rand_env_2.png"], sensors="ibug_24"
+    )
     obs, info = env.reset(seed=0, options={"maze_index": 1})
     assert info["maze"] == "rand_env_2" and obs.shape == (4 + 24,)
     assert env.observation_space.contains(obs)

@@ -185,13 +185,25 @@ def test_a_worker_killed_mid_batch_is_retried_with_a_warning(
 
 def test_bad_addresses_and_version_mismatch_are_one_line_errors(local_ray: str, tmp_path: Path) -> None:
     out = tmp_path / "run"
-    tiny = ["--experiment", "bearing", "--method", "neat", "--seed", "1", "--generations", "1",
-            "--out", str(out)]  # fmt: skip
+    tiny = [
+        "--experiment",
+        "bearing",
+        "--method",
+        "neat",
+        "--seed",
+        "1",
+        "--generations",
+        "1",
+        "--out",
+        str(out),
+    ]
     started = time.monotonic()
     result = subprocess.run(
         _neatnav("evolve", *tiny, "--backend", "ray", "--ray-address", "127.0.0.1:1"),
-        capture_output=True, text=True, timeout=60,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert time.monotonic() - started < 30
     assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
     assert "no Ray cluster reachable" in result.stderr and not out.exists()
@@ -211,8 +223,10 @@ def test_bad_addresses_and_version_mismatch_are_one_line_errors(local_ray: str, 
     code = "import sys, ray; ray.__version__ = '2.0.0'; from neatnav.cli import main; sys.exit(main())"
     result = subprocess.run(
         [sys.executable, "-c", code, "evolve", *tiny, "--backend", "ray", "--ray-address", gcs],
-        capture_output=True, text=True, timeout=90,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=90,
+    )
     assert result.returncode == 2 and result.stderr.count("\n") == 1, result.stderr
     assert "Version mismatch" in result.stderr and "Ray: 2.0.0" in result.stderr and not out.exists()
 
@@ -255,9 +269,29 @@ def test_ray_campaign_killed_and_resumed_equals_uninterrupted(local_ray: str, tm
     status = run_campaign(spec, reference, jobs=2, progress=open(os.devnull, "w"))  # noqa: SIM115
     assert set(status.values()) == {"finished"}
     killed = tmp_path / "killed"
-    args = ["campaign", "--experiment", "no-bearing", "--runs", "2", "--generations", "5",
-            "--population", "8", "--time-limit-s", "10", "--checkpoint-every", "1", "--test-envs", "none",
-            "--out", str(killed), "--backend", "ray", "--jobs", "2"]  # fmt: skip
+    args = [
+        "campaign",
+        "--experiment",
+        "no-bearing",
+        "--runs",
+        "2",
+        "--generations",
+        "5",
+        "--population",
+        "8",
+        "--time-limit-s",
+        "10",
+        "--checkpoint-every",
+        "1",
+        "--test-envs",
+        "none",
+        "--out",
+        str(killed),
+        "--backend",
+        "ray",
+        "--jobs",
+        "2",
+    ]
     child = subprocess.Popen(_neatnav(*args), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + START_LIMIT_S
     while time.monotonic() < deadline and not list(killed.glob("*/seed_*/checkpoints/gen_000002.json")):

@@ -98,8 +98,17 @@ def test_report_of_toy_runs_without_test_mazes(tmp_path: Path) -> None:
     root = _toy_campaign(tmp_path / "campaign")
     written = build_report(root, root / "report", render_envs=0)
     names = {p.name for p in written}
-    assert {"fitness_bearing.png", "species_bearing.png", "test_vs_ibug_mean.png", "test_vs_ibug_median.png",
-            "test_success_bearing.png", "runs.csv", "winners.csv", "index.html", "summary.md"} <= names
+    assert {
+        "fitness_bearing.png",
+        "species_bearing.png",
+        "test_vs_ibug_mean.png",
+        "test_vs_ibug_median.png",
+        "test_success_bearing.png",
+        "runs.csv",
+        "winners.csv",
+        "index.html",
+        "summary.md",
+    } <= names
     for path in written:
         if path.suffix == ".png":
             assert path.read_bytes()[:8] == PNG_MAGIC and path.stat().st_size > 5000
@@ -167,11 +176,21 @@ def test_report_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixtur
 
 # ---- end to end: a tiny real campaign, report through the CLI ---------------------------------------------
 FIGURES = [
-    "fitness_bearing.png", "species_bearing.png", "test_success_bearing.png", "test_vs_ibug_mean.png",
-    "test_vs_ibug_median.png", "traj_astar_box.png", "head_to_head.png", "network_bearing_neat.png",
-    "network_bearing_neat-gru.png", "fitness_no-bearing.png", "species_no-bearing.png",
-    "max_so_far_no-bearing.png", "network_no-bearing_neat.png", "network_no-bearing_neat-gru.png",
-]  # fmt: skip
+    "fitness_bearing.png",
+    "species_bearing.png",
+    "test_success_bearing.png",
+    "test_vs_ibug_mean.png",
+    "test_vs_ibug_median.png",
+    "traj_astar_box.png",
+    "head_to_head.png",
+    "network_bearing_neat.png",
+    "network_bearing_neat-gru.png",
+    "fitness_no-bearing.png",
+    "species_no-bearing.png",
+    "max_so_far_no-bearing.png",
+    "network_no-bearing_neat.png",
+    "network_no-bearing_neat-gru.png",
+]
 
 
 def _rows(path: Path) -> list[dict[str, str]]:
@@ -194,8 +213,10 @@ def test_report_end_to_end_on_a_tiny_campaign(tmp_path: Path, genomes_dir: Path)
     assert main(["campaign", "--experiment", "no-bearing", *common, "--out", str(runs / "no-bearing")]) == 0
     paper = genomes_dir / "bearing_neat_gru"
     out = tmp_path / "report"
-    assert main(["report", str(runs), "--out", str(out), "--paper-genomes", str(paper),
-                 "--render-envs", "2"]) == 0  # fmt: skip
+    assert (
+        main(["report", str(runs), "--out", str(out), "--paper-genomes", str(paper), "--render-envs", "2"])
+        == 0
+    )
     for name in FIGURES:
         assert (out / name).read_bytes()[:8] == PNG_MAGIC, name
     grids = sorted(p.parent.name for p in (out / "renders").glob("*/grid.png"))

@@ -56,8 +56,9 @@ except ValueError as exc:
 
 def _child(mode: str, out: Path, backend: str = "inprocess", **kw: object) -> subprocess.Popen[str]:
     script = _CHILD.format(here=str(HERE))
-    return subprocess.Popen([sys.executable, "-c", script, mode, str(out), backend], text=True,
-                            stderr=subprocess.PIPE, **kw)  # fmt: skip
+    return subprocess.Popen(
+        [sys.executable, "-c", script, mode, str(out), backend], text=True, stderr=subprocess.PIPE, **kw
+    )
 
 
 def _wait_for(predicate: object, timeout_s: float = 60.0) -> None:
@@ -233,7 +234,6 @@ def test_resume_removes_stale_temporary_files(tmp_path: Path) -> None:
     assert (out / "DONE").exists()
 
 
-
 _CAMPAIGN = """
 import sys
 from evolution_manager.run.campaign import make_spec, run_campaign
@@ -244,8 +244,9 @@ run_campaign(spec, sys.argv[1], jobs=2, progress_every_s=0.5)
 
 
 def test_campaign_workers_die_with_the_campaign(tmp_path: Path) -> None:
-    child = subprocess.Popen([sys.executable, "-c", _CAMPAIGN, str(tmp_path / "campaign")],
-                             stderr=subprocess.DEVNULL)  # fmt: skip
+    child = subprocess.Popen(
+        [sys.executable, "-c", _CAMPAIGN, str(tmp_path / "campaign")], stderr=subprocess.DEVNULL
+    )
     try:
         _wait_for(lambda: len(_children_of(child.pid)) >= 2)
         workers = _children_of(child.pid)

@@ -15,8 +15,13 @@ GUIDE = REPO / "docs" / "guide.md"
 
 
 def run_example(name: str, *args: str, timeout: float = 300.0) -> str:
-    done = subprocess.run([sys.executable, str(EXAMPLES / name), *args], capture_output=True, text=True,
-                          timeout=timeout, cwd=REPO)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / name), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=REPO,
+    )
     assert done.returncode == 0, done.stderr
     assert "Traceback" not in done.stderr
     return done.stdout
@@ -55,8 +60,17 @@ def test_read_a_run_directory() -> None:
 
 
 def test_cmaes_through_the_vector_env() -> None:
-    out = run_example("cmaes_vector_env.py", "--generations", "2", "--train-mazes", "2", "--test-mazes", "2",
-                      "--time-limit-s", "10")  # fmt: skip
+    out = run_example(
+        "cmaes_vector_env.py",
+        "--generations",
+        "2",
+        "--train-mazes",
+        "2",
+        "--test-mazes",
+        "2",
+        "--time-limit-s",
+        "10",
+    )
     assert len(re.findall(r"^CMA-ES generation \d/2: best ", out, re.M)) == 2
     assert re.search(r"^  CMA-ES policy: success \d", out, re.M) and re.search(
         r"^  I-Bug 2: +success", out, re.M

@@ -61,12 +61,27 @@ def test_wall_detour_and_unreachable() -> None:
     pixels = np.zeros((30, 30), dtype=np.uint8)
     pixels[0, :] = pixels[-1, :] = pixels[:, 0] = pixels[:, -1] = 1
     pixels[15, 1:25] = 1  # a wall between the cells, open at columns 25..28
-    env = Environment(pixels=pixels, origin_m=(0.0, 0.0), wall_box_px=1, start=(0.5, 0.5, 0.0),
-                      goal=(2.5, 0.5), astar_start_px=(5, 5), astar_goal_px=(25, 5))
+    env = Environment(
+        pixels=pixels,
+        origin_m=(0.0, 0.0),
+        wall_box_px=1,
+        start=(0.5, 0.5, 0.0),
+        goal=(2.5, 0.5),
+        astar_start_px=(5, 5),
+        astar_goal_px=(25, 5),
+    )
     straight = 2.0
     assert astar_m(env) > straight + 1.0
     pixels[15, 25:29] = 1
-    closed = Environment(pixels=pixels, origin_m=(0.0, 0.0), wall_box_px=1, start=(0.5, 0.5, 0.0),
-                         goal=(2.5, 0.5), astar_start_px=(5, 5), astar_goal_px=(25, 5), name="closed")
+    closed = Environment(
+        pixels=pixels,
+        origin_m=(0.0, 0.0),
+        wall_box_px=1,
+        start=(0.5, 0.5, 0.0),
+        goal=(2.5, 0.5),
+        astar_start_px=(5, 5),
+        astar_goal_px=(25, 5),
+        name="closed",
+    )
     with pytest.raises(ValueError, match="closed: goal unreachable"):
         astar_original_m(closed)

@@ -53,8 +53,18 @@ def test_render_with_trajectory(tmp_path: Path, kim209_dir: Path) -> None:
     trajectory = write_trajectory_csv(tmp_path / "t.csv", xy)
     assert read_trajectory_csv(trajectory).shape == (3, 2)
     out = tmp_path / "r.png"
-    code = main(["env", "render", str(kim209_dir / "rand_env_3.png"), "--out", str(out),
-                 "--trajectory", str(trajectory), "--astar"])
+    code = main(
+        [
+            "env",
+            "render",
+            str(kim209_dir / "rand_env_3.png"),
+            "--out",
+            str(out),
+            "--trajectory",
+            str(trajectory),
+            "--astar",
+        ]
+    )
     assert code == 0
     with Image.open(out) as image:
         assert image.format == "PNG" and min(image.size) > 300
@@ -111,8 +121,9 @@ def test_render_grid_marks_failures(tmp_path: Path) -> None:
     env = empty_arena()
     xy = np.array([[-2.5, -2.5], [0.0, 0.0], [1.0, 2.0]])
     ok = render_grid([(env, xy, True, "a"), (env, xy, True, "b")], tmp_path / "ok.png", ncols=2)
-    bad = render_grid(tmp_path / "bad.png", [env, env], [xy, None], success=[True, False], titles=["a", "b"],
-                      title="run")
+    bad = render_grid(
+        tmp_path / "bad.png", [env, env], [xy, None], success=[True, False], titles=["a", "b"], title="run"
+    )
 
     def red(path: Path) -> int:
         rgb = _rgb(path)

@@ -66,8 +66,14 @@ def test_narrowest_open_gap_passes() -> None:
     pixels[0, :] = pixels[-1, :] = pixels[:, 0] = pixels[:, -1] = 1
     pixels[20, :] = 1
     pixels[20, 10:12] = 0
-    kw = dict(origin_m=(0.0, 0.0), wall_box_px=1, start=(1.0, 1.0, 0.0), goal=(3.0, 3.0),
-              astar_start_px=(10, 10), astar_goal_px=(30, 30))
+    kw = dict(
+        origin_m=(0.0, 0.0),
+        wall_box_px=1,
+        start=(1.0, 1.0, 0.0),
+        goal=(3.0, 3.0),
+        astar_start_px=(10, 10),
+        astar_goal_px=(30, 30),
+    )
     validate_environment(Environment(pixels=pixels, **kw), "two")
     pixels[20, 11] = 1
     with pytest.raises(EnvironmentFormatError, match="one: goal unreachable: no path for the robot"):
@@ -84,9 +90,7 @@ def test_goal_cut_off_from_the_world_start(tmp_path: Path) -> None:
         load_environment(path)
 
 
-def test_all_shipped_and_generated_environments_still_pass(
-    kim209_dir: Path, training_set_dir: Path
-) -> None:
+def test_all_shipped_and_generated_environments_still_pass(kim209_dir: Path, training_set_dir: Path) -> None:
     files = sorted(kim209_dir.glob("rand_env_*.png")) + sorted(training_set_dir.glob("ts_*.png"))
     assert len(files) == 309
     for path in files:
@@ -133,8 +137,16 @@ def test_png_over_the_byte_limit_is_refused(tmp_path: Path, kim209_dir: Path) ->
 def _env_json(tmp_path: Path, **changes: object) -> Path:
     pixels = np.zeros((20, 20), dtype=np.uint8)
     pixels[0, :] = pixels[-1, :] = pixels[:, 0] = pixels[:, -1] = 1
-    env = Environment(pixels=pixels, origin_m=(0.0, 0.0), wall_box_px=1, start=(0.5, 0.5, 0.0),
-                      goal=(1.5, 1.5), astar_start_px=(5, 5), astar_goal_px=(15, 15), name="small")
+    env = Environment(
+        pixels=pixels,
+        origin_m=(0.0, 0.0),
+        wall_box_px=1,
+        start=(0.5, 0.5, 0.0),
+        goal=(1.5, 1.5),
+        astar_start_px=(5, 5),
+        astar_goal_px=(15, 15),
+        name="small",
+    )
     data = {**environment_to_dict(env), **changes}
     path = tmp_path / "env.json"
     path.write_text(json.dumps(data))
@@ -162,9 +174,15 @@ def test_validation_is_linear_in_the_cell_count() -> None:
     def timed(side: int) -> float:
         pixels = np.zeros((side, side), dtype=np.uint8)
         pixels[0, :] = pixels[-1, :] = pixels[:, 0] = pixels[:, -1] = 1
-        env = Environment(pixels=pixels, origin_m=(0.0, 0.0), wall_box_px=2, start=(1.0, 1.0, 0.0),
-                          goal=(side * 0.1 - 1.0, side * 0.1 - 1.0), astar_start_px=(10, 10),
-                          astar_goal_px=(side - 10, side - 10))
+        env = Environment(
+            pixels=pixels,
+            origin_m=(0.0, 0.0),
+            wall_box_px=2,
+            start=(1.0, 1.0, 0.0),
+            goal=(side * 0.1 - 1.0, side * 0.1 - 1.0),
+            astar_start_px=(10, 10),
+            astar_goal_px=(side - 10, side - 10),
+        )
         best = np.inf
         for _ in range(2):
             began = time.process_time()

@@ -73,9 +73,16 @@ def test_finished_episodes_end_at_the_first_point_inside_the_radius() -> None:
     # first of them 0.026 m, from rest).
     start = np.array([[4 - math.sqrt(2), 4 - math.sqrt(2), math.pi / 4]])
     ticks = []
-    results = run_episodes(worlds, EVOLVED_12, params, RecordingPolicy(), [0], start=start,
-                           record_trajectories=True,
-                           progress=lambda t, d, n: ticks.append((t, d, n)))  # fmt: skip
+    results = run_episodes(
+        worlds,
+        EVOLVED_12,
+        params,
+        RecordingPolicy(),
+        [0],
+        start=start,
+        record_trajectories=True,
+        progress=lambda t, d, n: ticks.append((t, d, n)),
+    )
     expected = 1 + 1 + math.floor((1.0 - FIRST_STEP_M) / STEP_M) + 1
     assert results.success.tolist() == [True] and results.steps.tolist() == [expected]
     trajectory = results.trajectories[0]
@@ -91,8 +98,15 @@ def test_the_loop_stops_when_every_robot_is_done() -> None:
     # Two robots start 1.41 m from the goal: inside the radius, they finish on tick 1.
     start = np.array([[3.0, 3.0, math.pi / 4], [3.0, 3.0, 0.0], [-2.5, -2.5, 0.0]])
     calls = []
-    results = run_episodes(worlds, RANGE_ONLY, params, ConstantPolicy(0.0, 0.0), [0, 0, 0], start=start,
-                           progress=lambda t, d, n: calls.append(t))  # fmt: skip
+    results = run_episodes(
+        worlds,
+        RANGE_ONLY,
+        params,
+        ConstantPolicy(0.0, 0.0),
+        [0, 0, 0],
+        start=start,
+        progress=lambda t, d, n: calls.append(t),
+    )
     assert results.success.tolist() == [True, True, False] and results.steps.tolist() == [1, 1, 7]
     assert calls == list(range(1, 8)) and results.trajectories is None
 

@@ -18,8 +18,14 @@ from footbot_sim.trajectory import read_trajectory_csv
 
 def _outcome(success: bool, steps: int, path_m: float, astar_m: float) -> dict[str, object]:
     ratio = (path_m + 1.0) / astar_m
-    return {"success": success, "steps": steps, "path_m": path_m, "astar_m": astar_m, "ratio": ratio,
-            "collided": not success}  # fmt: skip
+    return {
+        "success": success,
+        "steps": steps,
+        "path_m": path_m,
+        "astar_m": astar_m,
+        "ratio": ratio,
+        "collided": not success,
+    }
 
 
 def test_one_result_set_is_written_with_names_from_its_environments(tmp_path: Path) -> None:
@@ -28,8 +34,16 @@ def test_one_result_set_is_written_with_names_from_its_environments(tmp_path: Pa
     # A slice of a larger batch: its rows carry the batch's names, which the writer replaces.
     outcomes = [{**_outcome(True, 40, 8.0, 9.0), "env": "batch_name_7"}, _outcome(False, 60, 3.0, 9.0)]
     xy = [np.column_stack([np.arange(41.0), np.zeros(41)]), np.column_stack([np.zeros(61), np.arange(61.0)])]
-    written = write_experiment_files(tmp_path, envs, outcomes, xy, label="slice", params=EpisodeParams(),
-                                     extra_summary={"genome": "g1"}, render=False)  # fmt: skip
+    written = write_experiment_files(
+        tmp_path,
+        envs,
+        outcomes,
+        xy,
+        label="slice",
+        params=EpisodeParams(),
+        extra_summary={"genome": "g1"},
+        render=False,
+    )
     rows = read_per_env_csv(tmp_path / "per_env.csv")
     assert [r["env"] for r in rows] == ["a_b", "a_b_1"] == [r["env"] for r in written["per_env"]]
     assert [r["steps"] for r in rows] == [40, 60] and [r["success"] for r in rows] == [True, False]
@@ -46,8 +60,9 @@ def test_one_result_set_is_written_with_names_from_its_environments(tmp_path: Pa
 
 def test_nothing_is_written_without_a_directory_and_lengths_must_match(tmp_path: Path) -> None:
     envs = [empty_arena(10.0)]
-    written = write_experiment_files(None, envs, [_outcome(True, 5, 1.0, 2.0)], label="x", params=None,
-                                     wall_s=1.5)  # fmt: skip
+    written = write_experiment_files(
+        None, envs, [_outcome(True, 5, 1.0, 2.0)], label="x", params=None, wall_s=1.5
+    )
     assert written["wall_s"] == 1.5 and written["trajectories"] is None
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(ValueError, match="x: 2 results for 1 environments"):
@@ -58,14 +73,23 @@ def test_final_distances_are_returned_without_trajectories(tmp_path: Path) -> No
     arena = empty_arena(10.0)
     params = EpisodeParams(time_limit_ticks=20)
     kwargs = {"label": "still", "progress": False, "astar_lengths_m": [9.0]}
-    bare = run_experiment([arena], ConstantPolicy(0.0, 0.0), RANGE_ONLY, params, tmp_path / "bare",
-                          write_trajectories=False, render=False, **kwargs)  # fmt: skip
+    bare = run_experiment(
+        [arena],
+        ConstantPolicy(0.0, 0.0),
+        RANGE_ONLY,
+        params,
+        tmp_path / "bare",
+        write_trajectories=False,
+        render=False,
+        **kwargs,
+    )
     assert bare["trajectories"] is None and not (tmp_path / "bare" / "trajectories").exists()
     # A robot that never moves ends where it started.
     start_to_goal = np.hypot(arena.goal[0] - arena.start[0], arena.goal[1] - arena.start[1])
     assert bare["final_distance_m"] == pytest.approx([start_to_goal], abs=1e-9)
-    full = run_experiment([arena], ConstantPolicy(10.0, 10.0), RANGE_ONLY, params, None, render=False,
-                          **kwargs)  # fmt: skip
+    full = run_experiment(
+        [arena], ConstantPolicy(10.0, 10.0), RANGE_ONLY, params, None, render=False, **kwargs
+    )
     end = full["trajectories"][0][-1]
     assert full["final_distance_m"] == pytest.approx([np.hypot(*(np.array(arena.goal) - end))], abs=1e-12)
     assert full["final_distance_m"][0] < start_to_goal

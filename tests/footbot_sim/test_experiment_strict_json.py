@@ -24,10 +24,12 @@ def _strict(text: str) -> dict[str, object]:
 
 def test_summary_without_successes_is_strict_json(tmp_path: Path) -> None:
     envs = [empty_arena(10.0)]
-    outcomes = [{"success": False, "steps": 60, "path_m": 3.0, "astar_m": 9.0, "ratio": 4.0 / 9.0,
-                 "collided": True}]  # fmt: skip
-    written = write_experiment_files(tmp_path, envs, outcomes, [np.zeros((61, 2))], label="none",
-                                     params=EpisodeParams(), render=False)  # fmt: skip
+    outcomes = [
+        {"success": False, "steps": 60, "path_m": 3.0, "astar_m": 9.0, "ratio": 4.0 / 9.0, "collided": True}
+    ]
+    written = write_experiment_files(
+        tmp_path, envs, outcomes, [np.zeros((61, 2))], label="none", params=EpisodeParams(), render=False
+    )
     summary = _strict((tmp_path / "summary.json").read_text())
     assert summary["traj_astar_mean_success"] is None and summary["steps_median_success"] is None
     assert summary["success_rate"] == 0.0

@@ -34,8 +34,14 @@ def _z(a: np.ndarray, b: np.ndarray) -> float:
     return float((a.mean() - b.mean()) / np.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size))
 
 
-STAT_NAMES = ("wall_fraction", "astar_original_m", "astar_m", "free_components", "double_wall_2x2",
-              "wall_ends")
+STAT_NAMES = (
+    "wall_fraction",
+    "astar_original_m",
+    "astar_m",
+    "free_components",
+    "double_wall_2x2",
+    "wall_ends",
+)
 
 
 def _stats(env: Environment) -> tuple[float, ...]:
@@ -126,8 +132,10 @@ def test_statistics_match_the_training_set(generated: list[Environment], trainin
     for column, name in enumerate(STAT_NAMES):
         a, b = ours[:, column], theirs[:, column]
         z, ks = _z(a, b), _ks(a, b)
-        report.append(f"{name}: ours {a.mean():.4f}+-{a.std():.4f} train {b.mean():.4f}+-{b.std():.4f} "
-                      f"z={z:.2f} KS={ks:.3f}")
+        report.append(
+            f"{name}: ours {a.mean():.4f}+-{a.std():.4f} train {b.mean():.4f}+-{b.std():.4f} "
+            f"z={z:.2f} KS={ks:.3f}"
+        )
         # The 1 % two-sample KS critical value (0.188 for 300 vs 100); train vs kim209 gives 0.139 on A*.
         ks_critical = 1.628 * np.sqrt((a.size + b.size) / (a.size * b.size))
         assert abs(z) < 3.0 and ks < ks_critical, "\n".join(report)

@@ -36,9 +36,39 @@ MEMORY_LIMIT_BYTES = 1 << 30
 
 # Tokens that break parsers: huge and special numbers, brackets, quotes, separators, NUL, non-ASCII.
 INTERESTING = [
-    b"0", b"-1", b"1", b"2147483648", b"9223372036854775808", b"18446744073709551616", b"1e309", b"-1e309",
-    b"nan", b"inf", b"-inf", b"1e-320", b"0.0", b"-0", b"9" * 400, b"[", b"]", b"{", b"}", b'"', b",",
-    b":", b"=", b"\x00", b"\xff\xfe", "\u00e9".encode(), b"\n", b"\r\n", b" ", b"#", b"[[", b"true", b"null",
+    b"0",
+    b"-1",
+    b"1",
+    b"2147483648",
+    b"9223372036854775808",
+    b"18446744073709551616",
+    b"1e309",
+    b"-1e309",
+    b"nan",
+    b"inf",
+    b"-inf",
+    b"1e-320",
+    b"0.0",
+    b"-0",
+    b"9" * 400,
+    b"[",
+    b"]",
+    b"{",
+    b"}",
+    b'"',
+    b",",
+    b":",
+    b"=",
+    b"\x00",
+    b"\xff\xfe",
+    "\u00e9".encode(),
+    b"\n",
+    b"\r\n",
+    b" ",
+    b"#",
+    b"[[",
+    b"true",
+    b"null",
 ]
 
 
@@ -114,8 +144,9 @@ def mutated(draw: st.DrawFn, seeds: list[bytes]) -> bytes:
     """A seed with 1-6 random edits (bit flips, byte sets, inserts, deletes, repeats, splices, tokens)."""
     data = bytearray(draw(st.sampled_from(seeds)))
     for _ in range(draw(st.integers(1, 6))):
-        op = draw(st.sampled_from(("flip", "set", "insert", "delete", "repeat", "truncate", "splice",
-                                   "token")))
+        op = draw(
+            st.sampled_from(("flip", "set", "insert", "delete", "repeat", "truncate", "splice", "token"))
+        )
         at = draw(st.integers(0, max(len(data) - 1, 0)))
         if op == "flip" and data:
             data[at] ^= 1 << draw(st.integers(0, 7))
@@ -269,8 +300,9 @@ def toml_tables(draw: st.DrawFn, keys: list[str]) -> bytes:
 
     value = st.recursive(
         st.booleans() | st.integers(-(2**63), 2**63 - 1) | st.floats(allow_nan=True) | st.text(max_size=8),
-        lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(min_size=1, max_size=5), inner,
-                                                                   max_size=3),
+        lambda inner: (
+            st.lists(inner, max_size=3) | st.dictionaries(st.text(min_size=1, max_size=5), inner, max_size=3)
+        ),
         max_leaves=6,
     )
     table = draw(st.dictionaries(st.sampled_from(keys) | st.text(min_size=1, max_size=8), value, max_size=6))
@@ -370,8 +402,9 @@ def _bag_seeds(shared: Path, scratch: Path) -> list[bytes]:
     for name, ticks, chunk in (("a", 30, 1024), ("b", 5, 1 << 20)):
         path = scratch / f"seed_{name}.mcap"
         env = shared / "datasets" / "kim209" / "envs" / "rand_env_1.png"
-        with EpisodeRecorder(path, metadata={"env_name": "rand_env_1"}, environment_file=env,
-                             chunk_bytes=chunk) as bag:  # fmt: skip
+        with EpisodeRecorder(
+            path, metadata={"env_name": "rand_env_1"}, environment_file=env, chunk_bytes=chunk
+        ) as bag:
             for tick in range(ticks):
                 odom = Odometry()
                 odom.pose.pose.position.x = tick * 0.1
@@ -399,16 +432,30 @@ def cases() -> list[LoaderCase]:
     from neatgru_controller.genome import GenomeError
 
     return [
-        LoaderCase("maze_png", ".png", load_environment, EnvironmentFormatError, _environment_seeds,
-                   png_variants),
-        LoaderCase("maze_json", ".json", load_json, EnvironmentFormatError, _environment_json_seeds,
-                   json_field_edits),
+        LoaderCase(
+            "maze_png", ".png", load_environment, EnvironmentFormatError, _environment_seeds, png_variants
+        ),
+        LoaderCase(
+            "maze_json", ".json", load_json, EnvironmentFormatError, _environment_json_seeds, json_field_edits
+        ),
         LoaderCase("genome_text", "", load_genome, GenomeError, _genome_text_seeds, token_edits),
         LoaderCase("genome_json", ".json", read_json, GenomeError, _genome_json_seeds, json_field_edits),
-        LoaderCase("config_toml", ".toml", load_config, ConfigError, _config_seeds,
-                   lambda seeds: toml_tables(_config_keys())),
+        LoaderCase(
+            "config_toml",
+            ".toml",
+            load_config,
+            ConfigError,
+            _config_seeds,
+            lambda seeds: toml_tables(_config_keys()),
+        ),
         LoaderCase("config_ne", ".ne", config_from_ne, ConfigError, _ne_seeds, token_edits),
-        LoaderCase("trajectory_csv", ".csv", read_trajectory_csv, TrajectoryFormatError, _trajectory_seeds,
-                   token_edits),
+        LoaderCase(
+            "trajectory_csv",
+            ".csv",
+            read_trajectory_csv,
+            TrajectoryFormatError,
+            _trajectory_seeds,
+            token_edits,
+        ),
         LoaderCase("mcap_bag", ".mcap", read_bag, BagError, _bag_seeds),
     ]

@@ -22,8 +22,19 @@ def test_generated_environments_run_and_are_deterministic(tmp_path) -> None:
     runs = []
     for name in ("a", "b"):
         out = tmp_path / name
-        args = ["ibug", "--generate", "2", "--seed", "5", "--time-limit-s", "20", "--out", str(out),
-                "--quiet", "--no-render"]
+        args = [
+            "ibug",
+            "--generate",
+            "2",
+            "--seed",
+            "5",
+            "--time-limit-s",
+            "20",
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-render",
+        ]
         assert main(args) == 0
         runs.append(read_per_env_csv(out / "per_env.csv"))
         summary = json.loads((out / "summary.json").read_text())
@@ -54,7 +65,8 @@ def test_help_answers_fast_without_importing_numba() -> None:
     started = time.perf_counter()
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     assert done.stdout.strip() == "[]"
-    helped = subprocess.run([sys.executable, "-m", "neatnav.cli", "ibug", "--help"],
-                            capture_output=True, text=True, check=True)
+    helped = subprocess.run(
+        [sys.executable, "-m", "neatnav.cli", "ibug", "--help"], capture_output=True, text=True, check=True
+    )
     assert "--envs" in helped.stdout and "--generate" in helped.stdout
     assert time.perf_counter() - started < 10.0  # two interpreter starts; about 0.2 s when idle

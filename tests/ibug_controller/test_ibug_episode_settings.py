@@ -36,6 +36,14 @@ def test_default_params_run_ibug_unclamped() -> None:
 
 def test_experiment_summary_records_the_applied_params(tmp_path) -> None:
     envs = [generate_environment(1)]
-    summary = run_experiment(envs, IBugPolicy(), IBUG_24, EpisodeParams(time_limit_ticks=50), tmp_path,
-                             label="ibug", progress=False, render=False)  # fmt: skip
+    summary = run_experiment(
+        envs,
+        IBugPolicy(),
+        IBUG_24,
+        EpisodeParams(time_limit_ticks=50),
+        tmp_path,
+        label="ibug",
+        progress=False,
+        render=False,
+    )
     assert summary["params"]["max_wheel_cm_s"] is None

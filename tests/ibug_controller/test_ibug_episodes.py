@@ -31,8 +31,14 @@ def closed_room() -> Environment:
 
 def test_empty_arena_goes_straight_to_the_goal() -> None:
     arena = empty_arena(10.0)
-    res = run_episodes(WorldBatch.from_environments([arena]), IBUG_24, IBUG_PARAMS, IBugPolicy(IBUG_24),
-                       np.array([0]), record_trajectories=True)
+    res = run_episodes(
+        WorldBatch.from_environments([arena]),
+        IBUG_24,
+        IBUG_PARAMS,
+        IBugPolicy(IBUG_24),
+        np.array([0]),
+        record_trajectories=True,
+    )
     assert res.success[0] and not res.collided[0]
     straight = math.dist(arena.start[:2], arena.goal) - 1.0  # stops 1 m before the goal
     assert res.path_length_m[0] == pytest.approx(straight, rel=0.02)
@@ -46,8 +52,14 @@ def test_empty_arena_goes_straight_to_the_goal() -> None:
 def test_closed_room_times_out_cleanly_following_the_walls() -> None:
     room = closed_room()
     params = EpisodeParams(time_limit_ticks=900, max_wheel_cm_s=None)
-    res = run_episodes(WorldBatch.from_environments([room]), IBUG_24, params, IBugPolicy(IBUG_24),
-                       np.array([0]), record_trajectories=True)
+    res = run_episodes(
+        WorldBatch.from_environments([room]),
+        IBUG_24,
+        params,
+        IBugPolicy(IBUG_24),
+        np.array([0]),
+        record_trajectories=True,
+    )
     xy = res.trajectories[0]
     assert not res.success[0]
     assert res.steps[0] == 900 and xy.shape == (901, 2)
@@ -62,11 +74,13 @@ def test_batch_of_robots_equals_robots_run_alone(kim209_dir) -> None:
 
     envs = [load_environment(kim209_dir / f"rand_env_{i}.png") for i in (3, 6, 9)]
     params = EpisodeParams(time_limit_ticks=400, max_wheel_cm_s=None)
-    batch = run_episodes(WorldBatch.from_environments(envs), IBUG_24, params, IBugPolicy(IBUG_24),
-                         np.arange(3))
+    batch = run_episodes(
+        WorldBatch.from_environments(envs), IBUG_24, params, IBugPolicy(IBUG_24), np.arange(3)
+    )
     for k, env in enumerate(envs):
-        alone = run_episodes(WorldBatch.from_environments([env]), IBUG_24, params, IBugPolicy(IBUG_24),
-                             np.array([0]))
+        alone = run_episodes(
+            WorldBatch.from_environments([env]), IBUG_24, params, IBugPolicy(IBUG_24), np.array([0])
+        )
         assert alone.steps[0] == batch.steps[k]
         assert alone.path_length_m[0] == batch.path_length_m[k]
         assert alone.success[0] == batch.success[k]
@@ -77,8 +91,16 @@ def test_experiment_writes_summary_per_env_trajectories_and_grid(tmp_path, capsy
 
     envs = [empty_arena(10.0), closed_room()]
     params = EpisodeParams(time_limit_ticks=600, max_wheel_cm_s=None)
-    summary = run_experiment(envs, IBugPolicy(IBUG_24), IBUG_24, params, tmp_path, label="ibug2",
-                             progress=True, astar_lengths_m=[9.0, 10.0])
+    summary = run_experiment(
+        envs,
+        IBugPolicy(IBUG_24),
+        IBUG_24,
+        params,
+        tmp_path,
+        label="ibug2",
+        progress=True,
+        astar_lengths_m=[9.0, 10.0],
+    )
     assert "2/2 robots done" in capsys.readouterr().err  # the progress line (no terminal: plain lines)
     assert (tmp_path / "grid.png").stat().st_size > 1000
     room_xy = read_trajectory_csv(tmp_path / "trajectories" / "closed_room.csv")

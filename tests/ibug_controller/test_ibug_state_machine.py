@@ -210,8 +210,16 @@ def test_rehit_while_rotating_keeps_the_old_hit_point() -> None:
 def test_done_robots_get_zero_command_and_frozen_memory() -> None:
     policy = IBugPolicy(ibug_sensors())
     state = policy.reset(2)
-    obs = Obs(np.zeros((2, 24)), np.full(2, 900.0), np.full(2, 0.5), np.zeros(2), np.zeros(2), np.zeros(2),
-              np.zeros(2, bool), np.array([False, True]))
+    obs = Obs(
+        np.zeros((2, 24)),
+        np.full(2, 900.0),
+        np.full(2, 0.5),
+        np.zeros(2),
+        np.zeros(2),
+        np.zeros(2),
+        np.zeros(2, bool),
+        np.array([False, True]),
+    )
     state, wheels = policy.act(state, obs)
     assert np.all(wheels[1] == 0.0) and state.memory[1, ib.TICK] == 0.0
     assert wheels[0, 0] > 0 > wheels[0, 1]  # clockwise turn in place: left forward, right backward

@@ -84,8 +84,17 @@ def test_no_bearing_fitness_rule() -> None:
 
 def test_evaluate_no_bearing_writes_the_experiment_files(genomes_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "nb"
-    argv = ["evaluate", "--genome", str(genomes_dir / "no_bearing/g4"), "--out", str(out), "--quiet",
-            "--no-render", "--time-limit-s", "3"]
+    argv = [
+        "evaluate",
+        "--genome",
+        str(genomes_dir / "no_bearing/g4"),
+        "--out",
+        str(out),
+        "--quiet",
+        "--no-render",
+        "--time-limit-s",
+        "3",
+    ]
     assert main(argv) == 0
     # One genome gets the layout of many: OUT/<name>/ plus OUT/genomes.csv.
     assert [r["genome"] for r in csv.DictReader((out / "genomes.csv").open())] == ["g4"]
@@ -104,8 +113,21 @@ def test_evaluate_several_genomes_in_one_batch(genomes_dir: Path, kim209_dir: Pa
     genomes = [str(genomes_dir / f"bearing_neat_gru/g{i}") for i in (1, 2)]
     envs = [str(kim209_dir / f"rand_env_{i}.png") for i in (1, 2)]
     out = tmp_path / "multi"
-    argv = ["evaluate", "--genome", *genomes, "--envs", *envs, "--out", str(out), "--quiet", "--no-render",
-            "--time-limit-s", "2", "--astar-file", str(kim209_dir.parent / "astar_lengths.txt")]
+    argv = [
+        "evaluate",
+        "--genome",
+        *genomes,
+        "--envs",
+        *envs,
+        "--out",
+        str(out),
+        "--quiet",
+        "--no-render",
+        "--time-limit-s",
+        "2",
+        "--astar-file",
+        str(kim209_dir.parent / "astar_lengths.txt"),
+    ]
     assert main(argv) == 0
     table = list(csv.DictReader((out / "genomes.csv").open()))
     assert [r["genome"] for r in table] == ["g1", "g2"]

@@ -23,15 +23,35 @@ from neatgru_controller.config import (
 
 # Facts §8, written out per column (A = ap_35, B = ap_39, C = ap_4_nb, D = ap_5_nb).
 COMMON = dict(
-    trait_param_mut_prob=0.5, trait_mutation_power=1.0, linktrait_mut_sig=1.0, nodetrait_mut_sig=0.5,
-    recur_prob=0.05, mutdiff_coeff=0.0, gru_compat_coeff=0.0, compat_threshold=3.0, age_significance=1.0,
-    mutate_only_prob=1.0, mutate_random_trait_prob=0.1, mutate_link_trait_prob=0.1,
+    trait_param_mut_prob=0.5,
+    trait_mutation_power=1.0,
+    linktrait_mut_sig=1.0,
+    nodetrait_mut_sig=0.5,
+    recur_prob=0.05,
+    mutdiff_coeff=0.0,
+    gru_compat_coeff=0.0,
+    compat_threshold=3.0,
+    age_significance=1.0,
+    mutate_only_prob=1.0,
+    mutate_random_trait_prob=0.1,
+    mutate_link_trait_prob=0.1,
     mutate_node_trait_prob=0.1,
-    mutate_toggle_enable_prob=0.01, mutate_gene_reenable_prob=0.01, mutate_add_link_prob=0.04,
-    interspecies_mate_rate=0.001, mate_multipoint_prob=0.6, mate_multipoint_avg_prob=0.4,
-    mate_singlepoint_prob=0.0, mate_only_prob=0.2, recur_only_prob=0.2, pop_size=150, dropoff_age=25,
-    newlink_tries=20, print_every=199, babies_stolen=0, num_runs=1,
-)  # fmt: skip
+    mutate_toggle_enable_prob=0.01,
+    mutate_gene_reenable_prob=0.01,
+    mutate_add_link_prob=0.04,
+    interspecies_mate_rate=0.001,
+    mate_multipoint_prob=0.6,
+    mate_multipoint_avg_prob=0.4,
+    mate_singlepoint_prob=0.0,
+    mate_only_prob=0.2,
+    recur_only_prob=0.2,
+    pop_size=150,
+    dropoff_age=25,
+    newlink_tries=20,
+    print_every=199,
+    babies_stolen=0,
+    num_runs=1,
+)
 COLUMNS = {
     # weight_mut_power, gru_weight_mut_power, disjoint, excess, survival, link_weights, gene_rate,
     # gru_link_weights, gru_gene_rate, add_node, add_gru_node, num_gens, num_trials
@@ -41,10 +61,20 @@ COLUMNS = {
     "ap_5_nb": (0.5, 0.0, 1.25, 1.25, 0.4, 0.7, 0.5, 0.0, 0.0, 0.006, 0.0, 5000, 5),
 }
 COLUMN_KEYS = (
-    "weight_mut_power", "gru_weight_mut_power", "disjoint_coeff", "excess_coeff", "survival_thresh",
-    "mutate_link_weights_prob", "mutate_gene_rate_prob", "mutate_gru_link_weights_prob",
-    "mutate_gru_gene_rate_prob", "mutate_add_node_prob", "mutate_add_gru_node_prob", "num_gens", "num_trials",
-)  # fmt: skip
+    "weight_mut_power",
+    "gru_weight_mut_power",
+    "disjoint_coeff",
+    "excess_coeff",
+    "survival_thresh",
+    "mutate_link_weights_prob",
+    "mutate_gene_rate_prob",
+    "mutate_gru_link_weights_prob",
+    "mutate_gru_gene_rate_prob",
+    "mutate_add_node_prob",
+    "mutate_add_gru_node_prob",
+    "num_gens",
+    "num_trials",
+)
 
 
 @pytest.mark.parametrize("name", sorted(COLUMNS))
@@ -134,10 +164,11 @@ def test_ne_labels_are_positional_and_optional_ones_may_be_absent() -> None:
     assert parse_ne_text(text).weight_mut_power == 0.5  # labels are ignored
     # An old file without the three optional keys: the rest still lines up, the three keep their defaults.
     lines = [
-        line for line in format_ne(PRESETS["ap_4_nb"]).splitlines()
+        line
+        for line in format_ne(PRESETS["ap_4_nb"]).splitlines()
         if line.split()[0]
         not in ("gru_weight_mut_power", "mutate_gene_rate_prob", "mutate_gru_gene_rate_prob")
-    ]  # fmt: skip
+    ]
     config = parse_ne_text("\n".join(lines))
     assert config.survival_thresh == 0.4 and config.num_trials == 5
     assert config.gru_weight_mut_power == Config().gru_weight_mut_power

@@ -15,9 +15,12 @@ from neatgru_controller.population import Population, start_genome
 from neatgru_controller import reproduction
 
 STRUCTURAL = PRESETS["ap_35"].replace(
-    mutate_add_node_prob=0.2, mutate_add_gru_node_prob=0.2, mutate_add_link_prob=0.4,
-    mutate_toggle_enable_prob=0.2, mutate_gru_link_weights_prob=1.0,
-)  # fmt: skip
+    mutate_add_node_prob=0.2,
+    mutate_add_gru_node_prob=0.2,
+    mutate_add_link_prob=0.4,
+    mutate_toggle_enable_prob=0.2,
+    mutate_gru_link_weights_prob=1.0,
+)
 
 
 def _parents(seed: int) -> tuple[Genome, Genome]:
@@ -72,8 +75,10 @@ def test_multipoint_keeps_only_the_better_parents_disjoint_and_excess_genes() ->
         weights = {c.innovation: c.weight for c in child.connections}
         for c in dad.connections:
             if c.innovation in weights:
-                assert weights[c.innovation] in (c.weight, next(m.weight for m in mom.connections
-                                                                if m.innovation == c.innovation))  # fmt: skip
+                assert weights[c.innovation] in (
+                    c.weight,
+                    next(m.weight for m in mom.connections if m.innovation == c.innovation),
+                )
 
 
 def test_average_crossover_averages_matching_weights() -> None:

@@ -51,8 +51,11 @@ def test_bearing_start_genome_equals_the_original(genomes_dir: Path) -> None:
 def test_no_bearing_and_generic_start_genomes() -> None:
     nb = start_genome(1, 2)
     assert [(n.id, n.kind) for n in nb.nodes] == [
-        (1, NodeKind.BIAS), (2, NodeKind.INPUT), (3, NodeKind.OUTPUT), (4, NodeKind.OUTPUT),
-    ]  # fmt: skip
+        (1, NodeKind.BIAS),
+        (2, NodeKind.INPUT),
+        (3, NodeKind.OUTPUT),
+        (4, NodeKind.OUTPUT),
+    ]
     assert [(c.innovation, c.in_id, c.out_id) for c in nb.connections] == [
         (1, 1, 3),
         (2, 2, 3),
@@ -168,8 +171,12 @@ def _gru_genome() -> Genome:
     gru = GruParams(0.1, 0.2, 0.3, 0.4, 0.5, 0.6, [1.0, 2.0], [3.0, 4.0], [5.0, 6.0])
     nodes = [NodeGene(1, NodeKind.BIAS), NodeGene(2, NodeKind.INPUT), NodeGene(3, NodeKind.INPUT)]
     nodes += [NodeGene(4, NodeKind.OUTPUT), NodeGene(5, NodeKind.GRU, 0, gru)]
-    connections = [ConnectionGene(1, 2, 5, 1.0), ConnectionGene(2, 3, 5, 1.0), ConnectionGene(3, 5, 4, 0.5),
-                   ConnectionGene(4, 3, 4, 0.7)]  # fmt: skip
+    connections = [
+        ConnectionGene(1, 2, 5, 1.0),
+        ConnectionGene(2, 3, 5, 1.0),
+        ConnectionGene(3, 5, 4, 0.5),
+        ConnectionGene(4, 3, 4, 0.7),
+    ]
     genome = Genome(0, nodes, connections, start_genome(1, 1).traits, {})
     genome.validate()
     return genome
@@ -315,9 +322,12 @@ def test_mutation_chain_branches() -> None:
 
 def test_random_mutations_keep_genomes_valid_and_runnable() -> None:
     config = PRESETS["ap_35"].replace(
-        mutate_add_node_prob=0.15, mutate_add_gru_node_prob=0.15, mutate_add_link_prob=0.4,
-        mutate_toggle_enable_prob=0.3, mutate_gru_link_weights_prob=1.0,
-    )  # fmt: skip
+        mutate_add_node_prob=0.15,
+        mutate_add_gru_node_prob=0.15,
+        mutate_add_link_prob=0.4,
+        mutate_toggle_enable_prob=0.3,
+        mutate_gru_link_weights_prob=1.0,
+    )
     rng = np.random.default_rng(11)
     genome = start_genome(3, 2)
     tracker = _tracker(genome)

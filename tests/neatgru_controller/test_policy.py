@@ -95,10 +95,13 @@ def test_policy_rejects_mismatched_tasks(genomes_dir: Path) -> None:
         GenomePolicy(bearing, [0], "bearing").reset(2)
 
 
-@pytest.mark.parametrize(("name", "sensors", "task_io"), [
-    ("bearing_neat_gru/g1", EVOLVED_12, "bearing"),
-    ("no_bearing/g4", RANGE_ONLY, "no-bearing"),
-])
+@pytest.mark.parametrize(
+    ("name", "sensors", "task_io"),
+    [
+        ("bearing_neat_gru/g1", EVOLVED_12, "bearing"),
+        ("no_bearing/g4", RANGE_ONLY, "no-bearing"),
+    ],
+)
 def test_policy_drives_the_engine(genomes_dir: Path, name: str, sensors, task_io: str) -> None:
     worlds = WorldBatch.from_environments([empty_arena()])
     policy = GenomePolicy.from_genomes([read_original(genomes_dir / name)], [0, 0], task_io)

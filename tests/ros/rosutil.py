@@ -29,8 +29,14 @@ def ros_env(domain: int) -> dict[str, str]:
 
 
 def neatnav(*args: str, domain: int, timeout: float = 300.0) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "neatnav.cli", *args], env=ros_env(domain),
-                          capture_output=True, text=True, timeout=timeout, cwd=REPO)
+    return subprocess.run(
+        [sys.executable, "-m", "neatnav.cli", *args],
+        env=ros_env(domain),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        cwd=REPO,
+    )
 
 
 def bag_trajectory(path: Path) -> np.ndarray:
@@ -53,8 +59,9 @@ def node_process(module: str, params: dict[str, str], domain: int, log: Path) ->
     return subprocess.Popen(args, env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT)
 
 
-def spin_until(node: object, predicate: Callable[[], bool], timeout_s: float,
-               log: Path | None = None) -> None:
+def spin_until(
+    node: object, predicate: Callable[[], bool], timeout_s: float, log: Path | None = None
+) -> None:
     """Spin `node` until `predicate()` holds; fails with the node log's text after `timeout_s`."""
     import rclpy
 

@@ -28,15 +28,24 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64, String
 from tf2_msgs.msg import TFMessage
 
-LATCHED = qos_profiles_yaml([{"history": "UNKNOWN", "depth": 0, "reliability": "RELIABLE",
-                              "durability": "TRANSIENT_LOCAL"}])
+LATCHED = qos_profiles_yaml(
+    [{"history": "UNKNOWN", "depth": 0, "reliability": "RELIABLE", "durability": "TRANSIENT_LOCAL"}]
+)
 
 
 def test_schema_embeds_nested_definitions() -> None:
     text = message_definition("nav_msgs/msg/Odometry")
-    for nested in ("std_msgs/Header", "builtin_interfaces/Time", "geometry_msgs/PoseWithCovariance",
-                   "geometry_msgs/Pose", "geometry_msgs/Point", "geometry_msgs/Quaternion",
-                   "geometry_msgs/TwistWithCovariance", "geometry_msgs/Twist", "geometry_msgs/Vector3"):
+    for nested in (
+        "std_msgs/Header",
+        "builtin_interfaces/Time",
+        "geometry_msgs/PoseWithCovariance",
+        "geometry_msgs/Pose",
+        "geometry_msgs/Point",
+        "geometry_msgs/Quaternion",
+        "geometry_msgs/TwistWithCovariance",
+        "geometry_msgs/Twist",
+        "geometry_msgs/Vector3",
+    ):
         assert f"\n{'=' * 80}\nMSG: {nested}\n" in text
     with pytest.raises(FileNotFoundError, match="NoSuch.msg"):
         message_definition("std_msgs/msg/NoSuch")
@@ -59,10 +68,12 @@ def test_log_times_are_sim_time_from_stamps_else_the_latest_clock() -> None:
     clock, transform, odom = Clock(), TransformStamped(), Odometry()
     clock.clock.sec, clock.clock.nanosec = 12, 300_000_000
     transform.header.stamp.sec, transform.header.stamp.nanosec = 7, 5
-    odom.header.stamp.sec = -1   # a stamp before the epoch still decodes (int32 seconds)
+    odom.header.stamp.sec = -1  # a stamp before the epoch still decodes (int32 seconds)
     assert cdr_stamp_ns("rosgraph_msgs/msg/Clock", serialize_message(clock)) == 12_300_000_000
-    assert cdr_stamp_ns("tf2_msgs/msg/TFMessage", serialize_message(TFMessage(transforms=[transform]))) \
+    assert (
+        cdr_stamp_ns("tf2_msgs/msg/TFMessage", serialize_message(TFMessage(transforms=[transform])))
         == 7_000_000_005
+    )
     assert cdr_stamp_ns("tf2_msgs/msg/TFMessage", serialize_message(TFMessage())) is None
     assert cdr_stamp_ns("nav_msgs/msg/Odometry", serialize_message(odom)) == -1_000_000_000
     assert cdr_stamp_ns("std_msgs/msg/Float64", serialize_message(Float64(data=3.0))) is None
@@ -70,7 +81,7 @@ def test_log_times_are_sim_time_from_stamps_else_the_latest_clock() -> None:
     assert log.log_time("std_msgs/msg/Float64", serialize_message(Float64())) == 0
     assert log.log_time("rosgraph_msgs/msg/Clock", serialize_message(clock)) == 12_300_000_000
     assert log.log_time("std_msgs/msg/Float64", serialize_message(Float64())) == 12_300_000_000
-    assert log.log_time("nav_msgs/msg/Odometry", serialize_message(odom)) == -1_000_000_000   # its own
+    assert log.log_time("nav_msgs/msg/Odometry", serialize_message(odom)) == -1_000_000_000  # its own
 
 
 def test_rosbags_reads_the_bag_with_its_offered_qos(tmp_path: Path) -> None:
@@ -116,11 +127,27 @@ def test_a_recording_killed_mid_episode_stays_readable(tmp_path: Path, kim209_di
     """SIGKILL `neatnav launch --record` (real nodes, real-time pace) and read what it left."""
     bag_path = tmp_path / "killed.mcap"
     launch = subprocess.Popen(
-        [sys.executable, "-m", "neatnav.cli", "launch", "--env", str(kim209_dir / "rand_env_3.png"),
-         "--controller", "ibug", "--rate", "5", "--record", str(bag_path)],
-        env=ros_env(domain_id()), cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        [
+            sys.executable,
+            "-m",
+            "neatnav.cli",
+            "launch",
+            "--env",
+            str(kim209_dir / "rand_env_3.png"),
+            "--controller",
+            "ibug",
+            "--rate",
+            "5",
+            "--record",
+            str(bag_path),
+        ],
+        env=ros_env(domain_id()),
+        cwd=REPO,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
-        deadline = time.monotonic() + 180   # generous: a cold numba cache compiles first
+        deadline = time.monotonic() + 180  # generous: a cold numba cache compiles first
         # ~150 kB: the latched map (~20 kB) and some 100 ticks of every topic.
         while (not bag_path.exists() or bag_path.stat().st_size < 150_000) and time.monotonic() < deadline:
             time.sleep(0.2)
@@ -128,10 +155,10 @@ def test_a_recording_killed_mid_episode_stays_readable(tmp_path: Path, kim209_di
         launch.send_signal(signal.SIGKILL)
         launch.wait()
     bag = read_bag(bag_path)
-    assert bag.truncated                                       # no footer: the process never finished it
+    assert bag.truncated  # no footer: the process never finished it
     assert "environment.png" in bag.attachments
-    statuses = [m.message for m in bag.topic("status")]        # neatnav_interfaces/msg/EpisodeStatus
-    assert statuses and not statuses[-1].done                    # killed mid-episode
+    statuses = [m.message for m in bag.topic("status")]  # neatnav_interfaces/msg/EpisodeStatus
+    assert statuses and not statuses[-1].done  # killed mid-episode
     ticks = [s.tick for s in statuses]
     assert ticks == sorted(ticks) and ticks[-1] >= 10
     from evolution_manager.ros.replay import render
@@ -147,17 +174,29 @@ def test_replay_publishes_the_recorded_topics(tmp_path: Path) -> None:
     from footbot_sim.nodes.common import SENSOR_QOS
 
     path = tmp_path / "ep.mcap"
-    _write(path, 20, tick_ns=100_000_000)   # 20 ticks of 0.1 s sim time: 1.9 s from first to last
+    _write(path, 20, tick_ns=100_000_000)  # 20 ticks of 0.1 s sim time: 1.9 s from first to last
     domain = domain_id()
-    command = [sys.executable, "-m", "neatnav.cli", "replay", str(path), "--publish", "--rate", "2",
-               "--domain-id", str(domain)]
-    player = subprocess.Popen(command, env=ros_env(domain), cwd=REPO, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT)
+    command = [
+        sys.executable,
+        "-m",
+        "neatnav.cli",
+        "replay",
+        str(path),
+        "--publish",
+        "--rate",
+        "2",
+        "--domain-id",
+        str(domain),
+    ]
+    player = subprocess.Popen(
+        command, env=ros_env(domain), cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+    )
     rclpy.init(domain_id=domain)
     node = rclpy.create_node("replay_probe")
     heard: list[tuple[str, float]] = []
-    node.create_subscription(String, "/bot0/status", lambda m: heard.append((m.data, time.monotonic())),
-                             SENSOR_QOS)
+    node.create_subscription(
+        String, "/bot0/status", lambda m: heard.append((m.data, time.monotonic())), SENSOR_QOS
+    )
     try:
         deadline = time.monotonic() + 30
         while len(heard) < 20 and time.monotonic() < deadline:

@@ -54,8 +54,9 @@ def test_generated_interfaces_round_trip_between_processes(tmp_path: Path) -> No
 
     domain = domain_id()
     log = tmp_path / "peer.log"
-    peer = subprocess.Popen([sys.executable, "-c", _PEER], env=ros_env(domain), stdout=log.open("wb"),
-                            stderr=subprocess.STDOUT)
+    peer = subprocess.Popen(
+        [sys.executable, "-c", _PEER], env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT
+    )
     rclpy.init(domain_id=domain)
     node = rclpy.create_node("interfaces_probe")
     heard: list[TFMessage] = []
@@ -87,10 +88,18 @@ def test_generated_interfaces_round_trip_between_processes(tmp_path: Path) -> No
 def test_definitions_are_installed_where_bags_and_ros_tools_look() -> None:
     """share/<pkg>/msg|srv and the ament index, as a colcon install lays them out."""
     prefix = Path(sys.prefix)
-    assert (prefix / "share/tf2_msgs/msg/TFMessage.msg").read_text().strip() == \
-        "geometry_msgs/TransformStamped[] transforms"
-    for name in ("ResetEpisode", "LoadEnvironment", "GetEpisodeStatus", "Evaluate", "StartRun", "RunStatus",
-                 "StopRun"):
+    assert (
+        prefix / "share/tf2_msgs/msg/TFMessage.msg"
+    ).read_text().strip() == "geometry_msgs/TransformStamped[] transforms"
+    for name in (
+        "ResetEpisode",
+        "LoadEnvironment",
+        "GetEpisodeStatus",
+        "Evaluate",
+        "StartRun",
+        "RunStatus",
+        "StopRun",
+    ):
         assert (prefix / f"share/neatnav_interfaces/srv/{name}.srv").is_file()
     assert (prefix / "share/neatnav_interfaces/msg/EpisodeStatus.msg").is_file()
     index = prefix / "share/ament_index/resource_index"

@@ -23,12 +23,23 @@ def test_missing_ticks_are_counted_per_topic() -> None:
 
 
 @pytest.mark.ros
-def test_every_tick_of_a_lockstep_episode_is_in_the_bag(tmp_path: Path, kim209_dir: Path,
-                                                        genomes_dir: Path) -> None:  # fmt: skip
+def test_every_tick_of_a_lockstep_episode_is_in_the_bag(
+    tmp_path: Path, kim209_dir: Path, genomes_dir: Path
+) -> None:
     bag_path = tmp_path / "lock.mcap"
-    result = neatnav("launch", "--env", str(kim209_dir / "rand_env_1.png"), "--controller",
-                     f"genome:{genomes_dir / 'bearing_neat_gru' / 'g1'}", "--lockstep",
-                     "--time-limit-ticks", "1100", "--record", str(bag_path), domain=domain_id())  # fmt: skip
+    result = neatnav(
+        "launch",
+        "--env",
+        str(kim209_dir / "rand_env_1.png"),
+        "--controller",
+        f"genome:{genomes_dir / 'bearing_neat_gru' / 'g1'}",
+        "--lockstep",
+        "--time-limit-ticks",
+        "1100",
+        "--record",
+        str(bag_path),
+        domain=domain_id(),
+    )
     assert result.returncode == 0, result.stderr[-2000:]
     report = json.loads(result.stdout.strip().splitlines()[-1])
     final = report["status"]["tick"]

@@ -35,8 +35,9 @@ class LockstepProbe:
         self.listen("bot0/status", EpisodeStatus)
         self.listen("bot0/odom", Odometry)
         self.cmd_vel = self.node.create_publisher(Twist, "bot0/cmd_vel", common.SENSOR_QOS)
-        self.wheels = self.node.create_publisher(Float64MultiArray, "bot0/wheel_speeds_cm_s",
-                                                 common.SENSOR_QOS)
+        self.wheels = self.node.create_publisher(
+            Float64MultiArray, "bot0/wheel_speeds_cm_s", common.SENSOR_QOS
+        )
 
     def listen(self, topic: str, msg_type: Any, latched: bool = False) -> None:
         from footbot_sim.nodes import common
@@ -80,7 +81,7 @@ class LockstepProbe:
 def _stop(process: Any) -> None:
     if process.poll() is None:
         process.send_signal(signal.SIGINT)
-    assert process.wait(timeout=15) == 0       # a clean exit on SIGINT
+    assert process.wait(timeout=15) == 0  # a clean exit on SIGINT
 
 
 def test_twist_in_si_units_drives_at_that_speed_and_bad_commands_are_rejected(tmp_path: Path) -> None:
@@ -97,7 +98,7 @@ def test_twist_in_si_units_drives_at_that_speed_and_bad_commands_are_rejected(tm
     probe = LockstepProbe(log)
     try:
         probe.start_episode()
-        probe.twist(0.1, 0.0)                      # tick 1 moves with zero speeds (ARGoS)
+        probe.twist(0.1, 0.0)  # tick 1 moves with zero speeds (ARGoS)
         track = [probe.twist(0.1, 0.0) for _ in range(40)]
         # The last 10 ticks (1 s of sim time) in free space: 0.1 m/s straight ahead, as commanded (to the
         # 1e-7 of ARGoS's float32 wheel constants, which the engine reproduces).
@@ -154,8 +155,13 @@ def test_clock_tf_map_goal_and_scan_follow_the_ros_conventions(tmp_path: Path, k
     sim = node_process(SIMULATOR, params, domain, log)
     rclpy.init(domain_id=domain)
     probe = LockstepProbe(log)
-    for topic, msg_type in (("/clock", Clock), ("/tf", TFMessage), ("bot0/proximity", LaserScan),
-                            ("bot0/goal", PointStamped), ("bot0/goal_range", Float64)):
+    for topic, msg_type in (
+        ("/clock", Clock),
+        ("/tf", TFMessage),
+        ("bot0/proximity", LaserScan),
+        ("bot0/goal", PointStamped),
+        ("bot0/goal_range", Float64),
+    ):
         probe.listen(topic, msg_type)
     probe.listen("/tf_static", TFMessage, latched=True)
     probe.listen("/map", OccupancyGrid, latched=True)
@@ -197,7 +203,7 @@ def test_clock_tf_map_goal_and_scan_follow_the_ros_conventions(tmp_path: Path, k
         assert grid.header.frame_id == "map" and resolution == pytest.approx(env.resolution_m)
         assert np.array_equal(occupied, cell_grid(env.pixels, env.wall_box_px) != 0)
         assert origin == pytest.approx((env.origin_m[0] - env.wall_half_m, env.origin_m[1] - env.wall_half_m))
-        rows, cols = np.nonzero(env.pixels)     # every wall pixel's centre lies in an occupied cell
+        rows, cols = np.nonzero(env.pixels)  # every wall pixel's centre lies in an occupied cell
         wx, wy = env.origin_m[0] + rows * env.resolution_m, env.origin_m[1] + cols * env.resolution_m
         i, j = ((wx - origin[0]) / resolution).astype(int), ((wy - origin[1]) / resolution).astype(int)
         assert occupied[i, j].all()

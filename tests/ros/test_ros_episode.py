@@ -26,8 +26,7 @@ class Float32Scan:
         from footbot_sim.ros_msgs import proximity_to_ranges, ranges_to_proximity
 
         r0 = self.origin_radius_m
-        seen = np.array([ranges_to_proximity(proximity_to_ranges(row, r0), r0)
-                         for row in obs.proximity])  # type: ignore[attr-defined]
+        seen = np.array([ranges_to_proximity(proximity_to_ranges(row, r0), r0) for row in obs.proximity])  # type: ignore[attr-defined]
         seen = seen.reshape(obs.proximity.shape)  # type: ignore[attr-defined]
         return self.policy.act(pstate, obs._replace(proximity=seen))  # type: ignore[attr-defined]
 
@@ -61,15 +60,28 @@ def in_process(
     return bool(result.success[0]), int(result.steps[0]), result.trajectories[0]
 
 
-def run_launch(tmp_path: Path, env_path: Path, controller: str,
-               scans: frozenset[str] = frozenset({"/bot0/proximity"})) -> tuple[dict, np.ndarray]:
+def run_launch(
+    tmp_path: Path, env_path: Path, controller: str, scans: frozenset[str] = frozenset({"/bot0/proximity"})
+) -> tuple[dict, np.ndarray]:
     bag = tmp_path / "episode.mcap"
-    done = neatnav("launch", "--env", str(env_path), "--controller", controller, "--lockstep",
-                   "--record", str(bag), "--log-dir", str(tmp_path / "logs"), "--timeout", "90",
-                   domain=domain_id())
+    done = neatnav(
+        "launch",
+        "--env",
+        str(env_path),
+        "--controller",
+        controller,
+        "--lockstep",
+        "--record",
+        str(bag),
+        "--log-dir",
+        str(tmp_path / "logs"),
+        "--timeout",
+        "90",
+        domain=domain_id(),
+    )
     assert done.returncode == 0, done.stderr + done.stdout
     report = json.loads(done.stdout.strip().splitlines()[-1])
-    assert report["exit_codes"] == {"simulator": 0, "controller": 0}   # stopped cleanly by SIGINT
+    assert report["exit_codes"] == {"simulator": 0, "controller": 0}  # stopped cleanly by SIGINT
     # What a user needs to attach ROS tools, then the progress, on stderr.
     assert f"ROS_DOMAIN_ID={report['domain_id']}" in done.stderr and "/bot0/status" in done.stderr
     assert f"tick {report['status']['tick']:5d}" in done.stderr and "distance to goal" in done.stderr
@@ -89,23 +101,45 @@ def assert_standard_readers_decode(bag: Path, report: dict, scans: frozenset[str
         decoded = list(make_reader(stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
     assert len(decoded) == report["recorded_messages"]
     topics = {m.channel.topic for m in decoded}
-    assert topics >= {"/clock", "/tf", "/tf_static", "/map", "/bot0/goal_range", "/bot0/goal_bearing",
-                      "/bot0/goal", "/bot0/odom", "/bot0/pose", "/bot0/collision", "/bot0/status",
-                      "/bot0/wheel_speeds_cm_s", *scans}
+    assert topics >= {
+        "/clock",
+        "/tf",
+        "/tf_static",
+        "/map",
+        "/bot0/goal_range",
+        "/bot0/goal_bearing",
+        "/bot0/goal",
+        "/bot0/odom",
+        "/bot0/pose",
+        "/bot0/collision",
+        "/bot0/status",
+        "/bot0/wheel_speeds_cm_s",
+        *scans,
+    }
     assert all("offered_qos_profiles" in m.channel.metadata for m in decoded)
     with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
-        count = sum(1 for connection, _, raw in reader.messages()
-                    if reader.deserialize(raw, connection.msgtype) is not None)
-        latched = {c.topic for c in reader.connections
-                   if c.ext.offered_qos_profiles[0].durability.name == "TRANSIENT_LOCAL"}
+        count = sum(
+            1
+            for connection, _, raw in reader.messages()
+            if reader.deserialize(raw, connection.msgtype) is not None
+        )
+        latched = {
+            c.topic
+            for c in reader.connections
+            if c.ext.offered_qos_profiles[0].durability.name == "TRANSIENT_LOCAL"
+        }
         # Log time is sim time: tick 0 (t = 0, the reset) to the final tick's 0.1 s stamp.
-        start, end = reader.start_time, reader.end_time - 1   # rosbags' end time is exclusive
+        start, end = reader.start_time, reader.end_time - 1  # rosbags' end time is exclusive
     assert count == report["recorded_messages"] and latched == {"/tf_static", "/map"}
     assert (start, end) == (0, report["status"]["tick"] * 100_000_000)
 
 
-def assert_same_episode(report: dict, xy: np.ndarray, expected: tuple[bool, int, np.ndarray],
-                        quantized: tuple[bool, int, np.ndarray]) -> None:
+def assert_same_episode(
+    report: dict,
+    xy: np.ndarray,
+    expected: tuple[bool, int, np.ndarray],
+    quantized: tuple[bool, int, np.ndarray],
+) -> None:
     success, steps, trajectory = expected
     status = report["status"]
     assert status["done"] and status["success"] == success
@@ -131,7 +165,7 @@ def test_ibug_episode_over_dds_matches_in_process(tmp_path: Path, kim209_dir: Pa
     env_path = kim209_dir / "rand_env_3.png"
     expected = in_process(env_path, "ibug")
     assert expected[0]
-    ring_and_wedge = frozenset({"/bot0/proximity/ring", "/bot0/proximity/wedge"})   # the uneven I-Bug beams
+    ring_and_wedge = frozenset({"/bot0/proximity/ring", "/bot0/proximity/wedge"})  # the uneven I-Bug beams
     report, xy = run_launch(tmp_path, env_path, "ibug", ring_and_wedge)
     assert_same_episode(report, xy, expected, in_process(env_path, "ibug", float32_scan=True))
 
@@ -142,8 +176,20 @@ def test_status_only_controller_is_bit_exact(tmp_path: Path, kim209_dir: Path, g
     No pace option: lockstep is the default."""
     env_path, genome = kim209_dir / "rand_env_32.png", genomes_dir / "bearing_neat_gru" / "g2"
     bag = tmp_path / "episode.mcap"
-    done = neatnav("launch", "--env", str(env_path), "--controller", f"genome:{genome}",
-                   "--sensor-source", "status", "--record", str(bag), "--timeout", "90", domain=domain_id())
+    done = neatnav(
+        "launch",
+        "--env",
+        str(env_path),
+        "--controller",
+        f"genome:{genome}",
+        "--sensor-source",
+        "status",
+        "--record",
+        str(bag),
+        "--timeout",
+        "90",
+        domain=domain_id(),
+    )
     assert done.returncode == 0, done.stderr + done.stdout
     success, steps, trajectory = in_process(env_path, "genome", genome)
     report = json.loads(done.stdout.strip().splitlines()[-1])

@@ -22,12 +22,12 @@ def test_proximity_round_trip_through_ranges_from_the_robot_centre() -> None:
     proximity = np.where(rng.random(24) < 0.3, 0.0, rng.random(24) * 2.0)
     ranges = ros_msgs.proximity_to_ranges(proximity, BODY_RADIUS_M)
     assert ranges.dtype == np.float32
-    assert np.array_equal(np.isinf(ranges), proximity == 0.0)          # REP 117: no return = +inf
+    assert np.array_equal(np.isinf(ranges), proximity == 0.0)  # REP 117: no return = +inf
     hit = proximity > 0
     assert np.allclose(ranges[hit], proximity[hit] + BODY_RADIUS_M, rtol=1e-7, atol=0)
     back = ros_msgs.ranges_to_proximity(ranges, BODY_RADIUS_M)
     assert np.array_equal(back == 0.0, proximity == 0.0)
-    assert np.abs(back - proximity).max() < 2e-7                        # float32 of a ~2 m range
+    assert np.abs(back - proximity).max() < 2e-7  # float32 of a ~2 m range
     assert np.array_equal(ros_msgs.proximity_to_ranges(back, BODY_RADIUS_M), ranges)
     # A hit at the very ray start that float32 put inside the body is still a hit, not "nothing".
     assert ros_msgs.ranges_to_proximity([np.float32(BODY_RADIUS_M) * 0.999], BODY_RADIUS_M)[0] > 0
@@ -56,8 +56,9 @@ def test_scan_groups_describe_every_beam_with_evenly_spaced_scans() -> None:
     expected = np.array(IBUG_24.ray_angles)
     assert np.allclose(np.remainder(got - expected + math.pi, 2 * math.pi) - math.pi, 0.0, atol=1e-9)
     assert ros_msgs.scan_groups(()) == ()
-    scan = ros_msgs.fill_laser_scan(LaserScan(), [math.inf] * 20, wedge, BODY_RADIUS_M, 2.0, tick=123,
-                                    frame_id="bot0/proximity")
+    scan = ros_msgs.fill_laser_scan(
+        LaserScan(), [math.inf] * 20, wedge, BODY_RADIUS_M, 2.0, tick=123, frame_id="bot0/proximity"
+    )
     assert ros_msgs.stamp_to_tick(scan.header) == 123 and scan.header.stamp.sec == 12
     assert scan.range_min == pytest.approx(BODY_RADIUS_M)
     assert scan.range_max == pytest.approx(2.0 + BODY_RADIUS_M)
@@ -79,8 +80,8 @@ def test_wheel_messages_are_validated() -> None:
 
 
 def test_twist_is_si_differential_drive_with_the_clamp_keeping_the_arc() -> None:
-    assert ros_msgs.twist_to_wheels(0.1, 0.0).tolist() == pytest.approx([10.0, 10.0])   # 0.1 m/s = 10 cm/s
-    left, right = ros_msgs.twist_to_wheels(0.0, 1.0)                                     # 1 rad/s in place
+    assert ros_msgs.twist_to_wheels(0.1, 0.0).tolist() == pytest.approx([10.0, 10.0])  # 0.1 m/s = 10 cm/s
+    left, right = ros_msgs.twist_to_wheels(0.0, 1.0)  # 1 rad/s in place
     assert (left, right) == pytest.approx((-7.0, 7.0))
     assert ros_msgs.wheels_to_body_velocity(np.array([left, right])) == pytest.approx((0.0, 1.0))
     # An arc of radius 0.5 m too fast for the 34.35 cm/s clamp: slower, same radius.
@@ -115,11 +116,26 @@ def test_status_message_round_trip_and_quaternions() -> None:
         z, w = ros_msgs.yaw_to_quaternion(-2.9)[2:]
 
     assert ros_msgs.quaternion_to_yaw(Q()) == pytest.approx(-2.9, abs=1e-15)
-    fields = dict(robot="bot0", episode=2, tick=17, done=False, success=False, collided=True,
-                  path_length_m=1.25, distance_m=9.5, env="rand_env_1", sensors="ibug_24",
-                  range_cm=950.0000000000001, bearing=0.1, x=-5.4, y=-5.5, yaw=0.3, proximity=[0.0, 0.25])
+    fields = dict(
+        robot="bot0",
+        episode=2,
+        tick=17,
+        done=False,
+        success=False,
+        collided=True,
+        path_length_m=1.25,
+        distance_m=9.5,
+        env="rand_env_1",
+        sensors="ibug_24",
+        range_cm=950.0000000000001,
+        bearing=0.1,
+        x=-5.4,
+        y=-5.5,
+        yaw=0.3,
+        proximity=[0.0, 0.25],
+    )
     msg = ros_msgs.fill_status(EpisodeStatus(), "map", **fields)
     assert ros_msgs.stamp_to_tick(msg.header) == 17 and msg.header.frame_id == "map"
-    assert ros_msgs.status_to_dict(msg) == {**fields, "stamp_s": 1.7}        # float64 fields are exact
+    assert ros_msgs.status_to_dict(msg) == {**fields, "stamp_s": 1.7}  # float64 fields are exact
     with pytest.raises(TypeError, match="missing field"):
         ros_msgs.fill_status(EpisodeStatus(), "map", robot="bot0")

@@ -27,10 +27,18 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
 
     domain = domain_id()
     sim_log, ctl_log = tmp_path / "sim.log", tmp_path / "ctl.log"
-    sim = node_process("footbot_sim.nodes.simulator_node",
-                {"environment": str(kim209_dir / "rand_env_1.png"), "lockstep": "true"}, domain, sim_log)
-    ctl = node_process("neatgru_controller.nodes.genome_controller_node",
-                {"genome": str(genomes_dir / "bearing_neat_gru" / "g1")}, domain, ctl_log)
+    sim = node_process(
+        "footbot_sim.nodes.simulator_node",
+        {"environment": str(kim209_dir / "rand_env_1.png"), "lockstep": "true"},
+        domain,
+        sim_log,
+    )
+    ctl = node_process(
+        "neatgru_controller.nodes.genome_controller_node",
+        {"genome": str(genomes_dir / "bearing_neat_gru" / "g1")},
+        domain,
+        ctl_log,
+    )
     rclpy.init(domain_id=domain)
     node = rclpy.create_node("robustness_probe")
     statuses: list[EpisodeStatus] = []
@@ -67,7 +75,7 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
         assert sim.poll() is None
         stalled = statuses[-1].tick
         assert stalled >= ticks_before_kill
-        wheels.publish(Float64MultiArray(data=[10.0, 10.0]))   # lockstep: one command, one tick
+        wheels.publish(Float64MultiArray(data=[10.0, 10.0]))  # lockstep: one command, one tick
         spin_until(lambda: statuses[-1].tick == stalled + 1)
         reset = node.create_client(ResetEpisode, "bot0/reset_episode")
         assert call(node, reset, ResetEpisode.Request()).episode == 1  # type: ignore[attr-defined]
@@ -95,7 +103,7 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
         for process in (ctl, sim):
             if process.poll() is None:
                 process.send_signal(signal.SIGINT)
-        assert sim.wait(timeout=10) == 0          # a clean exit on SIGINT
+        assert sim.wait(timeout=10) == 0  # a clean exit on SIGINT
         ctl.wait(timeout=10)
 
 

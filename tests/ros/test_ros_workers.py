@@ -43,13 +43,25 @@ def _requests(genomes_dir: Path, n_batches: int) -> list[dict]:
     trials = task.trials(0)
     genomes = [load_genome(genomes_dir / "bearing_neat_gru" / f"g{k}") for k in range(1, 5)]
     size = len(genomes) // n_batches
-    return [encode_work(task, trials, genomes[i * size:(i + 1) * size]) for i in range(n_batches)]
+    return [encode_work(task, trials, genomes[i * size : (i + 1) * size]) for i in range(n_batches)]
 
 
 def _start_worker(name: str, domain: int) -> subprocess.Popen[bytes]:
-    return subprocess.Popen([sys.executable, "-m", "evolution_manager.nodes.sim_worker_node", "--ros-args",
-                             "-p", f"worker_name:={name}", "-p", "heartbeat_s:=0.2"],
-                            env=ros_env(domain), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "evolution_manager.nodes.sim_worker_node",
+            "--ros-args",
+            "-p",
+            f"worker_name:={name}",
+            "-p",
+            "heartbeat_s:=0.2",
+        ],
+        env=ros_env(domain),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 @pytest.mark.ros
@@ -67,14 +79,14 @@ def test_manager_detects_a_dead_worker_and_redispatches(
     client = RosEvaluationClient(workers=2, spawn=False, heartbeat_timeout_s=1.0, batch_timeout_s=60.0)
     try:
         assert client.wait_for_workers(2, timeout_s=30.0) == ["alive", "doomed"]
-        os.kill(workers[1].pid, signal.SIGSTOP)   # frozen: no more heartbeats, never replies
+        os.kill(workers[1].pid, signal.SIGSTOP)  # frozen: no more heartbeats, never replies
         replies = client.run(requests)
     finally:
         client.close()
         for process in workers:
             process.kill()
             process.wait()
-    assert replies == expected      # the batch of the dead worker was run again by the live one
+    assert replies == expected  # the batch of the dead worker was run again by the live one
     assert any("taken back from doomed" in line for line in client.log)
 
 
@@ -87,7 +99,7 @@ def test_ros_backend_evaluates_like_in_process(genomes_dir: Path, monkeypatch: p
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain_id()))
     task = make_task("bearing", seed=5, n_trials=2, time_limit_s=15.0)
     genomes = [load_genome(genomes_dir / "bearing_neat_gru" / f"g{k}") for k in range(1, 4)]
-    with make_evaluator("ros", workers=2) as ros:   # spawns two local sim_worker_node processes
+    with make_evaluator("ros", workers=2) as ros:  # spawns two local sim_worker_node processes
         got = ros.evaluate(genomes, task, generation=1)
     np.testing.assert_array_equal(got, make_evaluator("inprocess").evaluate(genomes, task, generation=1))
 
@@ -108,13 +120,17 @@ def test_manager_node_typed_services(genomes_dir: Path, tmp_path: Path) -> None:
     log = tmp_path / "manager.log"
     manager = subprocess.Popen(
         [sys.executable, "-m", "evolution_manager.nodes.manager_node", "--ros-args", "-p", "workers:=1"],
-        env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT)
+        env=ros_env(domain),
+        stdout=log.open("wb"),
+        stderr=subprocess.STDOUT,
+    )
     rclpy.init(domain_id=domain)
     node = rclpy.create_node("manager_probe")
     try:
         evaluate = node.create_client(Evaluate, "/evolution_manager/evaluate")
-        request = Evaluate.Request(genomes=paths, experiment="bearing", seed=2, generation=3, trials=1,
-                                   time_limit_s=10.0)
+        request = Evaluate.Request(
+            genomes=paths, experiment="bearing", seed=2, generation=3, trials=1, time_limit_s=10.0
+        )
         answer = call(node, evaluate, request, timeout_s=90.0)
         assert answer.success, log.read_text()  # type: ignore[attr-defined]
         got = list(answer.fitness)  # type: ignore[attr-defined]

@@ -28,8 +28,18 @@ from typing import Any
 import numpy as np
 
 # Each row of `EvolveResult.rows` and of `Reporter.generation` has these keys (the run loop's columns).
-ROW_KEYS = ("generation", "best", "mean", "median", "min", "best_genome_id", "species", "eval_s",
-            "robot_steps_per_s", "generation_s")  # fmt: skip
+ROW_KEYS = (
+    "generation",
+    "best",
+    "mean",
+    "median",
+    "min",
+    "best_genome_id",
+    "species",
+    "eval_s",
+    "robot_steps_per_s",
+    "generation_s",
+)
 
 
 @dataclass
@@ -121,8 +131,9 @@ def _fitness_caller(fitness: Any, config: Any) -> Callable[[list[Any], int], tup
             values = list(returned)
         result = np.asarray(values, dtype=np.float64)
         if result.shape != (len(genomes),):
-            raise ValueError(f"evolve: generation {generation}: {result.size} fitnesses for "
-                             f"{len(genomes)} genomes")  # fmt: skip
+            raise ValueError(
+                f"evolve: generation {generation}: {result.size} fitnesses for {len(genomes)} genomes"
+            )
         return result, 0.0
 
     return call

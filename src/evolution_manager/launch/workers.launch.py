@@ -12,15 +12,29 @@ from launch_ros.actions import Node
 
 def _workers(context, *args, **kwargs):  # noqa: ANN001, ANN002, ANN003, ANN202 - launch's callback signature
     count = int(LaunchConfiguration("workers").perform(context))
-    return [Node(package="evolution_manager", executable="sim_worker_node", name=f"sim_worker_{k}",
-                 parameters=[{"worker_name": f"worker_{k}"}], output="screen") for k in range(count)]
+    return [
+        Node(
+            package="evolution_manager",
+            executable="sim_worker_node",
+            name=f"sim_worker_{k}",
+            parameters=[{"worker_name": f"worker_{k}"}],
+            output="screen",
+        )
+        for k in range(count)
+    ]
 
 
 def generate_launch_description() -> LaunchDescription:
-    return LaunchDescription([
-        DeclareLaunchArgument("workers", default_value="2", description="sim_worker_node processes"),
-        Node(package="evolution_manager", executable="manager_node", name="evolution_manager",
-             output="screen",
-             parameters=[{"workers": LaunchConfiguration("workers"), "spawn_workers": False}]),
-        OpaqueFunction(function=_workers),
-    ])
+    return LaunchDescription(
+        [
+            DeclareLaunchArgument("workers", default_value="2", description="sim_worker_node processes"),
+            Node(
+                package="evolution_manager",
+                executable="manager_node",
+                name="evolution_manager",
+                output="screen",
+                parameters=[{"workers": LaunchConfiguration("workers"), "spawn_workers": False}],
+            ),
+            OpaqueFunction(function=_workers),
+        ]
+    )

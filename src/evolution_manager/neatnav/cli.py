@@ -42,8 +42,9 @@ def _top_parser() -> argparse.ArgumentParser:
         "neatnav", "Evolve indoor-navigation controllers with NEAT / NEAT-GRU and compare them to I-Bug."
     )
     parser.epilog = "`neatnav COMMAND --help` lists the options of a command."
-    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}",
-                        help="print the version and exit")  # fmt: skip
+    parser.add_argument(
+        "--version", action="version", version=f"%(prog)s {version()}", help="print the version and exit"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (_, help_text) in SUBCOMMANDS.items():
         sub.add_parser(name, help=help_text, add_help=False)

@@ -89,8 +89,11 @@ def demo_table(controllers_csv: Path) -> str:
     ]
     with open(controllers_csv, newline="", encoding="utf-8") as handle:
         for row in csv.DictReader(handle):
-            values = [row["traj/A* mean, all episodes (paper)"], row["traj/A* median, all episodes (paper)"],
-                      row["traj/A* mean, successes only"]]  # fmt: skip
+            values = [
+                row["traj/A* mean, all episodes (paper)"],
+                row["traj/A* median, all episodes (paper)"],
+                row["traj/A* mean, successes only"],
+            ]
             cells = [f"{float(v):.4f}" if v not in ("", "nan") else "-" for v in values]
             lines.append(f"| {row['controller']} | {float(row['success %']):.1f} % | {' | '.join(cells)} |")
     return "\n".join(lines) + "\n"
@@ -129,8 +132,11 @@ def run_demo(out: Path, settings: DemoSettings) -> None:
     run_dir = start_run(config, out / "run")
     shared = shared_dir() / "genomes" / "bearing_neat_gru"
     paper = shared if shared.is_dir() else None
-    print(f"demo 2/2: report: the best genome{', the paper genomes' if paper else ''} and I-Bug 2 on "
-          f"{settings.n_test} test environments", file=sys.stderr)  # fmt: skip
+    print(
+        f"demo 2/2: report: the best genome{', the paper genomes' if paper else ''} and I-Bug 2 on "
+        f"{settings.n_test} test environments",
+        file=sys.stderr,
+    )
     intro = [
         f"The demo: one NEAT-GRU run of {settings.generations} generations (population "
         f"{settings.population}, {settings.trials} training mazes per generation), its best tested genome"
@@ -142,8 +148,10 @@ def run_demo(out: Path, settings: DemoSettings) -> None:
     table = demo_table(out / "report" / "controllers.csv")
     report = out / "report"
     figures = [(name, caption) for name, caption in DEMO_FIGURES if (report / name).exists()]
-    figures += [(p.relative_to(report).as_posix(), f"trajectories: {p.parent.name.replace('_', ' ')}")
-                for p in sorted(report.glob("renders/*/grid.png"))]  # fmt: skip
+    figures += [
+        (p.relative_to(report).as_posix(), f"trajectories: {p.parent.name.replace('_', ' ')}")
+        for p in sorted(report.glob("renders/*/grid.png"))
+    ]
     (report / "demo.md").write_text(
         f"# neatnav demo\n\n{intro[0]}\n\n{table}\n{intro[1]}\n\n"
         + "".join(f"![{caption}]({name})\n\n" for name, caption in figures)

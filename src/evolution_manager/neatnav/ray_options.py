@@ -15,11 +15,12 @@ from neatnav.errors import CliError
 def add_ray_address(parser: argparse.ArgumentParser) -> None:
     """The `--ray-address HOST:PORT` option (read back by `join_ray`)."""
     parser.add_argument(
-        "--ray-address", metavar="HOST:PORT",
+        "--ray-address",
+        metavar="HOST:PORT",
         help="with --backend ray: join the Ray cluster whose head is at HOST:PORT (what `ray start --head` "
         "prints; run neatnav on a node of that cluster); default: $RAY_ADDRESS, else a local Ray on this "
         "machine (loopback only)",
-    )  # fmt: skip
+    )
 
 
 def join_ray(backend: str | None, address: str | None, local_cpus: int | None) -> None:

@@ -71,8 +71,9 @@ class ProgressBar:
 
     def _line(self, tick: int, n_done: int, now: float) -> None:
         self._printed = (tick, n_done)
-        self.stream.write(f"{self.label}: {n_done}/{self.total} robots done, tick {tick}, "
-                          f"{now - self.started:.1f} s\n")  # fmt: skip
+        self.stream.write(
+            f"{self.label}: {n_done}/{self.total} robots done, tick {tick}, {now - self.started:.1f} s\n"
+        )
         self.stream.flush()
 
     def close(self) -> None:
@@ -367,19 +368,30 @@ def maze_set(envs: Sequence[Any]) -> str:
     return f"{len(envs)} environments"
 
 
-def _render_grid(path: Path, envs: Sequence[Any], trajectories: Sequence[np.ndarray],
-                 rows: Sequence[dict[str, Any]], success_radius_m: float | None, title: str) -> None:
+def _render_grid(
+    path: Path,
+    envs: Sequence[Any],
+    trajectories: Sequence[np.ndarray],
+    rows: Sequence[dict[str, Any]],
+    success_radius_m: float | None,
+    title: str,
+) -> None:
     from footbot_sim.render import render_grid
 
     # Panel title: maze, outcome and traj/A* (the key says so; big sheets drop the "traj/A*" word).
     metric = "traj/A* " if len(rows) <= 36 else ""
     items = [
-        (env, xy, bool(r["success"]),
-         f"{r['env']} {'ok' if r['success'] else 'FAIL'} {metric}{r['ratio']:.2f}")
+        (
+            env,
+            xy,
+            bool(r["success"]),
+            f"{r['env']} {'ok' if r['success'] else 'FAIL'} {metric}{r['ratio']:.2f}",
+        )
         for env, xy, r in zip(envs, trajectories, rows, strict=True)
     ]
     # Square-ish sheet; smaller panels when there are many (209 envs -> 15 columns).
     ncols = max(1, min(15, math.ceil(math.sqrt(len(items)))))
     panel_in = 2.6 if len(items) <= 36 else 1.8
-    render_grid(items, path, ncols, success_radius_m=success_radius_m, panel_in=panel_in, title=title,
-                legend=True)
+    render_grid(
+        items, path, ncols, success_radius_m=success_radius_m, panel_in=panel_in, title=title, legend=True
+    )

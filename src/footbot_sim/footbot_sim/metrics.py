@@ -24,7 +24,6 @@ def traj_astar_ratio(path_length_m: Any, astar_original_m: Any) -> np.ndarray:
     return (path + STOP_RADIUS_OFFSET_M) / astar
 
 
-
 def mean(values: Any) -> float:
     arr = np.asarray(values, dtype=np.float64)
     return float(arr.mean()) if arr.size else float("nan")

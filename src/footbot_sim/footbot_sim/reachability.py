@@ -139,9 +139,7 @@ def pixels_connected(pixels: np.ndarray, start_px: tuple[int, int], goal_px: tup
     return bool(_connected(free, seeds, targets, True, _DR, _DC))
 
 
-def disc_lattice(
-    pixels: np.ndarray, wall_box_px: int, resolution_m: float, radius_m: float
-) -> np.ndarray:
+def disc_lattice(pixels: np.ndarray, wall_box_px: int, resolution_m: float, radius_m: float) -> np.ndarray:
     """bool [2*Hc+1, 2*Wc+1]: half-cell lattice points where a disc of `radius_m` touches no wall.
 
     Lattice point (a, b) is the world point `lower_left + (a, b) * resolution_m / 2`, with `lower_left` the

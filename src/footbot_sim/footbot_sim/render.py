@@ -196,16 +196,23 @@ def render_grid(
         left=0.01, right=0.99, bottom=0.01, top=1.0 - top_in / height_in, wspace=0.05, hspace=0.15
     )
     for ax, (env, xy, ok, name) in zip(axes, items, strict=False):
-        render_environment(env, xy, ax, success_radius_m=success_radius_m, title=name, failed=not ok,
-                           show_axes=False)
+        render_environment(
+            env, xy, ax, success_radius_m=success_radius_m, title=name, failed=not ok, show_axes=False
+        )
     for ax in axes[len(items) :]:
         ax.set_axis_off()
     if title_lines:
         figure.suptitle("\n".join(title_lines), fontsize=12, y=1.0 - 0.08 / height_in, va="top")
     if legend:
         below_title = 1.0 - (title_in + 0.05) / height_in
-        figure.legend(handles=key, loc="upper center", ncols=key_columns, fontsize=8,
-                      frameon=False, bbox_to_anchor=(0.5, below_title))
+        figure.legend(
+            handles=key,
+            loc="upper center",
+            ncols=key_columns,
+            fontsize=8,
+            frameon=False,
+            bbox_to_anchor=(0.5, below_title),
+        )
     figure.savefig(out_png, dpi=dpi)
     return out_png
 
@@ -216,14 +223,17 @@ def _grid_legend(success_radius_m: float | None) -> list[Any]:
     from matplotlib.patches import Patch
 
     handles = [
-        Line2D([], [], marker="o", ls="", ms=6, color="#1f77b4", mec="k", mew=0.5,
-               label="start (arrow: heading)"),
+        Line2D(
+            [], [], marker="o", ls="", ms=6, color="#1f77b4", mec="k", mew=0.5, label="start (arrow: heading)"
+        ),
         Line2D([], [], marker="*", ls="", ms=10, color="#2ca02c", mec="k", mew=0.5, label="goal"),
         Line2D([], [], color=TRAJECTORY_COLOURS[0], lw=1.0, label="trajectory (o: end)"),
         Patch(facecolor="none", edgecolor=FAIL_COLOUR, lw=2.0, label="failed (red frame, x: end)"),
         Line2D([], [], ls="", label="panel: maze, ok/FAIL, traj/A*"),
     ]
     if success_radius_m:
-        handles.insert(2, Line2D([], [], color="#2ca02c", ls="--", lw=0.8,
-                                 label=f"success radius {success_radius_m:g} m"))
+        handles.insert(
+            2,
+            Line2D([], [], color="#2ca02c", ls="--", lw=0.8, label=f"success radius {success_radius_m:g} m"),
+        )
     return handles

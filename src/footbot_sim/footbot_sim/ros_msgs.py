@@ -36,9 +36,23 @@ EVEN_TOLERANCE_RAD = 1e-9
 OCCUPIED, FREE = 100, 0
 # EpisodeStatus fields in message order (neatnav_interfaces/msg/EpisodeStatus, besides the header).
 STATUS_FIELDS = (
-    "robot", "episode", "tick", "done", "success", "collided", "path_length_m", "distance_m", "env",
-    "sensors", "range_cm", "bearing", "x", "y", "yaw", "proximity",
-)  # fmt: skip
+    "robot",
+    "episode",
+    "tick",
+    "done",
+    "success",
+    "collided",
+    "path_length_m",
+    "distance_m",
+    "env",
+    "sensors",
+    "range_cm",
+    "bearing",
+    "x",
+    "y",
+    "yaw",
+    "proximity",
+)
 
 
 class MessageError(ValueError):
@@ -111,8 +125,10 @@ def scan_groups(ray_angles: tuple[float, ...], names: tuple[str, ...] = ()) -> t
         if stop < len(angles):
             step = _wrapped_step(angles[start], angles[stop])
             stop += 1
-            while stop < len(angles) and abs(_wrapped_step(angles[stop - 1], angles[stop]) - step) \
-                    <= EVEN_TOLERANCE_RAD:
+            while (
+                stop < len(angles)
+                and abs(_wrapped_step(angles[stop - 1], angles[stop]) - step) <= EVEN_TOLERANCE_RAD
+            ):
                 stop += 1
         bounds.append((start, stop, step))
         start = stop
@@ -137,8 +153,9 @@ def proximity_to_ranges(proximity: np.ndarray, origin_radius_m: float) -> np.nda
     return ranges
 
 
-def ranges_to_proximity(ranges: Sequence[float], origin_radius_m: float,
-                        expected: int | None = None) -> np.ndarray:
+def ranges_to_proximity(
+    ranges: Sequence[float], origin_radius_m: float, expected: int | None = None
+) -> np.ndarray:
     """LaserScan ranges -> simulator readings; +inf means nothing hit (reading 0).
 
     The inverse of `proximity_to_ranges` up to float32 rounding. A finite range that rounding put inside
@@ -155,14 +172,21 @@ def ranges_to_proximity(ranges: Sequence[float], origin_radius_m: float,
     return readings
 
 
-def fill_laser_scan(msg: Any, ranges: Sequence[float], group: ScanGroup, origin_radius_m: float,
-                    ray_length_m: float, tick: int, frame_id: str) -> Any:
+def fill_laser_scan(
+    msg: Any,
+    ranges: Sequence[float],
+    group: ScanGroup,
+    origin_radius_m: float,
+    ray_length_m: float,
+    tick: int,
+    frame_id: str,
+) -> Any:
     """Fill a sensor_msgs/LaserScan with one beam group's ranges (from `proximity_to_ranges`)."""
     set_stamp(msg.header, tick)
     msg.header.frame_id = frame_id
     msg.angle_min, msg.angle_max = group.angle_min, group.angle_max
     msg.angle_increment = group.angle_increment
-    msg.time_increment = 0.0   # every beam is read at the tick's instant
+    msg.time_increment = 0.0  # every beam is read at the tick's instant
     msg.scan_time = DT_S
     msg.range_min = float(origin_radius_m)
     msg.range_max = float(origin_radius_m + ray_length_m)
@@ -181,16 +205,18 @@ def wheel_speeds_from_data(data: Sequence[float]) -> np.ndarray:
     return values
 
 
-def twist_to_wheels(linear_m_s: float, angular_rad_s: float,
-                    max_wheel_cm_s: float | None = None) -> np.ndarray:
+def twist_to_wheels(
+    linear_m_s: float, angular_rad_s: float, max_wheel_cm_s: float | None = None
+) -> np.ndarray:
     """geometry_msgs/Twist (linear.x m/s, angular.z rad/s) -> (left, right) wheel speeds in cm/s.
 
     Differential drive with the 0.14 m wheelbase. With a clamp, a command that would drive a wheel past it
     is scaled down as a whole, so the robot follows the commanded arc more slowly.
     """
     if not (math.isfinite(linear_m_s) and math.isfinite(angular_rad_s)):
-        raise MessageError(f"cmd_vel: linear.x and angular.z must be finite, got {linear_m_s}, "
-                           f"{angular_rad_s}")
+        raise MessageError(
+            f"cmd_vel: linear.x and angular.z must be finite, got {linear_m_s}, {angular_rad_s}"
+        )
     turn = WHEEL_BASE_M / 2.0 * angular_rad_s
     wheels = np.array([linear_m_s - turn, linear_m_s + turn]) * 100.0
     fastest = float(np.abs(wheels).max())
@@ -249,11 +275,11 @@ def fill_point(msg: Any, x: float, y: float, tick: int, frame_id: str) -> Any:
 class GridLayout:
     """An occupancy grid: cell (i, j) spans [origin + (i, j) * resolution, + resolution) in the map frame."""
 
-    width: int              # cells along map X
-    height: int             # cells along map Y
+    width: int  # cells along map X
+    height: int  # cells along map Y
     resolution_m: float
-    origin_m: tuple[float, float]   # map (X, Y) of the lower corner of cell (0, 0)
-    data: np.ndarray        # int8 [height * width], row-major in Y (index = j * width + i)
+    origin_m: tuple[float, float]  # map (X, Y) of the lower corner of cell (0, 0)
+    data: np.ndarray  # int8 [height * width], row-major in Y (index = j * width + i)
 
 
 def occupancy_layout(solid: np.ndarray, lower_left: Sequence[float], cell_m: float) -> GridLayout:
@@ -263,8 +289,13 @@ def occupancy_layout(solid: np.ndarray, lower_left: Sequence[float], cell_m: flo
     """
     cells = np.asarray(solid) != 0
     data = np.where(cells.T, OCCUPIED, FREE).astype(np.int8).ravel()
-    return GridLayout(int(cells.shape[0]), int(cells.shape[1]), float(cell_m),
-                      (float(lower_left[0]), float(lower_left[1])), data)
+    return GridLayout(
+        int(cells.shape[0]),
+        int(cells.shape[1]),
+        float(cell_m),
+        (float(lower_left[0]), float(lower_left[1])),
+        data,
+    )
 
 
 def fill_occupancy_grid(msg: Any, layout: GridLayout, frame_id: str, tick: int = 0) -> Any:
@@ -319,8 +350,16 @@ def status_to_dict(msg: Any) -> dict[str, Any]:
     return out
 
 
-def observation_vector(proximity: np.ndarray, range_cm: float, bearing: float, x: float, y: float,
-                       yaw: float, collided: bool, done: bool) -> dict[str, np.ndarray]:
+def observation_vector(
+    proximity: np.ndarray,
+    range_cm: float,
+    bearing: float,
+    x: float,
+    y: float,
+    yaw: float,
+    collided: bool,
+    done: bool,
+) -> dict[str, np.ndarray]:
     """One robot's reading as the n = 1 columns of footbot_sim.engine.Observation (keyword arguments)."""
     return {
         "proximity": np.asarray(proximity, dtype=np.float64).reshape(1, -1),

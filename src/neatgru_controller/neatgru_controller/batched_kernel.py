@@ -74,10 +74,21 @@ def _gru(h: float, s_u: float, s_r: float, s_z: float, params: np.ndarray, q: in
 
 @njit(inline="always", **_JIT)
 def _general_tick(
-    g: int, base: int, n: int, node_kind: np.ndarray, node_gru: np.ndarray, link_start: np.ndarray,
-    link_source: np.ndarray, link_coef: np.ndarray, gru_params: np.ndarray, output_nodes: np.ndarray,
-    act: np.ndarray, count: np.ndarray, active: np.ndarray, sums: np.ndarray,
-) -> tuple[int, bool]:  # fmt: skip
+    g: int,
+    base: int,
+    n: int,
+    node_kind: np.ndarray,
+    node_gru: np.ndarray,
+    link_start: np.ndarray,
+    link_source: np.ndarray,
+    link_coef: np.ndarray,
+    gru_params: np.ndarray,
+    output_nodes: np.ndarray,
+    act: np.ndarray,
+    count: np.ndarray,
+    active: np.ndarray,
+    sums: np.ndarray,
+) -> tuple[int, bool]:
     """The original pass loop on one robot's rows. Returns (passes, whether the last pass changed no f)."""
     # Sensors have f = true once loaded, which makes "source is a sensor or its f is true" a single test.
     n_out = output_nodes.shape[1]
@@ -136,12 +147,26 @@ def _general_tick(
 
 @njit(inline="always", **_JIT)
 def _settled_tick(
-    g: int, op_start: np.ndarray, op_node: np.ndarray, op_kind: np.ndarray, op_gru: np.ndarray,
-    op_link_start: np.ndarray, op_link_end: np.ndarray, neuron_source: np.ndarray, neuron_weight: np.ndarray,
-    gru_source: np.ndarray, gru_coef: np.ndarray, fire_start: np.ndarray, fire_node: np.ndarray,
-    fire_is_neuron: np.ndarray, settled_passes: np.ndarray, gru_params: np.ndarray, act: np.ndarray,
-    count: np.ndarray, sums: np.ndarray,
-) -> int:  # fmt: skip
+    g: int,
+    op_start: np.ndarray,
+    op_node: np.ndarray,
+    op_kind: np.ndarray,
+    op_gru: np.ndarray,
+    op_link_start: np.ndarray,
+    op_link_end: np.ndarray,
+    neuron_source: np.ndarray,
+    neuron_weight: np.ndarray,
+    gru_source: np.ndarray,
+    gru_coef: np.ndarray,
+    fire_start: np.ndarray,
+    fire_node: np.ndarray,
+    fire_is_neuron: np.ndarray,
+    settled_passes: np.ndarray,
+    gru_params: np.ndarray,
+    act: np.ndarray,
+    count: np.ndarray,
+    sums: np.ndarray,
+) -> int:
     """The passes of one tick of a settled robot (its rows), with its flags fixed (see the module doc)."""
     n_pass = settled_passes[g]
     for _ in range(n_pass):
@@ -173,11 +198,35 @@ def _settled_tick(
 
 
 def _activate_all(topology: Topology, program: Program, state: State, tick: Tick) -> None:
-    (node_start, n_nodes, node_kind, node_gru, link_start, link_source, link_coef, gru_params,
-     output_nodes) = topology
-    (input_nodes, settled_active, op_start, op_node, op_kind, op_gru, op_link_start, op_link_end,
-     neuron_source, neuron_weight, gru_source, gru_coef, fire_start, fire_node, fire_is_neuron,
-     settled_passes) = program
+    (
+        node_start,
+        n_nodes,
+        node_kind,
+        node_gru,
+        link_start,
+        link_source,
+        link_coef,
+        gru_params,
+        output_nodes,
+    ) = topology
+    (
+        input_nodes,
+        settled_active,
+        op_start,
+        op_node,
+        op_kind,
+        op_gru,
+        op_link_start,
+        op_link_end,
+        neuron_source,
+        neuron_weight,
+        gru_source,
+        gru_coef,
+        fire_start,
+        fire_node,
+        fire_is_neuron,
+        settled_passes,
+    ) = program
     net_index, act, count, active, passes, settled = state
     inputs, skip, outputs = tick
     n_robots = net_index.shape[0]
@@ -204,19 +253,47 @@ def _activate_all(topology: Topology, program: Program, state: State, tick: Tick
                 count_r[j] += 1
             if settled[r]:
                 passes[r] = _settled_tick(
-                    g, op_start, op_node, op_kind, op_gru, op_link_start, op_link_end, neuron_source,
-                    neuron_weight, gru_source, gru_coef, fire_start, fire_node, fire_is_neuron,
-                    settled_passes, gru_params, act_r, count_r, sums,
-                )  # fmt: skip
+                    g,
+                    op_start,
+                    op_node,
+                    op_kind,
+                    op_gru,
+                    op_link_start,
+                    op_link_end,
+                    neuron_source,
+                    neuron_weight,
+                    gru_source,
+                    gru_coef,
+                    fire_start,
+                    fire_node,
+                    fire_is_neuron,
+                    settled_passes,
+                    gru_params,
+                    act_r,
+                    count_r,
+                    sums,
+                )
             else:
                 for k in range(n_in):
                     active_r[input_nodes[g, k]] = True
                 base = node_start[g]
                 n = n_nodes[g]
                 n_pass, fixed = _general_tick(
-                    g, base, n, node_kind, node_gru, link_start, link_source, link_coef, gru_params,
-                    output_nodes, act_r, count_r, active_r, sums,
-                )  # fmt: skip
+                    g,
+                    base,
+                    n,
+                    node_kind,
+                    node_gru,
+                    link_start,
+                    link_source,
+                    link_coef,
+                    gru_params,
+                    output_nodes,
+                    act_r,
+                    count_r,
+                    active_r,
+                    sums,
+                )
                 passes[r] = n_pass
                 if fixed:  # the flags reached their fixed point; check it is the precomputed one
                     same = True

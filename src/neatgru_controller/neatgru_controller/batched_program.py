@@ -82,10 +82,17 @@ def settled_flags(kinds: list[int], incoming: list[list[int]]) -> list[bool]:
 
 
 def compile_settled(
-    n_nodes: np.ndarray, node_start: np.ndarray, node_kind: np.ndarray, node_gru: np.ndarray,
-    link_start: np.ndarray, link_source: np.ndarray, link_coef: np.ndarray, input_nodes: np.ndarray,
-    output_nodes: np.ndarray, zero_column: int,
-) -> SettledProgram:  # fmt: skip
+    n_nodes: np.ndarray,
+    node_start: np.ndarray,
+    node_kind: np.ndarray,
+    node_gru: np.ndarray,
+    link_start: np.ndarray,
+    link_source: np.ndarray,
+    link_coef: np.ndarray,
+    input_nodes: np.ndarray,
+    output_nodes: np.ndarray,
+    zero_column: int,
+) -> SettledProgram:
     """The settled program of every network of a flattened batch (arrays as in `NetworkBatch`)."""
     all_kinds, all_gru, starts, sources = (a.tolist() for a in (node_kind, node_gru, link_start, link_source))
     active_all: list[bool] = []

@@ -69,7 +69,7 @@ class _Child:
                 gene.recurrent,
                 gene.trait_id,
                 gene.mutation_num,
-            )  # fmt: skip
+            )
         )
 
     def finish(self) -> Genome:
@@ -104,9 +104,16 @@ def _aligned(mom: Genome, dad: Genome) -> list[tuple[ConnectionGene | None, Conn
 
 
 def mate_multipoint(
-    mom: Genome, dad: Genome, genome_id: int, mom_fitness: float, dad_fitness: float,
-    rng: np.random.Generator, *, average: bool = False, interspecies: bool = False,
-) -> Genome:  # fmt: skip
+    mom: Genome,
+    dad: Genome,
+    genome_id: int,
+    mom_fitness: float,
+    dad_fitness: float,
+    rng: np.random.Generator,
+    *,
+    average: bool = False,
+    interspecies: bool = False,
+) -> Genome:
     """Matching genes from either parent at random (or averaged); disjoint/excess from the better parent."""
     mom_better = _first_is_better(mom_fitness, dad_fitness, mom, dad)
     child = _Child(mom, dad, genome_id)
@@ -115,12 +122,15 @@ def mate_multipoint(
         if gene_a is not None and gene_b is not None:
             if average:
                 chosen = ConnectionGene(
-                    gene_a.innovation, gene_a.in_id, gene_a.out_id,
-                    (gene_a.weight + gene_b.weight) / 2.0, True,
+                    gene_a.innovation,
+                    gene_a.in_id,
+                    gene_a.out_id,
+                    (gene_a.weight + gene_b.weight) / 2.0,
+                    True,
                     gene_a.recurrent if rng.random() > 0.5 else gene_b.recurrent,
                     gene_a.trait_id if rng.random() > 0.5 else gene_b.trait_id,
                     (gene_a.mutation_num + gene_b.mutation_num) / 2.0,
-                )  # fmt: skip
+                )
                 parent = mom if rng.random() > 0.5 else dad
                 if (not gene_a.enabled or not gene_b.enabled) and rng.random() < 0.75:
                     chosen.enabled = False
@@ -161,10 +171,15 @@ def mate_singlepoint(mom: Genome, dad: Genome, genome_id: int, rng: np.random.Ge
                 chosen, parent = gene_l, long_
             else:
                 chosen = ConnectionGene(
-                    gene_s.innovation, gene_s.in_id, gene_s.out_id, (gene_s.weight + gene_l.weight) / 2.0,
-                    gene_s.enabled and gene_l.enabled, gene_s.recurrent, gene_s.trait_id,
+                    gene_s.innovation,
+                    gene_s.in_id,
+                    gene_s.out_id,
+                    (gene_s.weight + gene_l.weight) / 2.0,
+                    gene_s.enabled and gene_l.enabled,
+                    gene_s.recurrent,
+                    gene_s.trait_id,
                     (gene_s.mutation_num + gene_l.mutation_num) / 2.0,
-                )  # fmt: skip
+                )
                 parent = short if rng.random() > 0.5 else long_
             counter += 1
         elif gene_s is not None:

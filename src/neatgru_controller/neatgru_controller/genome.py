@@ -131,8 +131,12 @@ class Genome:
             fields += [(f"node {n.id} id", n.id), (f"node {n.id} trait id", n.trait_id)]
         for c in self.connections:
             label = f"gene {c.innovation}"
-            fields += [(f"{label} innovation", c.innovation), (f"{label} input node", c.in_id),
-                       (f"{label} output node", c.out_id), (f"{label} trait id", c.trait_id)]
+            fields += [
+                (f"{label} innovation", c.innovation),
+                (f"{label} input node", c.in_id),
+                (f"{label} output node", c.out_id),
+                (f"{label} trait id", c.trait_id),
+            ]
         for label, value in fields:
             if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_ID:
                 big = isinstance(value, int) and value.bit_length() > 64

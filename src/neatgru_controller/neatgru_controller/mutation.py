@@ -97,9 +97,14 @@ def _mutated(
 
 
 def mutate_link_weights(
-    genome: Genome, rng: np.random.Generator, power: float, rate: float, *, severe_prob: float = 0.5,
+    genome: Genome,
+    rng: np.random.Generator,
+    power: float,
+    rate: float,
+    *,
+    severe_prob: float = 0.5,
     cap: float = 8.0,
-) -> None:  # fmt: skip
+) -> None:
     """Perturb or replace link weights (facts §8); every gene's mutation_num becomes its weight."""
     genes = genome.connections
     if not genes:
@@ -135,9 +140,14 @@ _GRU_VECTORS = ("U", "U_u", "U_r")
 
 
 def mutate_gru_weights(
-    genome: Genome, rng: np.random.Generator, power: float, rate: float, *, severe_prob: float = 0.1,
+    genome: Genome,
+    rng: np.random.Generator,
+    power: float,
+    rate: float,
+    *,
+    severe_prob: float = 0.1,
     cap: float = 8.0,
-) -> None:  # fmt: skip
+) -> None:
     """Perturb the 6 + 3m parameters of one uniformly chosen GRU node (no-op without GRUs)."""
     grus = genome.gru_nodes
     if not grus:
@@ -294,9 +304,13 @@ def _reaches_forward(genome: Genome, potential_in: int, potential_out: int) -> b
 
 
 def mutate_add_link(
-    genome: Genome, rng: np.random.Generator, tracker: InnovationTracker, *, tries: int = 20,
+    genome: Genome,
+    rng: np.random.Generator,
+    tracker: InnovationTracker,
+    *,
+    tries: int = 20,
     recur_only_prob: float = 0.2,
-) -> bool:  # fmt: skip
+) -> bool:
     """Add one new link (recurrent mode with probability recur_only_prob). Returns False if none was added."""
     nodes = genome.nodes
     first_nonsensor = 0
@@ -365,16 +379,24 @@ def mutate(genome: Genome, rng: np.random.Generator, config: Config, tracker: In
         mutate_node_trait(genome, rng)
     if rng.random() < config.mutate_link_weights_prob:
         mutate_link_weights(
-            genome, rng, config.weight_mut_power, config.mutate_gene_rate_prob,
-            severe_prob=config.link_severe_prob, cap=config.weight_cap,
-        )  # fmt: skip
+            genome,
+            rng,
+            config.weight_mut_power,
+            config.mutate_gene_rate_prob,
+            severe_prob=config.link_severe_prob,
+            cap=config.weight_cap,
+        )
     if rng.random() < config.mutate_toggle_enable_prob:
         mutate_toggle_enable(genome, rng)
     if rng.random() < config.mutate_gene_reenable_prob:
         mutate_gene_reenable(genome)
     if rng.random() < config.mutate_gru_link_weights_prob:
         mutate_gru_weights(
-            genome, rng, config.gru_weight_mut_power, config.mutate_gru_gene_rate_prob,
-            severe_prob=config.gru_severe_prob, cap=config.gru_weight_cap,
-        )  # fmt: skip
+            genome,
+            rng,
+            config.gru_weight_mut_power,
+            config.mutate_gru_gene_rate_prob,
+            severe_prob=config.gru_severe_prob,
+            cap=config.gru_weight_cap,
+        )
     return "weights"

@@ -78,9 +78,7 @@ class Network:
             enabled = [g for g in genome.incoming(n.id) if g.enabled]
             if n.kind is NodeKind.GRU:
                 coefficients = gru_link_coefficients(genome, n.id)
-                links = [
-                    _Link(index[g.in_id], 0.0, *coefficients[i]) for i, g in enumerate(enabled)
-                ]
+                links = [_Link(index[g.in_id], 0.0, *coefficients[i]) for i, g in enumerate(enabled)]
             else:
                 links = [_Link(index[g.in_id], g.weight) for g in enabled]
             self.nodes.append(_Node(n.id, n.kind, links, n.gru))

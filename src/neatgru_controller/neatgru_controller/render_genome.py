@@ -126,23 +126,49 @@ def render_genome(
             width, style = 0.4 + 2.6 * abs(c.weight) / max_w, "-"
         if c.in_id == c.out_id:
             rad, start, end = 0.0, (start[0] - 0.12, start[1] + 0.1), (start[0] + 0.12, start[1] + 0.1)
-            arrow = FancyArrowPatch(start, end, connectionstyle="arc3,rad=-2.5", arrowstyle="-|>",
-                                    mutation_scale=8, color=colour, lw=width, linestyle=style)
+            arrow = FancyArrowPatch(
+                start,
+                end,
+                connectionstyle="arc3,rad=-2.5",
+                arrowstyle="-|>",
+                mutation_scale=8,
+                color=colour,
+                lw=width,
+                linestyle=style,
+            )
         else:
             rad = 0.35 if (c.in_id, c.out_id) in back or start[0] >= end[0] else 0.0
             if rad == 0.0 and end[0] - start[0] > 1 and abs(end[1] - start[1]) < 0.5:
                 rad = 0.12  # a long level link would run through the nodes between its ends
-            arrow = FancyArrowPatch(start, end, connectionstyle=f"arc3,rad={rad}", arrowstyle="-|>",
-                                    mutation_scale=8, color=colour, lw=width, linestyle=style,
-                                    shrinkA=9, shrinkB=9, alpha=0.8)
+            arrow = FancyArrowPatch(
+                start,
+                end,
+                connectionstyle=f"arc3,rad={rad}",
+                arrowstyle="-|>",
+                mutation_scale=8,
+                color=colour,
+                lw=width,
+                linestyle=style,
+                shrinkA=9,
+                shrinkB=9,
+                alpha=0.8,
+            )
         ax.add_patch(arrow)
     labels = input_names(genome)
     outputs = dict(zip(genome.output_ids, OUTPUT_NAMES, strict=False))
     for n in genome.nodes:
         face, marker = NODE_STYLE[n.kind]
         x, y = pos[n.id]
-        ax.scatter([x], [y], s=420 if n.kind is NodeKind.GRU else 300, c=face, marker=marker,
-                   edgecolors="black", linewidths=1.5 if n.kind is NodeKind.GRU else 0.8, zorder=3)
+        ax.scatter(
+            [x],
+            [y],
+            s=420 if n.kind is NodeKind.GRU else 300,
+            c=face,
+            marker=marker,
+            edgecolors="black",
+            linewidths=1.5 if n.kind is NodeKind.GRU else 0.8,
+            zorder=3,
+        )
         text = labels.get(n.id, str(n.id))
         if n.is_sensor:
             ax.text(x - 0.15, y, text, ha="right", va="center", fontsize=7)
@@ -151,8 +177,16 @@ def render_genome(
         if n.id in outputs:
             ax.text(x + 0.15, y, outputs[n.id], ha="left", va="center", fontsize=7)
     legend = [
-        Line2D([], [], marker=NODE_STYLE[k][1], ls="", markerfacecolor=NODE_STYLE[k][0],
-               markeredgecolor="black", markersize=9, label=k.value)
+        Line2D(
+            [],
+            [],
+            marker=NODE_STYLE[k][1],
+            ls="",
+            markerfacecolor=NODE_STYLE[k][0],
+            markeredgecolor="black",
+            markersize=9,
+            label=k.value,
+        )
         for k in NodeKind
     ] + [
         Line2D([], [], color="#c0392b", label="weight > 0"),
@@ -163,8 +197,12 @@ def render_genome(
     ax.legend(handles=legend, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=7, frameon=False)
     n_gru = len(genome.gru_nodes)
     n_enabled = sum(c.enabled for c in genome.connections)
-    ax.set_title(title or f"genome {genome.id}: {len(genome.nodes)} nodes ({n_gru} GRU), "
-                 f"{n_enabled}/{len(genome.connections)} genes enabled", fontsize=10)
+    ax.set_title(
+        title
+        or f"genome {genome.id}: {len(genome.nodes)} nodes ({n_gru} GRU), "
+        f"{n_enabled}/{len(genome.connections)} genes enabled",
+        fontsize=10,
+    )
     ax.set_xlim(-1.2, n_cols + 0.1)  # room for the wheel labels right of the outputs
     ax.set_ylim(-tallest / 2 - 0.5, tallest / 2 + 0.5)
     ax.axis("off")

@@ -63,9 +63,14 @@ def _choose_dad(
 
 
 def reproduce_species(
-    species: Species, all_species: list[Species], sorted_species: list[Species], next_species_id: int,
-    rng: np.random.Generator, config: Config, tracker: InnovationTracker,
-) -> int:  # fmt: skip
+    species: Species,
+    all_species: list[Species],
+    sorted_species: list[Species],
+    next_species_id: int,
+    rng: np.random.Generator,
+    config: Config,
+    tracker: InnovationTracker,
+) -> int:
     """Make species.expected_offspring babies and place each in a species. Returns the next species id."""
     if species.expected_offspring <= 0:
         return next_species_id
@@ -101,16 +106,25 @@ def _mate(
     share = config.mate_multipoint_avg_prob / (config.mate_multipoint_avg_prob + config.mate_singlepoint_prob)
     if rng.random() < share:
         return mate_multipoint(
-            mom.genome, dad.genome, count, mom.orig_fitness, dad.orig_fitness, rng, average=True,
+            mom.genome,
+            dad.genome,
+            count,
+            mom.orig_fitness,
+            dad.orig_fitness,
+            rng,
+            average=True,
             interspecies=outside,
-        )  # fmt: skip
+        )
     return mate_singlepoint(mom.genome, dad.genome, count, rng)
 
 
 def epoch(
-    species: list[Species], next_species_id: int, rng: np.random.Generator, config: Config,
+    species: list[Species],
+    next_species_id: int,
+    rng: np.random.Generator,
+    config: Config,
     tracker: InnovationTracker,
-) -> tuple[list[Species], int]:  # fmt: skip
+) -> tuple[list[Species], int]:
     """Turn the evaluated generation (organisms' `fitness` set) into the next one.
 
     Returns the surviving species (members = the new babies, genome ids renumbered 0..N-1) and the next

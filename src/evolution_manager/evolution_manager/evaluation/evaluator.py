@@ -53,6 +53,7 @@ class EvaluationInfo:
 
 class Evaluator(ABC):
     """One evaluation backend; `evaluate` scores a generation, `run` returns raw outcomes."""
+
     name = "abstract"
 
     def __init__(self) -> None:
@@ -109,6 +110,7 @@ class Evaluator(ABC):
 
 class InProcessEvaluator(Evaluator):
     """Every (genome, trial) robot in one batched call in this process."""
+
     name = "inprocess"
 
     def _run(self, genomes: Sequence[Genome], task: Task, trials: TrialSet, options: SimOptions) -> Outcomes:
@@ -160,6 +162,7 @@ class _ChunkedEvaluator(Evaluator):
 
 class ProcessEvaluator(_ChunkedEvaluator):
     """Contiguous genome slices over spawned worker processes, one work item each."""
+
     name = "processes"
 
     def __init__(self, workers: int | None = None) -> None:
@@ -187,6 +190,7 @@ class ProcessEvaluator(_ChunkedEvaluator):
 
 class RosEvaluator(_ChunkedEvaluator):
     """Work items sent to ROS 2 `sim_worker_node`s through the evaluation client."""
+
     name = "ros"
 
     def __init__(self, workers: int | None = None, threads: int | None = None) -> None:

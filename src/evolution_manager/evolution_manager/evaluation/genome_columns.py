@@ -27,10 +27,15 @@ from neatgru_controller.genome import Genome, GenomeError
 COLUMNS_FORMAT = "neatnav-genome-columns"
 # (column, ConnectionGene field, value check): the row form's keys in the row form's order.
 _GENE_COLUMNS: tuple[tuple[str, str, str], ...] = (
-    ("innovation", "innovation", "int"), ("in", "in_id", "int"), ("out", "out_id", "int"),
-    ("weight", "weight", "block"), ("enabled", "enabled", "bool"), ("recurrent", "recurrent", "bool"),
-    ("trait_id", "trait_id", "int"), ("mutation_num", "mutation_num", "block"),
-)  # fmt: skip
+    ("innovation", "innovation", "int"),
+    ("in", "in_id", "int"),
+    ("out", "out_id", "int"),
+    ("weight", "weight", "block"),
+    ("enabled", "enabled", "bool"),
+    ("recurrent", "recurrent", "bool"),
+    ("trait_id", "trait_id", "int"),
+    ("mutation_num", "mutation_num", "block"),
+)
 _GRU_FIELDS = [f.name for f in dataclasses.fields(model.GruParams)]
 _GRU_SCALARS, _GRU_VECTORS = _GRU_FIELDS[:6], _GRU_FIELDS[6:]  # b, b_u, b_r, w, w_r, w_u; U, U_r, U_u
 
@@ -46,8 +51,9 @@ def genome_to_columns(genome: Genome) -> dict[str, Any]:
             for name in _GRU_VECTORS:
                 floats += node["gru"].pop(name)
     data["format"] = COLUMNS_FORMAT
-    data["connections"] = {col: [getattr(c, attr) for c in genes]
-                           for col, attr, check in _GENE_COLUMNS if check != "block"}
+    data["connections"] = {
+        col: [getattr(c, attr) for c in genes] for col, attr, check in _GENE_COLUMNS if check != "block"
+    }
     data["floats"] = base64.b64encode(np.array(floats, dtype="<f8").tobytes()).decode("ascii")
     return data
 
@@ -125,8 +131,12 @@ def _node(entry: Any, source: str, path: str) -> model.NodeGene:
         gru = model.GruParams(**{k: _scalar(g, k, "float", source, gp) for k in _GRU_SCALARS})
     elif "gru" in entry:
         raise GenomeError(f"{source}: field {path}gru: only GRU nodes carry GRU parameters")
-    return model.NodeGene(id=_scalar(entry, "id", "int", source, path), kind=kind,
-                    trait_id=_scalar(entry, "trait_id", "int", source, path), gru=gru)
+    return model.NodeGene(
+        id=_scalar(entry, "id", "int", source, path),
+        kind=kind,
+        trait_id=_scalar(entry, "trait_id", "int", source, path),
+        gru=gru,
+    )
 
 
 def genome_from_columns(data: Any, source: str = "genome", *, validate: bool = True) -> Genome:
@@ -150,8 +160,11 @@ def genome_from_columns(data: Any, source: str = "genome", *, validate: bool = T
         raise GenomeError(f"{source}: field nodes: must be a list")
     nodes = [_node(n, source, f"nodes[{i}].") for i, n in enumerate(nodes_data)]
     columns = _field(data, "connections", source, "")
-    listed = {col: _values(columns, col, check, source, "connections.")
-              for col, _, check in _GENE_COLUMNS if check != "block"}
+    listed = {
+        col: _values(columns, col, check, source, "connections.")
+        for col, _, check in _GENE_COLUMNS
+        if check != "block"
+    }
     if len({len(v) for v in listed.values()}) > 1:
         raise GenomeError(f"{source}: field connections: columns of different lengths")
     n_genes = len(listed["innovation"])
@@ -160,21 +173,30 @@ def genome_from_columns(data: Any, source: str = "genome", *, validate: bool = T
     gru_nodes = [n for n in nodes if n.gru is not None]
     expected = 2 * n_genes + 3 * sum(genes_into[n.id] for n in gru_nodes)
     if len(floats) != expected:
-        raise GenomeError(f"{source}: field floats: holds {len(floats)} values, the genes and GRU nodes "
-                          f"need {expected}")
+        raise GenomeError(
+            f"{source}: field floats: holds {len(floats)} values, the genes and GRU nodes need {expected}"
+        )
     listed["weight"], listed["mutation_num"] = floats[:n_genes], floats[n_genes : 2 * n_genes]
     at = 2 * n_genes
     for node in gru_nodes:
         m = genes_into[node.id]  # one slot per gene into the node, in gene order
         gru = node.gru
         assert gru is not None  # gru_nodes holds the nodes with GRU parameters
-        gru.U, gru.U_r, gru.U_u = (floats[at : at + m], floats[at + m : at + 2 * m],
-                                   floats[at + 2 * m : at + 3 * m])
+        gru.U, gru.U_r, gru.U_u = (
+            floats[at : at + m],
+            floats[at + m : at + 2 * m],
+            floats[at + 2 * m : at + 3 * m],
+        )
         at += 3 * m
     values = [listed[col] for col, _, _ in _GENE_COLUMNS]
     genes = [model.ConnectionGene(*row) for row in zip(*values, strict=True)]
-    genome = Genome(id=_scalar(data, "id", "int", source, ""), nodes=nodes, connections=genes, traits=traits,
-                    meta=dict(meta))
+    genome = Genome(
+        id=_scalar(data, "id", "int", source, ""),
+        nodes=nodes,
+        connections=genes,
+        traits=traits,
+        meta=dict(meta),
+    )
     if validate:
         genome.validate(source)
     if [n.id for n in nodes] != sorted(n.id for n in nodes):

@@ -84,8 +84,9 @@ def _finite_number(name: str, option: str, value: Any, *, minimum: float, strict
     ok = ok and (value > minimum if strict else value >= minimum)
     if not ok:
         relation = ">" if strict else ">="
-        raise EnvOptionError(f"{name}: option {option!r} must be a finite number {relation} {minimum}, "
-                             f"got {value!r}")  # fmt: skip
+        raise EnvOptionError(
+            f"{name}: option {option!r} must be a finite number {relation} {minimum}, got {value!r}"
+        )
     return float(value)
 
 
@@ -95,8 +96,9 @@ def _load_mazes(name: str, maze: Any, generator_seed: Any, n_mazes: Any) -> list
 
     if maze is None:
         if isinstance(generator_seed, bool) or not isinstance(generator_seed, int) or generator_seed < 0:
-            raise EnvOptionError(f"{name}: option 'generator_seed' must be an integer >= 0, "
-                                 f"got {generator_seed!r}")  # fmt: skip
+            raise EnvOptionError(
+                f"{name}: option 'generator_seed' must be an integer >= 0, got {generator_seed!r}"
+            )
         if isinstance(n_mazes, bool) or not isinstance(n_mazes, int) or n_mazes < 1:
             raise EnvOptionError(f"{name}: option 'n_mazes' must be an integer >= 1, got {n_mazes!r}")
         return [generate_environment(generator_seed + i) for i in range(n_mazes)]
@@ -110,8 +112,10 @@ def _load_mazes(name: str, maze: Any, generator_seed: Any, n_mazes: Any) -> list
         elif isinstance(item, str | Path):
             envs.extend(load_environment(path) for path in environment_files([item]))
         else:
-            raise EnvOptionError(f"{name}: option 'maze' must be a file, a directory, an Environment or a "
-                                 f"list of them, got {type(item).__name__}")  # fmt: skip
+            raise EnvOptionError(
+                f"{name}: option 'maze' must be a file, a directory, an Environment or a "
+                f"list of them, got {type(item).__name__}"
+            )
     return envs
 
 
@@ -120,8 +124,10 @@ def _sensors(name: str, sensors: Any) -> Any:
 
     if isinstance(sensors, str):
         if sensors.lower() not in SENSOR_PRESETS:
-            raise EnvOptionError(f"{name}: option 'sensors' must be one of {', '.join(SENSOR_PRESETS)} "
-                                 f"or a SensorConfig, got {sensors!r}")  # fmt: skip
+            raise EnvOptionError(
+                f"{name}: option 'sensors' must be one of {', '.join(SENSOR_PRESETS)} "
+                f"or a SensorConfig, got {sensors!r}"
+            )
         return getattr(presets, sensors.upper())
     if not isinstance(sensors, presets.SensorConfig):
         raise EnvOptionError(f"{name}: option 'sensors' must be a preset name or a SensorConfig")
@@ -164,8 +170,16 @@ def make_settings(
         from footbot_sim.environment import empty_arena
         from footbot_sim.sensors import RANGE_ONLY
 
-        return EnvSettings(task, (empty_arena(NO_BEARING_ARENA_M),), np.full(1, np.nan), RANGE_ONLY, ticks,
-                           radius, shaping, tuple(NO_BEARING_YAWS))  # fmt: skip
+        return EnvSettings(
+            task,
+            (empty_arena(NO_BEARING_ARENA_M),),
+            np.full(1, np.nan),
+            RANGE_ONLY,
+            ticks,
+            radius,
+            shaping,
+            tuple(NO_BEARING_YAWS),
+        )
     from footbot_sim.astar import astar_original_m
 
     envs = _load_mazes(name, maze, generator_seed, n_mazes)
@@ -181,8 +195,9 @@ def check_actions(action: Any, n: int, single: bool) -> np.ndarray:
     except (TypeError, ValueError):
         raise ValueError(f"action: expected a float array of shape {expected}, got {action!r}") from None
     if values.shape != expected:
-        raise ValueError(f"action: expected shape {expected} (left, right wheel in [-1, 1]), "
-                         f"got {values.shape}")  # fmt: skip
+        raise ValueError(
+            f"action: expected shape {expected} (left, right wheel in [-1, 1]), got {values.shape}"
+        )
     if not np.isfinite(values).all():
         raise ValueError("action: wheel commands must be finite numbers (got NaN or inf)")
     return np.clip(values.reshape(n, 2), -1.0, 1.0)
@@ -236,8 +251,10 @@ class FootbotBatch:
             world = np.broadcast_to(given, (count,)) if shape_ok else np.zeros(0)
             integral = not isinstance(index, bool) and np.issubdtype(world.dtype, np.integer)
             if not integral or world.min() < 0 or world.max() >= n_worlds:
-                raise ValueError(f"reset: option 'maze_index' must be an integer in [0, {n_worlds}) or "
-                                 f"{count} of them, got {index!r}")  # fmt: skip
+                raise ValueError(
+                    f"reset: option 'maze_index' must be an integer in [0, {n_worlds}) or "
+                    f"{count} of them, got {index!r}"
+                )
         start = self.worlds.start[world].copy()
         yaws = self.settings.start_yaws
         yaw = options.get("yaw")

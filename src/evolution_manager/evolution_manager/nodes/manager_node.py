@@ -30,6 +30,7 @@ from neatnav_interfaces.srv import Evaluate, RunStatus, StartRun, StopRun
 
 class ManagerNode(Node):
     """Evaluate genomes through ROS workers; start, watch and stop evolution runs (services)."""
+
     def __init__(self) -> None:
         super().__init__("evolution_manager")
         self.declare_parameter("workers", 2)
@@ -58,8 +59,12 @@ class ManagerNode(Node):
                 raise ValueError("evaluate: 'genomes' lists no genome file")
             genomes = [load_genome(p) for p in paths]
             limit = float(request.time_limit_s) or None
-            task = make_task(request.experiment or "bearing", int(request.seed),
-                             n_trials=int(request.trials) or None, time_limit_s=limit)
+            task = make_task(
+                request.experiment or "bearing",
+                int(request.seed),
+                n_trials=int(request.trials) or None,
+                time_limit_s=limit,
+            )
             if self.evaluator is None:
                 os.environ["NEATNAV_ROS_SPAWN_WORKERS"] = "1" if self._value("spawn_workers") else "0"
                 self.evaluator = RosEvaluator(int(self._value("workers")))
@@ -94,7 +99,7 @@ class ManagerNode(Node):
         response.started, response.running = self.run is not None, self._running()
         response.run_dir = self.run_dir
         response.finished = self.run is not None and not response.running
-        response.returncode = int(self.run.returncode) if response.finished else 0   # type: ignore[union-attr]
+        response.returncode = int(self.run.returncode) if response.finished else 0  # type: ignore[union-attr]
         if self.run_dir and table.is_file():
             response.generations_logged = max(0, len(table.read_text().splitlines()) - 1)
         return response

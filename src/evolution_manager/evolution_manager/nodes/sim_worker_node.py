@@ -23,6 +23,7 @@ from evolution_manager.ros.qos import WORK_QOS
 
 class SimWorkerNode(Node):
     """Runs the work items addressed to it on a thread of its own; beats while it works."""
+
     def __init__(self) -> None:
         super().__init__(f"sim_worker_{os.getpid()}")
         self.worker = str(self.declare_parameter("worker_name", f"worker_{os.getpid()}").value)
@@ -41,8 +42,12 @@ class SimWorkerNode(Node):
         self.get_logger().info(f"{self.worker} ready")
 
     def _beat(self) -> None:
-        payload = {"worker": self.worker, "pid": os.getpid(), "busy": self.busy,
-                   "batches_done": self.batches_done}
+        payload = {
+            "worker": self.worker,
+            "pid": os.getpid(),
+            "busy": self.busy,
+            "batches_done": self.batches_done,
+        }
         self.pub_heartbeat.publish(String(data=json.dumps(payload)))
 
     def _on_work(self, msg: String) -> None:

@@ -40,10 +40,23 @@ from mcap_ros2 import __version__ as mcap_ros2_version
 from mcap_ros2.decoder import DecoderFactory
 
 EPISODE_METADATA = "neatnav.episode"
-DEFAULT_CHUNK_BYTES = 8 * 1024     # about 10 ticks of one robot: a kill loses at most ~1 s of episode
+DEFAULT_CHUNK_BYTES = 8 * 1024  # about 10 ticks of one robot: a kill loses at most ~1 s of episode
 _PRIMITIVES = {
-    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32", "uint32",
-    "int64", "uint64", "string", "wstring",
+    "bool",
+    "byte",
+    "char",
+    "float32",
+    "float64",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "int64",
+    "uint64",
+    "string",
+    "wstring",
 }
 _SEPARATOR = "=" * 80
 
@@ -85,7 +98,7 @@ def _field_types(package: str, text: str) -> list[tuple[str, str]]:
         line = raw_line.split("#", 1)[0].strip()
         if not line or "=" in line.split()[0] or len(line.split()) < 2:
             continue
-        if re.match(r"^\S+\s+[A-Z0-9_]+\s*=", line):   # constants
+        if re.match(r"^\S+\s+[A-Z0-9_]+\s*=", line):  # constants
             continue
         base = re.sub(r"\[.*\]$", "", line.split()[0])
         base = re.sub(r"<=\d+$", "", base)
@@ -162,7 +175,7 @@ def cdr_stamp_ns(datatype: str, cdr: bytes) -> int | None:
         return None
     order = "<" if cdr[1] & 1 else ">"
     if layout == "element" and struct.unpack_from(order + "I", cdr, 4)[0] == 0:
-        return None   # an empty array has no stamp
+        return None  # an empty array has no stamp
     sec, nanosec = struct.unpack_from(order + "iI", cdr, offset)
     return sec * 1_000_000_000 + nanosec
 
@@ -183,7 +196,7 @@ class SimTimeLog:
 
 
 # ---------------------------------------------------------------------------------------------- QoS
-INFINITE_DURATION_NS = 2**63 - 1   # rmw's "infinite" deadline, lifespan and lease
+INFINITE_DURATION_NS = 2**63 - 1  # rmw's "infinite" deadline, lifespan and lease
 
 
 def qos_profiles_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
@@ -192,6 +205,7 @@ def qos_profiles_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
     A profile has history, reliability, durability, liveliness (policy names, any case), depth, and
     deadline_ns, lifespan_ns, liveliness_lease_duration_ns (nanoseconds; missing = infinite).
     """
+
     def duration(profile: Mapping[str, Any], key: str) -> list[str]:
         sec, nsec = divmod(int(profile.get(f"{key}_ns", INFINITE_DURATION_NS)), 1_000_000_000)
         return [f"  {key}:", f"    sec: {sec}", f"    nsec: {nsec}"]
@@ -199,11 +213,17 @@ def qos_profiles_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
     lines: list[str] = []
     for qos in profiles:
         liveliness = str(qos.get("liveliness", "automatic")).lower()
-        lines += [f"- history: {str(qos['history']).lower()}", f"  depth: {int(qos['depth'])}",
-                  f"  reliability: {str(qos['reliability']).lower()}",
-                  f"  durability: {str(qos['durability']).lower()}", *duration(qos, "deadline"),
-                  *duration(qos, "lifespan"), f"  liveliness: {liveliness}",
-                  *duration(qos, "liveliness_lease_duration"), "  avoid_ros_namespace_conventions: false"]
+        lines += [
+            f"- history: {str(qos['history']).lower()}",
+            f"  depth: {int(qos['depth'])}",
+            f"  reliability: {str(qos['reliability']).lower()}",
+            f"  durability: {str(qos['durability']).lower()}",
+            *duration(qos, "deadline"),
+            *duration(qos, "lifespan"),
+            f"  liveliness: {liveliness}",
+            *duration(qos, "liveliness_lease_duration"),
+            "  avoid_ros_namespace_conventions: false",
+        ]
     return "\n".join(lines)
 
 
@@ -216,7 +236,7 @@ class _WriteThrough:
 
     def write(self, data: bytes) -> int:
         view = memoryview(data)
-        while view.nbytes:   # raw writes may be partial
+        while view.nbytes:  # raw writes may be partial
             written = self._raw.write(view)
             view = view[written:]
         return len(data)
@@ -235,8 +255,14 @@ class EpisodeRecorder:
     profile are those that mcap_ros2.writer.Writer writes, so its reader (and every ros2 tool) decodes them.
     """
 
-    def __init__(self, path: str | Path, *, metadata: dict[str, str] | None = None,
-                 environment_file: str | Path | None = None, chunk_bytes: int = DEFAULT_CHUNK_BYTES) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        metadata: dict[str, str] | None = None,
+        environment_file: str | Path | None = None,
+        chunk_bytes: int = DEFAULT_CHUNK_BYTES,
+    ) -> None:
         self.path = Path(path)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -264,8 +290,14 @@ class EpisodeRecorder:
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
 
-    def write(self, topic: str, datatype: str, cdr: bytes, log_time_ns: int | None = None,
-              offered_qos_profiles: str = "") -> None:
+    def write(
+        self,
+        topic: str,
+        datatype: str,
+        cdr: bytes,
+        log_time_ns: int | None = None,
+        offered_qos_profiles: str = "",
+    ) -> None:
         """Append one CDR-encoded message of `datatype` (pkg/msg/Type) on `topic`.
 
         `offered_qos_profiles` (`qos_profiles_yaml`) is stored with the topic's channel, on its first message.
@@ -278,12 +310,14 @@ class EpisodeRecorder:
                 text = message_definition(datatype).encode()
                 schema_id = self._writer.register_schema(name, SchemaEncoding.ROS2, text)
                 self._schemas[name] = schema_id
-            channel_id = self._writer.register_channel(topic, MessageEncoding.CDR, schema_id,
-                                                       {"offered_qos_profiles": offered_qos_profiles})
+            channel_id = self._writer.register_channel(
+                topic, MessageEncoding.CDR, schema_id, {"offered_qos_profiles": offered_qos_profiles}
+            )
             self._channels[topic] = channel_id
         stamp = time.time_ns() if log_time_ns is None else int(log_time_ns)
-        self._writer.add_message(channel_id, log_time=stamp, data=bytes(cdr), publish_time=stamp,
-                                 sequence=self.message_count)
+        self._writer.add_message(
+            channel_id, log_time=stamp, data=bytes(cdr), publish_time=stamp, sequence=self.message_count
+        )
         self.message_count += 1
 
     def close(self) -> None:
@@ -303,10 +337,10 @@ class EpisodeRecorder:
 @dataclass
 class BagMessage:
     topic: str
-    datatype: str          # pkg/msg/Type
+    datatype: str  # pkg/msg/Type
     log_time_ns: int
-    message: Any           # decoded by mcap-ros2-support (attribute access like rclpy messages)
-    cdr: bytes = b""       # the message as recorded (for playback)
+    message: Any  # decoded by mcap-ros2-support (attribute access like rclpy messages)
+    cdr: bytes = b""  # the message as recorded (for playback)
 
 
 @dataclass
@@ -315,8 +349,8 @@ class EpisodeBag:
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     attachments: dict[str, bytes] = field(default_factory=dict)
     messages: list[BagMessage] = field(default_factory=list)
-    truncated: bool = False          # the file ends without a footer (recording killed)
-    channels: dict[str, dict[str, str]] = field(default_factory=dict)   # topic -> channel metadata
+    truncated: bool = False  # the file ends without a footer (recording killed)
+    channels: dict[str, dict[str, str]] = field(default_factory=dict)  # topic -> channel metadata
 
     def latched(self, topic: str) -> bool:
         """Whether the topic was published transient-local (/tf_static, /map): replay it latched."""
@@ -352,8 +386,9 @@ def _records(path: Path) -> Iterator[Any]:
         # No record is longer than the file: a damaged length field must not allocate gigabytes.
         limit = max(os.fstat(raw.fileno()).st_size, 1)
         stream: Any = _FileBounded(raw, limit)  # mcap reads any object with read(); it annotates files
-        reader = StreamReader(stream, skip_magic=False, emit_chunks=True, validate_crcs=True,
-                              record_size_limit=limit)  # fmt: skip
+        reader = StreamReader(
+            stream, skip_magic=False, emit_chunks=True, validate_crcs=True, record_size_limit=limit
+        )
         counted = getattr(reader, "_stream", None)  # mcap's ReadDataStream: bytes read so far
         offset = 0
         records = reader.records
@@ -399,7 +434,7 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBa
         except (McapError, EOFError, ValueError, OSError, struct.error, IndexError, KeyError) as exc:
             if not bag.messages and not schemas and not bag.metadata:
                 raise BagError(f"{bag_path}: not a readable MCAP file ({exc})") from exc
-            break   # a record cut by a kill: keep everything before it
+            break  # a record cut by a kill: keep everything before it
         if isinstance(record, Schema):
             schemas[record.id] = record
         elif isinstance(record, Channel):
@@ -417,23 +452,27 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBa
                 continue
             schema = schemas.get(channel.schema_id)
             if schema is None:
-                raise BagError(f"{bag_path}: channel {channel.topic} refers to unknown schema id "
-                               f"{channel.schema_id}")  # fmt: skip
+                raise BagError(
+                    f"{bag_path}: channel {channel.topic} refers to unknown schema id {channel.schema_id}"
+                )
             data = bytes(record.data)
             try:
                 decoder = decoders.get(channel.schema_id)
                 if decoder is None:
                     decoder = factory.decoder_for(channel.message_encoding, schema)
                     if decoder is None:
-                        raise BagError(f"{bag_path}: no decoder for {schema.name} "
-                                       f"({channel.message_encoding})")  # fmt: skip
+                        raise BagError(
+                            f"{bag_path}: no decoder for {schema.name} ({channel.message_encoding})"
+                        )
                     decoders[channel.schema_id] = decoder
                 message = decoder(data)
             except BagError:
                 raise
             except Exception as exc:  # noqa: BLE001 - the ros2 decoder raises many types on bad bytes
-                raise BagError(f"{bag_path}: message {len(bag.messages)} on {channel.topic} ({schema.name}) "
-                               f"does not decode ({type(exc).__name__}: {exc})") from None  # fmt: skip
+                raise BagError(
+                    f"{bag_path}: message {len(bag.messages)} on {channel.topic} ({schema.name}) "
+                    f"does not decode ({type(exc).__name__}: {exc})"
+                ) from None
             bag.messages.append(BagMessage(channel.topic, schema.name, record.log_time, message, data))
         elif type(record).__name__ == "Footer":
             bag.truncated = False

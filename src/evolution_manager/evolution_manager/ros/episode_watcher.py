@@ -38,11 +38,14 @@ LATCHED_TOPICS = frozenset({common.TF_STATIC, common.MAP})  # published once, no
 
 def episode_topics(robot: str, sensors: str) -> list[tuple[str, Any, str, QoSProfile]]:
     """(absolute topic, message class, datatype, QoS) of everything one robot's episode publishes."""
+
     def own(name: str) -> str:
         return "/" + common.topic(robot, name)
 
-    scans = [("/" + topic, LaserScan, "sensor_msgs/msg/LaserScan")
-             for topic, _ in common.scan_topics(robot, sensors)]
+    scans = [
+        ("/" + topic, LaserScan, "sensor_msgs/msg/LaserScan")
+        for topic, _ in common.scan_topics(robot, sensors)
+    ]
     topics = [
         (common.CLOCK, Clock, "rosgraph_msgs/msg/Clock"),
         (common.TF, TFMessage, "tf2_msgs/msg/TFMessage"),
@@ -55,27 +58,40 @@ def episode_topics(robot: str, sensors: str) -> list[tuple[str, Any, str, QoSPro
         (own(common.COLLISION), Bool, "std_msgs/msg/Bool"),
         (own(common.STATUS), EpisodeStatus, "neatnav_interfaces/msg/EpisodeStatus"),
     ]
-    latched = [(common.TF_STATIC, TFMessage, "tf2_msgs/msg/TFMessage"),
-               (common.MAP, OccupancyGrid, "nav_msgs/msg/OccupancyGrid")]
-    commands = [(own(common.WHEEL_SPEEDS), Float64MultiArray, "std_msgs/msg/Float64MultiArray"),
-                (own(common.CMD_VEL), Twist, "geometry_msgs/msg/Twist")]
+    latched = [
+        (common.TF_STATIC, TFMessage, "tf2_msgs/msg/TFMessage"),
+        (common.MAP, OccupancyGrid, "nav_msgs/msg/OccupancyGrid"),
+    ]
+    commands = [
+        (own(common.WHEEL_SPEEDS), Float64MultiArray, "std_msgs/msg/Float64MultiArray"),
+        (own(common.CMD_VEL), Twist, "geometry_msgs/msg/Twist"),
+    ]
     assert len(commands) == COMMAND_TOPICS
-    return ([(*t, common.SENSOR_QOS) for t in topics] + [(*t, common.LATCHED_QOS) for t in latched]
-            + [(*t, common.SENSOR_QOS) for t in commands])
+    return (
+        [(*t, common.SENSOR_QOS) for t in topics]
+        + [(*t, common.LATCHED_QOS) for t in latched]
+        + [(*t, common.SENSOR_QOS) for t in commands]
+    )
 
 
 def episode_services(robot: str) -> list[str]:
     """The simulator's services (neatnav_interfaces/srv: ResetEpisode, LoadEnvironment, GetEpisodeStatus)."""
-    return ["/" + common.topic(robot, name)
-            for name in (common.RESET_SERVICE, common.LOAD_SERVICE, common.STATUS_SERVICE)]
+    return [
+        "/" + common.topic(robot, name)
+        for name in (common.RESET_SERVICE, common.LOAD_SERVICE, common.STATUS_SERVICE)
+    ]
 
 
 def offered_qos(profile: QoSProfile) -> dict[str, Any]:
     """An rclpy QoSProfile as `evolution_manager.ros.bag.qos_profiles_yaml` takes it."""
     return {
-        "history": profile.history.name, "depth": profile.depth, "reliability": profile.reliability.name,
-        "durability": profile.durability.name, "liveliness": profile.liveliness.name,
-        "deadline_ns": profile.deadline.nanoseconds, "lifespan_ns": profile.lifespan.nanoseconds,
+        "history": profile.history.name,
+        "depth": profile.depth,
+        "reliability": profile.reliability.name,
+        "durability": profile.durability.name,
+        "liveliness": profile.liveliness.name,
+        "deadline_ns": profile.deadline.nanoseconds,
+        "lifespan_ns": profile.lifespan.nanoseconds,
         "liveliness_lease_duration_ns": profile.liveliness_lease_duration.nanoseconds,
     }
 
@@ -83,8 +99,9 @@ def offered_qos(profile: QoSProfile) -> dict[str, Any]:
 @dataclass
 class EpisodeOutcome:
     """How one launched episode ended."""
-    status: dict[str, Any] | None     # the last status (footbot_sim.ros_msgs.status_to_dict; done at the end)
-    wall_s: float                      # from the reset call to the final status
+
+    status: dict[str, Any] | None  # the last status (footbot_sim.ros_msgs.status_to_dict; done at the end)
+    wall_s: float  # from the reset call to the final status
     timed_out: bool
     recorded_messages: int
     # Recording only: per stamped per-tick topic, how many of the ticks 0..final tick are not in the bag.
@@ -93,6 +110,7 @@ class EpisodeOutcome:
 
 class EpisodeWatcher(Node):
     """The launcher's node: resets the episode, polls or records its topics."""
+
     def __init__(self, robot: str, recorder: EpisodeRecorder | None, sensors: str = "evolved_12") -> None:
         super().__init__("neatnav_launch")
         self.robot = robot
@@ -115,7 +133,7 @@ class EpisodeWatcher(Node):
             self.last_message_at = time.monotonic()
             if self.recorder is not None:
                 qos = self._qos.get(topic)
-                if qos is None:   # rosbag2 stores what the publishers offer, once per topic
+                if qos is None:  # rosbag2 stores what the publishers offer, once per topic
                     infos = self.get_publishers_info_by_topic(topic)
                     qos = self._qos[topic] = qos_profiles_yaml([offered_qos(i.qos_profile) for i in infos])
                 self.recorder.write(topic, datatype, data, self.sim_time.log_time(datatype, data), qos)
@@ -124,6 +142,7 @@ class EpisodeWatcher(Node):
                     self.ticks.setdefault(topic, set()).add(round(stamp / TICK_NS))
             if is_status:
                 self.status = status_to_dict(deserialize_message(data, EpisodeStatus))
+
         return on_message
 
     def dropped_ticks(self, final_tick: int) -> dict[str, int]:
@@ -136,11 +155,13 @@ class EpisodeWatcher(Node):
         """The simulator serves resets, a controller publishes, and (if recording) every topic matched."""
         if not self.reset_client.service_is_ready():
             return False
-        if self.count_publishers(common.topic(self.robot, common.WHEEL_SPEEDS)) < 1 and \
-                self.count_publishers(common.topic(self.robot, common.CMD_VEL)) < 1:
+        if (
+            self.count_publishers(common.topic(self.robot, common.WHEEL_SPEEDS)) < 1
+            and self.count_publishers(common.topic(self.robot, common.CMD_VEL)) < 1
+        ):
             return False
         # Every simulator topic has its publisher matched (commands come from the controller).
-        return all(sub.get_publisher_count() >= 1 for sub in self.subs[:len(self.subs) - COMMAND_TOPICS])
+        return all(sub.get_publisher_count() >= 1 for sub in self.subs[: len(self.subs) - COMMAND_TOPICS])
 
     def poll_status(self) -> None:
         """Ask the simulator for its latest status (the monitor path when nothing is recorded)."""
@@ -162,10 +183,15 @@ def ros_session() -> Iterator[None]:
         rclpy.try_shutdown()
 
 
-def watch_episode(robot: str, recorder: EpisodeRecorder | None, timeout_s: float,
-                  ready_timeout_s: float = 180.0, check: Callable[[], None] | None = None,
-                  sensors: str = "evolved_12",
-                  progress: Callable[[dict[str, Any]], None] | None = None) -> EpisodeOutcome:
+def watch_episode(
+    robot: str,
+    recorder: EpisodeRecorder | None,
+    timeout_s: float,
+    ready_timeout_s: float = 180.0,
+    check: Callable[[], None] | None = None,
+    sensors: str = "evolved_12",
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> EpisodeOutcome:
     """Wait for the nodes, reset the episode, spin until its final status; rclpy must be initialised.
 
     `check()` is called while waiting and may raise (the launcher uses it to report a node that died).

@@ -35,9 +35,17 @@ from evolution_manager.ros.qos import WORK_QOS
 
 class RosEvaluationClient:
     """The manager side of the ROS backend: sends work items, collects replies."""
-    def __init__(self, workers: int = 2, *, spawn: bool | None = None, batch_timeout_s: float = 300.0,
-                 heartbeat_timeout_s: float = 3.0, discovery_timeout_s: float = 60.0,
-                 threads: int | None = None) -> None:
+
+    def __init__(
+        self,
+        workers: int = 2,
+        *,
+        spawn: bool | None = None,
+        batch_timeout_s: float = 300.0,
+        heartbeat_timeout_s: float = 3.0,
+        discovery_timeout_s: float = 60.0,
+        threads: int | None = None,
+    ) -> None:
         self.workers = max(1, int(workers))
         # numba threads per spawned worker: by default the cores shared out, so workers never oversubscribe.
         self.threads = max(1, int(threads)) if threads else max(1, (os.cpu_count() or 1) // self.workers)
@@ -46,7 +54,7 @@ class RosEvaluationClient:
         self.discovery_timeout_s = discovery_timeout_s
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
         if not os.environ.get("ROS_DOMAIN_ID"):
-            os.environ["ROS_DOMAIN_ID"] = str(default_domain_id())   # a domain of our own
+            os.environ["ROS_DOMAIN_ID"] = str(default_domain_id())  # a domain of our own
         # Results carry this token back, so two managers on one domain never take each other's replies.
         self.token = f"{os.uname().nodename}:{os.getpid()}:{id(self)}"
         self.context = Context()
@@ -59,7 +67,7 @@ class RosEvaluationClient:
         self.node.create_subscription(String, RESULT_TOPIC, self._on_result, WORK_QOS)
         self.scheduler: BatchScheduler | None = None
         self.seen: dict[str, float] = {}
-        self.log: list[str] = []     # what happened to batches (re-dispatches), for callers and tests
+        self.log: list[str] = []  # what happened to batches (re-dispatches), for callers and tests
         self.processes: list[subprocess.Popen[bytes]] = []
         if spawn if spawn is not None else os.environ.get("NEATNAV_ROS_SPAWN_WORKERS", "1") != "0":
             self._spawn_workers()
@@ -69,8 +77,12 @@ class RosEvaluationClient:
         for k in range(self.workers):
             name = f"worker_{os.getpid()}_{k}"
             self.processes.append(
-                start_node("evolution_manager.nodes.sim_worker_node",
-                           {"worker_name": name, "threads": self.threads}, domain))
+                start_node(
+                    "evolution_manager.nodes.sim_worker_node",
+                    {"worker_name": name, "threads": self.threads},
+                    domain,
+                )
+            )
 
     def _on_heartbeat(self, msg: String) -> None:
         try:
@@ -112,8 +124,9 @@ class RosEvaluationClient:
         """Run every work item on the live workers; the replies in request order."""
         live = self.wait_for_workers(self.workers, self.discovery_timeout_s)
         if not live:
-            raise WorkerError(f"no sim_worker_node answered on {HEARTBEAT_TOPIC} "
-                              f"within {self.discovery_timeout_s:g} s")
+            raise WorkerError(
+                f"no sim_worker_node answered on {HEARTBEAT_TOPIC} within {self.discovery_timeout_s:g} s"
+            )
         scheduler = BatchScheduler(len(requests), self.batch_timeout_s, self.heartbeat_timeout_s)
         now = time.monotonic()
         for worker, seen in self.seen.items():
@@ -126,13 +139,22 @@ class RosEvaluationClient:
                     self.log.append(f"batch {batch} taken back from {worker}: {reason}")
                     self.node.get_logger().warning(self.log[-1])
                 for batch, worker in scheduler.assign(now):
-                    payload = {"batch": batch, "worker": worker, "client": self.token,
-                               "request": requests[batch]}
+                    payload = {
+                        "batch": batch,
+                        "worker": worker,
+                        "client": self.token,
+                        "request": requests[batch],
+                    }
                     self.pub_work.publish(String(data=json.dumps(payload)))
-                if not scheduler.alive(now) and not scheduler.assigned and \
-                        now - max(self.seen.values(), default=0.0) > self.discovery_timeout_s:
-                    raise WorkerError("every sim_worker_node is gone; batches left: "
-                                      f"{len(requests) - len(scheduler.replies)}")
+                if (
+                    not scheduler.alive(now)
+                    and not scheduler.assigned
+                    and now - max(self.seen.values(), default=0.0) > self.discovery_timeout_s
+                ):
+                    raise WorkerError(
+                        "every sim_worker_node is gone; batches left: "
+                        f"{len(requests) - len(scheduler.replies)}"
+                    )
                 self.executor.spin_once(timeout_sec=0.02)
             return scheduler.ordered_replies()
         finally:

@@ -34,7 +34,7 @@ class NodeExitedError(ValueError):
 class ControllerSpec:
     """Which controller node drives the robot: I-Bug, or a genome with its experiment's I/O."""
 
-    kind: str                  # "genome" or "ibug"
+    kind: str  # "genome" or "ibug"
     genome: Path | None = None
     experiment: str = "bearing"
 
@@ -61,12 +61,18 @@ def parse_controller(text: str) -> ControllerSpec:
     raise ValueError(f"--controller: expected 'genome:FILE[@bearing|@no-bearing]' or 'ibug', got {text!r}")
 
 
-def simulator_params(env: Path, sensors: str, lockstep: bool, rate: float, robot: str, clamp: bool,
-                     time_limit_ticks: int) -> dict[str, Any]:
+def simulator_params(
+    env: Path, sensors: str, lockstep: bool, rate: float, robot: str, clamp: bool, time_limit_ticks: int
+) -> dict[str, Any]:
     """Parameters of `simulator_node` for one episode (the wheel clamp only for evolved controllers)."""
     return {
-        "environment": str(env), "sensors": sensors, "lockstep": lockstep, "real_time_factor": float(rate),
-        "robot_name": robot, "max_wheel_cm_s": MAX_WHEEL_CM_S if clamp else -1.0, "autostart": False,
+        "environment": str(env),
+        "sensors": sensors,
+        "lockstep": lockstep,
+        "real_time_factor": float(rate),
+        "robot_name": robot,
+        "max_wheel_cm_s": MAX_WHEEL_CM_S if clamp else -1.0,
+        "autostart": False,
         "time_limit_ticks": int(time_limit_ticks),
     }
 
@@ -81,15 +87,29 @@ def controller_node(spec: ControllerSpec, robot: str, source: str = "scan") -> t
     if spec.kind == IBUG:
         return "ibug_controller.nodes.ibug_node", {"robot_name": robot, "sensor_source": source}
     return "neatgru_controller.nodes.genome_controller_node", {
-        "genome": str(spec.genome), "task_io": spec.experiment, "robot_name": robot, "sensor_source": source,
+        "genome": str(spec.genome),
+        "task_io": spec.experiment,
+        "robot_name": robot,
+        "sensor_source": source,
     }
 
 
-def launch_episode(env: Path, controller: str, *, record: Path | None = None, lockstep: bool = True,
-                   rate: float = 1.0, robot: str = "bot0", sensor_source: str = "scan",
-                   time_limit_ticks: int = 3000, timeout_s: float = 600.0, domain_id: int | None = None,
-                   log_dir: Path | None = None, announce: Callable[[dict[str, Any]], None] | None = None,
-                   progress: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
+def launch_episode(
+    env: Path,
+    controller: str,
+    *,
+    record: Path | None = None,
+    lockstep: bool = True,
+    rate: float = 1.0,
+    robot: str = "bot0",
+    sensor_source: str = "scan",
+    time_limit_ticks: int = 3000,
+    timeout_s: float = 600.0,
+    domain_id: int | None = None,
+    log_dir: Path | None = None,
+    announce: Callable[[dict[str, Any]], None] | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> dict[str, Any]:
     """Run one episode over ROS; the report (outcome, wall time in s, exit codes) as a JSON-able dict.
 
     `announce({"domain_id", "topics", "services", "log_dir"})` is called once the nodes are starting (so a
@@ -99,14 +119,25 @@ def launch_episode(env: Path, controller: str, *, record: Path | None = None, lo
         raise FileNotFoundError(f"--env: environment file {env} does not exist")
     spec = parse_controller(controller)
     domain_id = domain_id if domain_id is not None else default_domain_id()
-    os.environ.update(ros_environment(domain_id))   # this process joins the same domain
+    os.environ.update(ros_environment(domain_id))  # this process joins the same domain
     # Node output always goes to files, so that a node that fails can be explained in one line.
     logs: Path = log_dir or Path(tempfile.mkdtemp(prefix="neatnav_launch_"))
     logs.mkdir(parents=True, exist_ok=True)
-    sim = start_node("footbot_sim.nodes.simulator_node",
-                     simulator_params(env, spec.sensors, lockstep, rate, robot,
-                                      clamp=spec.kind != IBUG, time_limit_ticks=time_limit_ticks),
-                     domain_id, logs / "simulator.log", params_file(SIMULATOR))
+    sim = start_node(
+        "footbot_sim.nodes.simulator_node",
+        simulator_params(
+            env,
+            spec.sensors,
+            lockstep,
+            rate,
+            robot,
+            clamp=spec.kind != IBUG,
+            time_limit_ticks=time_limit_ticks,
+        ),
+        domain_id,
+        logs / "simulator.log",
+        params_file(SIMULATOR),
+    )
     module, params = controller_node(spec, robot, sensor_source)
     config = IBUG_CONTROLLER if spec.kind == IBUG else GENOME_CONTROLLER
     ctl = start_node(module, params, domain_id, logs / "controller.log", params_file(config))
@@ -121,9 +152,15 @@ def launch_episode(env: Path, controller: str, *, record: Path | None = None, lo
                 raise NodeExitedError(f"the {name} node exited with status {status}: {last} (log: {log})")
 
     metadata = {
-        "env_name": env.stem, "controller": controller, "sensors": spec.sensors, "robot": robot,
-        "lockstep": str(bool(lockstep)), "domain_id": str(domain_id), "started_unix_s": f"{time.time():.3f}",
+        "env_name": env.stem,
+        "controller": controller,
+        "sensors": spec.sensors,
+        "robot": robot,
+        "lockstep": str(bool(lockstep)),
+        "domain_id": str(domain_id),
+        "started_unix_s": f"{time.time():.3f}",
     }
+
     def on_start(topics: list[str], services: list[str]) -> None:
         if announce is not None:
             announce({"domain_id": domain_id, "topics": topics, "services": services, "log_dir": str(logs)})
@@ -133,17 +170,31 @@ def launch_episode(env: Path, controller: str, *, record: Path | None = None, lo
     finally:
         codes = {"simulator": stop_node(sim), "controller": stop_node(ctl)}
     return {
-        "env": str(env), "controller": controller, "lockstep": bool(lockstep),
-        "domain_id": domain_id, "wall_s": round(outcome.wall_s, 3), "timed_out": outcome.timed_out,
-        "status": outcome.status, "exit_codes": codes,
-        "record": str(record) if record else None, "recorded_messages": outcome.recorded_messages,
+        "env": str(env),
+        "controller": controller,
+        "lockstep": bool(lockstep),
+        "domain_id": domain_id,
+        "wall_s": round(outcome.wall_s, 3),
+        "timed_out": outcome.timed_out,
+        "status": outcome.status,
+        "exit_codes": codes,
+        "record": str(record) if record else None,
+        "recorded_messages": outcome.recorded_messages,
         "dropped_ticks": outcome.dropped_ticks,  # recording: ticks missing from the bag per topic ({}: none)
     }
 
 
-def _watch(env: Path, robot: str, record: Path | None, metadata: dict[str, str], timeout_s: float,
-           check: Callable[[], None], sensors: str, on_start: Callable[[list[str], list[str]], None],
-           progress: Callable[[dict[str, Any]], None] | None) -> Any:
+def _watch(
+    env: Path,
+    robot: str,
+    record: Path | None,
+    metadata: dict[str, str],
+    timeout_s: float,
+    check: Callable[[], None],
+    sensors: str,
+    on_start: Callable[[list[str], list[str]], None],
+    progress: Callable[[dict[str, Any]], None] | None,
+) -> Any:
     from evolution_manager.ros.bag import EpisodeRecorder
     from evolution_manager.ros.episode_watcher import (
         episode_services,
@@ -158,8 +209,9 @@ def _watch(env: Path, robot: str, record: Path | None, metadata: dict[str, str],
         recorder = EpisodeRecorder(record, environment_file=env, metadata=metadata)
     with ros_session():
         try:
-            return watch_episode(robot, recorder, timeout_s=float(timeout_s), check=check, sensors=sensors,
-                                 progress=progress)
+            return watch_episode(
+                robot, recorder, timeout_s=float(timeout_s), check=check, sensors=sensors, progress=progress
+            )
         finally:
             if recorder is not None:
                 recorder.close()

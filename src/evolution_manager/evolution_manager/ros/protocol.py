@@ -27,8 +27,15 @@ RESULT_TOPIC = "neatnav/work_results"
 # QoS of the three topics (built as an rclpy profile in ros/qos.py): reliable, keep the last N messages.
 WORK_QUEUE_DEPTH = 50
 
-__all__ = ["BatchScheduler", "WorkerError", "decode_message", "HEARTBEAT_TOPIC",
-           "WORK_TOPIC", "RESULT_TOPIC", "WORK_QUEUE_DEPTH"]
+__all__ = [
+    "BatchScheduler",
+    "WorkerError",
+    "decode_message",
+    "HEARTBEAT_TOPIC",
+    "WORK_TOPIC",
+    "RESULT_TOPIC",
+    "WORK_QUEUE_DEPTH",
+]
 
 
 class WorkerError(ValueError):
@@ -65,7 +72,7 @@ class BatchScheduler:
     replies: dict[int, dict[str, Any]] = field(default_factory=dict)
     assigned: dict[int, _Assignment] = field(default_factory=dict)
     last_seen: dict[str, float] = field(default_factory=dict)
-    excluded: set[str] = field(default_factory=set)      # timed out once: not trusted again in this run
+    excluded: set[str] = field(default_factory=set)  # timed out once: not trusted again in this run
     redispatched: int = 0
 
     def heartbeat(self, worker: str, now: float) -> None:
@@ -74,8 +81,11 @@ class BatchScheduler:
 
     def alive(self, now: float) -> list[str]:
         """Workers heard within the heartbeat timeout and not excluded, sorted."""
-        return sorted(w for w, seen in self.last_seen.items()
-                      if now - seen <= self.heartbeat_timeout_s and w not in self.excluded)
+        return sorted(
+            w
+            for w, seen in self.last_seen.items()
+            if now - seen <= self.heartbeat_timeout_s and w not in self.excluded
+        )
 
     def result(self, batch: int, reply: dict[str, Any]) -> bool:
         """Record a reply; False for a batch already answered (a late copy)."""

@@ -132,13 +132,17 @@ def run_campaign(
     if note:
         print(f"campaign {out_dir}: {note}", file=progress, flush=True)
     status: dict[str, str] = {}
-    print(f"campaign {out_dir}: {len(work)} runs on {jobs} processes x {threads} numba thread(s)",
-          file=progress, flush=True)  # fmt: skip
+    print(
+        f"campaign {out_dir}: {len(work)} runs on {jobs} processes x {threads} numba thread(s)",
+        file=progress,
+        flush=True,
+    )
     tracker = CampaignProgress({d: _planned_generations(d, c) for d, c in work}, out_dir)
     last_line = -math.inf
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_init_worker,
-                             initargs=(threads, os.getpid())) as pool:  # fmt: skip
+    with ProcessPoolExecutor(
+        jobs, mp_context=context, initializer=_init_worker, initargs=(threads, os.getpid())
+    ) as pool:
         pending: dict[Future, str] = {pool.submit(run_one, d, c): d for d, c in work}
         while pending:
             done, _ = wait(pending, timeout=progress_every_s, return_when=FIRST_COMPLETED)

@@ -38,11 +38,15 @@ def extended_spec(existing: Any, asked: Any, path: Path) -> tuple[Any, str]:
     if differences:
         raise ValueError(f"{path}: holds another campaign ({'; '.join(differences)}); use another --out")
     if asked.runs < existing.runs:
-        raise ValueError(f"{path}: the campaign has {existing.runs} runs per method; --runs {asked.runs} "
-                         "cannot remove runs")  # fmt: skip
+        raise ValueError(
+            f"{path}: the campaign has {existing.runs} runs per method; --runs {asked.runs} "
+            "cannot remove runs"
+        )
     if old_gens is not None and new_gens is not None and new_gens < old_gens:
-        raise ValueError(f"{path}: the campaign has {old_gens} generations; --generations {new_gens} "
-                         "cannot shorten its runs")  # fmt: skip
+        raise ValueError(
+            f"{path}: the campaign has {old_gens} generations; --generations {new_gens} "
+            "cannot shorten its runs"
+        )
     changes = []
     if asked.runs > existing.runs:
         changes.append(f"runs per method {existing.runs} -> {asked.runs}")

@@ -229,8 +229,10 @@ def _resume_run(
     planned = config.generations
     if generations is not None and generations != planned:
         if generations < planned:
-            raise RunDirError(f"{out_dir}: the run plans {planned} generations; --generations {generations} "
-                              "cannot shorten it")  # fmt: skip
+            raise RunDirError(
+                f"{out_dir}: the run plans {planned} generations; --generations {generations} "
+                "cannot shorten it"
+            )
         extend_generations(config, generations)
     run = Evolution(config, out_dir, hooks, progress)
     run.begin_resume()
@@ -355,8 +357,10 @@ class Evolution:
                     return self.dir
                 if stop_requested() and generation < config.generations:  # SIGINT / SIGTERM
                     self._checkpoint()
-                    self.out.say(f"neatnav evolve: stopped after generation {generation}; "
-                                 f"continue with --resume {self.dir}")  # fmt: skip
+                    self.out.say(
+                        f"neatnav evolve: stopped after generation {generation}; "
+                        f"continue with --resume {self.dir}"
+                    )
                     raise RunStopped(f"stopped after generation {generation}")
             for reporter in self._reporters:
                 reporter.event(self.state.generation, "finish")
@@ -377,8 +381,10 @@ class Evolution:
         started = time.perf_counter()
         trials = self.task.trials(self.state.generation + 1)
         self._evaluator.run(list(self.population.ask()), self.task, trials, time_limit_ticks=WARM_UP_TICKS)
-        self.out.say(f"neatnav evolve: kernels ready in {time.perf_counter() - started:.1f} s (compile or "
-                     "cache load, not counted in the generation times)")  # fmt: skip
+        self.out.say(
+            f"neatnav evolve: kernels ready in {time.perf_counter() - started:.1f} s (compile or "
+            "cache load, not counted in the generation times)"
+        )
 
     @property
     def _tests_enabled(self) -> bool:

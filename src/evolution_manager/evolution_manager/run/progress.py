@@ -34,8 +34,10 @@ def thread_budget(jobs: int, cores: int | None = None) -> tuple[int, str]:
     threads = max(1, cores // max(1, jobs))
     note = ""
     if jobs * threads > cores:
-        note = (f"{jobs} jobs on {cores} cores: oversubscribed, as each job needs at least one thread "
-                f"(use --jobs {cores} or fewer to give each job a core of its own)")  # fmt: skip
+        note = (
+            f"{jobs} jobs on {cores} cores: oversubscribed, as each job needs at least one thread "
+            f"(use --jobs {cores} or fewer to give each job a core of its own)"
+        )
     return threads, note
 
 
@@ -80,5 +82,7 @@ class CampaignProgress:
             eta = left * (now - self._reference[0]) / (total - self._reference[1])
         waiting = len(self.targets) - len(finished) - len(running)
         jobs = ", ".join(f"{self._name(d)} gen {done[d]}/{self.targets[d]}" for d in running)
-        return (f"campaign {len(finished)}/{len(self.targets)} done, {len(running)} running"
-                f"{f' ({jobs})' if jobs else ''}, {waiting} left, ETA {duration(eta)}")  # fmt: skip
+        return (
+            f"campaign {len(finished)}/{len(self.targets)} done, {len(running)} running"
+            f"{f' ({jobs})' if jobs else ''}, {waiting} left, ETA {duration(eta)}"
+        )

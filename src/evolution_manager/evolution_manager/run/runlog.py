@@ -64,6 +64,7 @@ TOPICS: dict[str, dict[str, Any]] = {
 @dataclass
 class RunLog:
     """The MCAP run log, kept in memory and rewritten atomically at each flush."""
+
     path: Path
     records: list[tuple[str, int, dict[str, Any]]] = field(default_factory=list)  # (topic, log_time_ns, msg)
 

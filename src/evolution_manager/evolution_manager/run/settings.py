@@ -96,8 +96,10 @@ def resolve_settings(config: RunConfig) -> ResolvedSettings:
         sources[f"run.{option}"] = sources[f"neat.{key}"] = source
     if run["population"] < MIN_POPULATION:
         where = sources["run.population"]
-        raise ValueError(f"{where}: pop_size / --population = {run['population']}: a population needs at "
-                         f"least {MIN_POPULATION} genomes")  # fmt: skip
+        raise ValueError(
+            f"{where}: pop_size / --population = {run['population']}: a population needs at "
+            f"least {MIN_POPULATION} genomes"
+        )
     if config.time_limit_s:
         run["time_limit_s"], sources["run.time_limit_s"] = float(config.time_limit_s), "option --time-limit-s"
     else:

@@ -22,21 +22,41 @@ from neatgru_controller.genome import Genome
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from neatnav.argtypes import non_negative_int, positive_float, positive_int
 
-    parser.add_argument("--population", type=positive_int, default=150, metavar="N",
-                        help="genomes per generation")
-    parser.add_argument("--trials", type=positive_int, default=10, metavar="N",
-                        help="training environments per generation")
-    parser.add_argument("--time-limit-s", dest="time_limit", type=positive_float, default=300.0, metavar="S",
-                        help="episode limit in seconds")
-    parser.add_argument("--repeats", type=positive_int, default=3, metavar="N",
-                        help="timed generations per state and backend")
+    parser.add_argument(
+        "--population", type=positive_int, default=150, metavar="N", help="genomes per generation"
+    )
+    parser.add_argument(
+        "--trials", type=positive_int, default=10, metavar="N", help="training environments per generation"
+    )
+    parser.add_argument(
+        "--time-limit-s",
+        dest="time_limit",
+        type=positive_float,
+        default=300.0,
+        metavar="S",
+        help="episode limit in seconds",
+    )
+    parser.add_argument(
+        "--repeats", type=positive_int, default=3, metavar="N", help="timed generations per state and backend"
+    )
     parser.add_argument("--backends", default="inprocess,processes", help="comma-separated backends to time")
-    parser.add_argument("--workers", type=positive_int, default=2, metavar="N",
-                        help="worker processes of the processes backend")
-    parser.add_argument("--hidden", type=positive_float, default=10.0, metavar="N",
-                        help="mean hidden+GRU nodes of the complex state")
-    parser.add_argument("--generations", type=positive_int, default=1000, metavar="N",
-                        help="generations of the projected run")
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        default=2,
+        metavar="N",
+        help="worker processes of the processes backend",
+    )
+    parser.add_argument(
+        "--hidden",
+        type=positive_float,
+        default=10.0,
+        metavar="N",
+        help="mean hidden+GRU nodes of the complex state",
+    )
+    parser.add_argument(
+        "--generations", type=positive_int, default=1000, metavar="N", help="generations of the projected run"
+    )
     parser.add_argument("--no-test", action="store_true", help="skip timing a test-set evaluation")
     parser.add_argument("--seed", type=non_negative_int, default=1, metavar="N", help="seed of the genomes")
 

@@ -33,12 +33,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument("--robots", type=positive_int, default=1500, metavar="N", help="robots in the batch")
     parser.add_argument("--ticks", type=positive_int, default=100, metavar="N", help="ticks per timed repeat")
-    parser.add_argument("--repeats", type=positive_int, default=5, metavar="N",
-                        help="timed repeats (median reported)")
-    parser.add_argument("--python-robots", type=positive_int, default=5, metavar="N",
-                        help="robots for the pure-Python reference")
-    parser.add_argument("--shared", type=Path, default=None, metavar="DIR",
-                        help="the shared data directory (default: ../shared)")
+    parser.add_argument(
+        "--repeats", type=positive_int, default=5, metavar="N", help="timed repeats (median reported)"
+    )
+    parser.add_argument(
+        "--python-robots",
+        type=positive_int,
+        default=5,
+        metavar="N",
+        help="robots for the pure-Python reference",
+    )
+    parser.add_argument(
+        "--shared",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="the shared data directory (default: ../shared)",
+    )
 
 
 def _time_loop(engine: Any, policy: Any, batch: Any, world_index: np.ndarray, ticks: int) -> dict[str, float]:
@@ -134,10 +145,14 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.robots} robots, {len(genomes)} genomes, {report['numba_threads']} numba threads (medians)")
     print(f"  engine step      {report['engine_step_ms']:9.3f} ms/tick   (baseline)")
     print(f"  policy.act       {report['policy_act_ms']:9.3f} ms/tick")
-    print(f"  kernel alone     {report['kernel_ms']:9.3f} ms/tick   = "
-          f"{report['kernel_over_engine_step']:.3f} x engine step, "
-          f"{100 * report['kernel_share_of_tick']:.1f}% of a tick")
-    print(f"  python reference {report['python_reference_robot_step_us']:9.2f} us/robot-step -> kernel is "
-          f"{report['kernel_speedup_over_python']:.0f}x faster")
+    print(
+        f"  kernel alone     {report['kernel_ms']:9.3f} ms/tick   = "
+        f"{report['kernel_over_engine_step']:.3f} x engine step, "
+        f"{100 * report['kernel_share_of_tick']:.1f}% of a tick"
+    )
+    print(
+        f"  python reference {report['python_reference_robot_step_us']:9.2f} us/robot-step -> kernel is "
+        f"{report['kernel_speedup_over_python']:.0f}x faster"
+    )
     print(json.dumps(report))
     return 0

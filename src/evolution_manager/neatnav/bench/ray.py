@@ -45,25 +45,65 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.add_argument("--population", type=positive_int, default=150, metavar="N", help="genomes")
     parser.add_argument("--trials", type=positive_int, default=10, metavar="N", help="mazes per genome")
-    parser.add_argument("--time-limit-s", dest="time_limit", type=positive_float, default=300.0, metavar="S",
-                        help="episode limit in seconds")
-    parser.add_argument("--repeats", type=positive_int, default=3, metavar="N",
-                        help="timed generations per backend and round (after one warm-up)")  # fmt: skip
-    parser.add_argument("--rounds", type=positive_int, default=2, metavar="N",
-                        help="rounds of part 1, the backends interleaved")  # fmt: skip
-    parser.add_argument("--workers", type=positive_int, default=2, metavar="W",
-                        help="worker processes / local Ray CPUs of part 1")  # fmt: skip
-    parser.add_argument("--scale-cpus", type=positive_int, default=4, metavar="K",
-                        help="CPUs of the scaled-out local Ray of part 3 (against 1)")  # fmt: skip
+    parser.add_argument(
+        "--time-limit-s",
+        dest="time_limit",
+        type=positive_float,
+        default=300.0,
+        metavar="S",
+        help="episode limit in seconds",
+    )
+    parser.add_argument(
+        "--repeats",
+        type=positive_int,
+        default=3,
+        metavar="N",
+        help="timed generations per backend and round (after one warm-up)",
+    )
+    parser.add_argument(
+        "--rounds",
+        type=positive_int,
+        default=2,
+        metavar="N",
+        help="rounds of part 1, the backends interleaved",
+    )
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        default=2,
+        metavar="W",
+        help="worker processes / local Ray CPUs of part 1",
+    )
+    parser.add_argument(
+        "--scale-cpus",
+        type=positive_int,
+        default=4,
+        metavar="K",
+        help="CPUs of the scaled-out local Ray of part 3 (against 1)",
+    )
     parser.add_argument("--project", default="8,32,64", help="core counts of the projection")
-    parser.add_argument("--state", choices=("early", "complex"), default="early",
-                        help="generation-0 genomes or grown ones (see bench evolve)")  # fmt: skip
+    parser.add_argument(
+        "--state",
+        choices=("early", "complex"),
+        default="early",
+        help="generation-0 genomes or grown ones (see bench evolve)",
+    )
     parser.add_argument("--seed", type=non_negative_int, default=1, metavar="N", help="seed of the genomes")
     parser.add_argument("--parts", default="1,2,3,4,5", help="which parts to run (see the description)")
-    parser.add_argument("--campaign-runs", type=positive_int, default=40, metavar="N",
-                        help="runs of the projected campaign (the paper's: 20 per method)")  # fmt: skip
-    parser.add_argument("--campaign-generations", type=positive_int, default=1000, metavar="N",
-                        help="generations per run of the projected campaign")  # fmt: skip
+    parser.add_argument(
+        "--campaign-runs",
+        type=positive_int,
+        default=40,
+        metavar="N",
+        help="runs of the projected campaign (the paper's: 20 per method)",
+    )
+    parser.add_argument(
+        "--campaign-generations",
+        type=positive_int,
+        default=1000,
+        metavar="N",
+        help="generations per run of the projected campaign",
+    )
     parser.add_argument("--campaign-cores", default="2,8,16,32,40,64", help="core counts of part 5")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
 
@@ -235,11 +275,15 @@ def _part1(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict
     processes, ray = _merged(runs["processes"]), _merged(runs["ray"])
     report.update(processes=processes, ray=ray, ray_over_processes=ray["s_per_gen"] / processes["s_per_gen"])
     print(f"1. processes ({args.workers} workers): {processes['s_per_gen']:.2f} s/gen {processes['seconds']}")
-    print(f"   ray ({args.workers} CPUs, {ray['batches']} batches): {ray['s_per_gen']:.2f} s/gen "
-          f"{ray['seconds']}")  # fmt: skip
+    print(
+        f"   ray ({args.workers} CPUs, {ray['batches']} batches): {ray['s_per_gen']:.2f} s/gen "
+        f"{ray['seconds']}"
+    )
     print(f"   ratio ray / processes {report['ray_over_processes']:.3f} (target <= 1.10)")
-    print(f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall of the batches - their "
-          f"compute / {args.workers}; compute {ray['compute_s']:.2f} CPU-s/gen)")  # fmt: skip
+    print(
+        f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall of the batches - their "
+        f"compute / {args.workers}; compute {ray['compute_s']:.2f} CPU-s/gen)"
+    )
 
 
 def _part3(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict[str, Any]) -> None:
@@ -248,10 +292,12 @@ def _part3(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict
     many = _timed("ray", args.scale_cpus, genomes, task, args.repeats, threads=1)
     speedup = one["s_per_gen"] / many["s_per_gen"]
     report["scale_out"] = {"cpus_1": one, f"cpus_{args.scale_cpus}": many, "speedup": speedup}
-    print(f"3. scale-out (1-thread tasks): ray 1 CPU {one['s_per_gen']:.2f} s/gen, {args.scale_cpus} CPUs "
-          f"{many['s_per_gen']:.2f} s/gen: speed-up {speedup:.2f}x "
-          f"(bounded by the {report['usable_cores']} usable cores); compute {one['compute_s']:.2f} and "
-          f"{many['compute_s']:.2f} CPU-s/gen")  # fmt: skip
+    print(
+        f"3. scale-out (1-thread tasks): ray 1 CPU {one['s_per_gen']:.2f} s/gen, {args.scale_cpus} CPUs "
+        f"{many['s_per_gen']:.2f} s/gen: speed-up {speedup:.2f}x "
+        f"(bounded by the {report['usable_cores']} usable cores); compute {one['compute_s']:.2f} and "
+        f"{many['compute_s']:.2f} CPU-s/gen"
+    )
 
 
 def _part4(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict[str, Any]) -> None:
@@ -262,11 +308,13 @@ def _part4(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict
         projection[n] = {"s_per_gen": _projected_s(serial, compute, o, n)}
         projection[n]["speedup"] = projection[1]["s_per_gen"] / projection[n]["s_per_gen"]
     report["serial"], report["projection"] = serial, projection
-    print(f"4. projection (one run): mazes+A* M = {serial['trials_s'] * 1000:.0f} ms/gen (overlapped), "
-          f"R = {(serial['serial_s'] - serial['trials_s']) * 1000:.0f} ms/gen (encode "
-          f"{serial['encode_s'] * 1000:.0f}, decode {serial['decode_s'] * 1000:.0f}, tell "
-          f"{serial['tell_s'] * 1000:.0f}), compute C = {compute:.2f} CPU-s/gen, o = {o * 1000:.2f} "
-          f"ms/batch; 1 core {projection[1]['s_per_gen']:.2f} s/gen")  # fmt: skip
+    print(
+        f"4. projection (one run): mazes+A* M = {serial['trials_s'] * 1000:.0f} ms/gen (overlapped), "
+        f"R = {(serial['serial_s'] - serial['trials_s']) * 1000:.0f} ms/gen (encode "
+        f"{serial['encode_s'] * 1000:.0f}, decode {serial['decode_s'] * 1000:.0f}, tell "
+        f"{serial['tell_s'] * 1000:.0f}), compute C = {compute:.2f} CPU-s/gen, o = {o * 1000:.2f} "
+        f"ms/batch; 1 core {projection[1]['s_per_gen']:.2f} s/gen"
+    )
     for n, p in list(projection.items())[1:]:
         print(f"   {n:3d} cores: {p['s_per_gen']:.3f} s/gen, speed-up {p['speedup']:.1f}x over 1 core")
 
@@ -276,14 +324,18 @@ def _part5(args: argparse.Namespace, early: list[Any], task: Any, report: dict[s
 
     grown = grown_population(len(early), args.seed, 10.0)[0]
     run_cost = _run_cpu_seconds(task, early, grown, args.campaign_generations)
-    hours = {n: math.ceil(args.campaign_runs / n) * run_cost["run_cpu_h"]
-             for n in (int(x) for x in args.campaign_cores.split(",") if x.strip())}  # fmt: skip
+    hours = {
+        n: math.ceil(args.campaign_runs / n) * run_cost["run_cpu_h"]
+        for n in (int(x) for x in args.campaign_cores.split(",") if x.strip())
+    }
     report["campaign"] = dict(run_cost, wall_h=hours)
-    print(f"5. campaign: one run at 1 thread = {args.campaign_generations} x "
-          f"{statistics.mean([run_cost['early_cpu_s'], run_cost['grown_cpu_s']]):.2f} CPU-s/gen (early "
-          f"{run_cost['early_cpu_s']:.2f}, grown {run_cost['grown_cpu_s']:.2f}) + "
-          f"{args.campaign_generations // 25} tests x {run_cost['test_eval_cpu_s']:.1f} CPU-s = "
-          f"{run_cost['run_cpu_h']:.2f} CPU-h")  # fmt: skip
+    print(
+        f"5. campaign: one run at 1 thread = {args.campaign_generations} x "
+        f"{statistics.mean([run_cost['early_cpu_s'], run_cost['grown_cpu_s']]):.2f} CPU-s/gen (early "
+        f"{run_cost['early_cpu_s']:.2f}, grown {run_cost['grown_cpu_s']:.2f}) + "
+        f"{args.campaign_generations // 25} tests x {run_cost['test_eval_cpu_s']:.1f} CPU-s = "
+        f"{run_cost['run_cpu_h']:.2f} CPU-h"
+    )
     for n, h in hours.items():
         print(f"   {args.campaign_runs} runs on {n:3d} CPUs: {h:.1f} h")
 
@@ -311,14 +363,18 @@ def run(args: argparse.Namespace) -> int:
         "generation": f"{args.population} genomes x {args.trials} envs x {args.time_limit:g} s "
         f"({args.state})",
     }
-    print(f"bench ray: bearing NEAT-GRU, {report['generation']}; {cores} cores ({usable} usable); "
-          f"medians of {args.repeats} generations after a warm-up")  # fmt: skip
+    print(
+        f"bench ray: bearing NEAT-GRU, {report['generation']}; {cores} cores ({usable} usable); "
+        f"medians of {args.repeats} generations after a warm-up"
+    )
     if parts & {1, 4}:
         _part1(args, genomes, task, report)
     if parts & {2, 4}:
         report["per_batch"] = per_batch = _batch_overhead(task, args.workers)
-        print(f"2. ray per batch: round trip {per_batch['round_trip_ms']:.2f} ms, "
-              f"driver time {per_batch['per_batch_ms']:.2f} ms (no-op batches, all in flight)")  # fmt: skip
+        print(
+            f"2. ray per batch: round trip {per_batch['round_trip_ms']:.2f} ms, "
+            f"driver time {per_batch['per_batch_ms']:.2f} ms (no-op batches, all in flight)"
+        )
     if 3 in parts:
         _part3(args, genomes, task, report)
     if 4 in parts:
@@ -326,8 +382,10 @@ def run(args: argparse.Namespace) -> int:
     if 5 in parts:
         _part5(args, early, task, report)
     report["load_average_end"] = os.getloadavg()[0]
-    print(f"load average (1 min) at the start {report['load_average_start']:.1f}, at the end "
-          f"{report['load_average_end']:.1f} (above {usable}: other work shared the cores)")  # fmt: skip
+    print(
+        f"load average (1 min) at the start {report['load_average_start']:.1f}, at the end "
+        f"{report['load_average_end']:.1f} (above {usable}: other work shared the cores)"
+    )
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float) + "\n", encoding="utf-8")
     return 0

@@ -30,19 +30,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from neatnav.argtypes import non_negative_int, positive_float, positive_int
 
     shared = shared_dir()
-    parser.add_argument("--env", type=Path, default=shared / "datasets/kim209/envs/rand_env_1.png",
-                        metavar="FILE", help="environment of the lockstep episodes")
-    parser.add_argument("--genome", type=Path, default=shared / "genomes/bearing_neat_gru/g1", metavar="FILE",
-                        help="genome of the lockstep episodes and the evaluations")
+    parser.add_argument(
+        "--env",
+        type=Path,
+        default=shared / "datasets/kim209/envs/rand_env_1.png",
+        metavar="FILE",
+        help="environment of the lockstep episodes",
+    )
+    parser.add_argument(
+        "--genome",
+        type=Path,
+        default=shared / "genomes/bearing_neat_gru/g1",
+        metavar="FILE",
+        help="genome of the lockstep episodes and the evaluations",
+    )
     parser.add_argument("--repeats", type=positive_int, default=5, metavar="N", help="timed repeats")
-    parser.add_argument("--population", type=positive_int, default=150, metavar="N",
-                        help="genomes per evaluation")
+    parser.add_argument(
+        "--population", type=positive_int, default=150, metavar="N", help="genomes per evaluation"
+    )
     parser.add_argument("--trials", type=positive_int, default=4, metavar="N", help="environments per genome")
-    parser.add_argument("--time-limit-s", type=positive_float, default=60.0, metavar="S",
-                        help="episode limit of the evaluation in seconds")
+    parser.add_argument(
+        "--time-limit-s",
+        type=positive_float,
+        default=60.0,
+        metavar="S",
+        help="episode limit of the evaluation in seconds",
+    )
     parser.add_argument("--skip-workers", action="store_true", help="skip the 1 vs 2 worker-node evaluations")
-    parser.add_argument("--domain-id", type=non_negative_int, default=None, metavar="N",
-                        help="ROS_DOMAIN_ID (default: from the process id)")
+    parser.add_argument(
+        "--domain-id",
+        type=non_negative_int,
+        default=None,
+        metavar="N",
+        help="ROS_DOMAIN_ID (default: from the process id)",
+    )
 
 
 def _in_process_steps_per_s(env_path: Path, genome_path: Path, repeats: int) -> tuple[float, int]:
@@ -58,7 +79,7 @@ def _in_process_steps_per_s(env_path: Path, genome_path: Path, repeats: int) -> 
     one = np.zeros(1, dtype=np.int32)
     policy = GenomePolicy.from_genomes([load_genome(genome_path)], one, "bearing")
     rates, steps = [], 0
-    for _ in range(repeats + 1):   # the first run compiles
+    for _ in range(repeats + 1):  # the first run compiles
         started = time.perf_counter()
         result = run_episodes(worlds, EVOLVED_12, EpisodeParams(), policy, one)
         steps = int(result.steps[0])
@@ -66,20 +87,27 @@ def _in_process_steps_per_s(env_path: Path, genome_path: Path, repeats: int) -> 
     return statistics.median(rates[1:]), steps
 
 
-def _lockstep_over_topics(env_path: Path, genome_path: Path, repeats: int, domain: int,
-                          sensor_source: str) -> dict[str, Any]:
+def _lockstep_over_topics(
+    env_path: Path, genome_path: Path, repeats: int, domain: int, sensor_source: str
+) -> dict[str, Any]:
     from evolution_manager.ros.episode_watcher import ros_session, watch_episode
     from evolution_manager.ros.launch import params_file, simulator_params
     from evolution_manager.ros.processes import start_node, stop_node
     from footbot_sim.ros_config import GENOME_CONTROLLER, SIMULATOR
 
     # The parameter files of `neatnav launch`, so that the loop measured is the one it runs.
-    sim = start_node("footbot_sim.nodes.simulator_node",
-                     simulator_params(env_path, "evolved_12", True, 1.0, "bot0", True, 3000), domain,
-                     ros_args=params_file(SIMULATOR))
-    ctl = start_node("neatgru_controller.nodes.genome_controller_node",
-                     {"genome": str(genome_path), "task_io": "bearing", "sensor_source": sensor_source},
-                     domain, ros_args=params_file(GENOME_CONTROLLER))
+    sim = start_node(
+        "footbot_sim.nodes.simulator_node",
+        simulator_params(env_path, "evolved_12", True, 1.0, "bot0", True, 3000),
+        domain,
+        ros_args=params_file(SIMULATOR),
+    )
+    ctl = start_node(
+        "neatgru_controller.nodes.genome_controller_node",
+        {"genome": str(genome_path), "task_io": "bearing", "sensor_source": sensor_source},
+        domain,
+        ros_args=params_file(GENOME_CONTROLLER),
+    )
     rates, ticks = [], 0
     try:
         with ros_session():
@@ -92,12 +120,22 @@ def _lockstep_over_topics(env_path: Path, genome_path: Path, repeats: int, domai
     finally:
         stop_node(sim)
         stop_node(ctl)
-    return {"ticks": ticks, "steps_per_s_runs": [round(r, 1) for r in rates],
-            "steps_per_s": round(statistics.median(rates), 1)}
+    return {
+        "ticks": ticks,
+        "steps_per_s_runs": [round(r, 1) for r in rates],
+        "steps_per_s": round(statistics.median(rates), 1),
+    }
 
 
-def _evaluation_seconds(workers: int, threads: int, population: int, trials: int, time_limit_s: float,
-                        repeats: int, genome_path: Path) -> list[float]:
+def _evaluation_seconds(
+    workers: int,
+    threads: int,
+    population: int,
+    trials: int,
+    time_limit_s: float,
+    repeats: int,
+    genome_path: Path,
+) -> list[float]:
     from evolution_manager.evaluation.evaluator import RosEvaluator
     from evolution_manager.experiment.tasks import make_task
     from neatgru_controller.formats import load_genome
@@ -110,13 +148,13 @@ def _evaluation_seconds(workers: int, threads: int, population: int, trials: int
     trial_set = task.trials(1)
     seconds = []
     with RosEvaluator(workers, threads=threads) as evaluator:
-        evaluator.run(genomes, task, trial_set)   # workers up, kernels compiled
+        evaluator.run(genomes, task, trial_set)  # workers up, kernels compiled
         for _ in range(repeats):
             started = time.perf_counter()
             evaluator.run(genomes, task, trial_set)
             seconds.append(time.perf_counter() - started)
         taken_back = list(getattr(getattr(evaluator, "_client", None), "log", []))
-    if taken_back:   # a re-dispatch would make the timing meaningless: say so
+    if taken_back:  # a re-dispatch would make the timing meaningless: say so
         print(f"warning: {len(taken_back)} batches re-dispatched: {taken_back[:3]}")
     return seconds
 
@@ -127,13 +165,19 @@ def run(args: argparse.Namespace) -> int:
     domain = args.domain_id if args.domain_id is not None else default_domain_id()
     os.environ.update(ros_environment(domain))
     baseline, steps = _in_process_steps_per_s(args.env, args.genome, args.repeats)
-    report: dict[str, Any] = {"cpu_count": os.cpu_count(), "in_process_steps_per_s": round(baseline, 1),
-                              "in_process_ticks": steps}
+    report: dict[str, Any] = {
+        "cpu_count": os.cpu_count(),
+        "in_process_steps_per_s": round(baseline, 1),
+        "in_process_ticks": steps,
+    }
     # "scan": LaserScan + status per tick (the default); "status": the status topic alone (exact, 1 message).
     for source in ("scan", "status"):
         topics = _lockstep_over_topics(args.env, args.genome, args.repeats, domain, source)
         report[f"lockstep_episode_{source}"] = {
-            "env": args.env.name, "genome": str(args.genome), "sensor_source": source, **topics,
+            "env": args.env.name,
+            "genome": str(args.genome),
+            "sensor_source": source,
+            **topics,
             "real_time_factor": round(topics["steps_per_s"] / 10.0, 1),
             "ratio_topics_vs_in_process": round(topics["steps_per_s"] / baseline, 4),
         }
@@ -145,8 +189,11 @@ def run(args: argparse.Namespace) -> int:
         one_all = _evaluation_seconds(1, cores, *sizes)
         median_two = statistics.median(two)
         report["workers"] = {
-            "population": args.population, "trials": args.trials, "time_limit_s": args.time_limit_s,
-            "seconds_1_worker": [round(s, 3) for s in one], "seconds_2_workers": [round(s, 3) for s in two],
+            "population": args.population,
+            "trials": args.trials,
+            "time_limit_s": args.time_limit_s,
+            "seconds_1_worker": [round(s, 3) for s in one],
+            "seconds_2_workers": [round(s, 3) for s in two],
             f"seconds_1_worker_{cores}_threads": [round(s, 3) for s in one_all],
             "median_1_worker_s": round(statistics.median(one), 3),
             "median_2_workers_s": round(median_two, 3),

@@ -14,20 +14,35 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     from neatnav.commands.evolve import add_run_options
 
-    parser.add_argument("--experiment", choices=EXPERIMENTS, required=True,
-                        help="bearing (maze navigation) or no-bearing")
-    parser.add_argument("--out", type=Path, required=True, metavar="DIR",
-                        help="campaign directory (running again resumes it)")
+    parser.add_argument(
+        "--experiment", choices=EXPERIMENTS, required=True, help="bearing (maze navigation) or no-bearing"
+    )
+    parser.add_argument(
+        "--out", type=Path, required=True, metavar="DIR", help="campaign directory (running again resumes it)"
+    )
     parser.add_argument("--methods", default="neat,neat-gru", help="comma-separated methods")
     parser.add_argument("--runs", type=positive_int, default=20, metavar="N", help="seeds per method")
-    parser.add_argument("--first-seed", type=non_negative_int, default=1, metavar="N",
-                        help="seeds are first-seed .. first-seed + runs - 1")
+    parser.add_argument(
+        "--first-seed",
+        type=non_negative_int,
+        default=1,
+        metavar="N",
+        help="seeds are first-seed .. first-seed + runs - 1",
+    )
     add_run_options(parser)
-    parser.add_argument("--jobs", type=positive_int, metavar="N",
-                        help="parallel runs (default: all cores; ray: runs in flight and a local Ray's CPUs)")
-    parser.add_argument("--backend", choices=("processes", "ray"), default="processes",
-                        help="where the runs go: a process pool on this machine, or Ray tasks (local or a "
-                        "cluster; the campaign directory must then be a shared path on every node)")
+    parser.add_argument(
+        "--jobs",
+        type=positive_int,
+        metavar="N",
+        help="parallel runs (default: all cores; ray: runs in flight and a local Ray's CPUs)",
+    )
+    parser.add_argument(
+        "--backend",
+        choices=("processes", "ray"),
+        default="processes",
+        help="where the runs go: a process pool on this machine, or Ray tasks (local or a "
+        "cluster; the campaign directory must then be a shared path on every node)",
+    )
     add_ray_address(parser)
 
 

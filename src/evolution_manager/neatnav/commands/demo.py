@@ -12,17 +12,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("demo_out"), metavar="DIR", help="output directory")
     parser.add_argument("--seed", type=non_negative_int, default=1, metavar="N", help="run seed")
     parser.add_argument("--generations", type=positive_int, default=50, metavar="N", help="generations")
-    parser.add_argument("--population", type=positive_int, default=100, metavar="N",
-                        help="genomes per generation")
-    parser.add_argument("--trials", type=positive_int, default=8, metavar="N",
-                        help="training environments per generation")
-    parser.add_argument("--time-limit-s", dest="time_limit", type=positive_float, default=300.0, metavar="S",
-                        help="training episode limit in seconds")
-    parser.add_argument("--test-envs", type=Path, metavar="DIR",
-                        help="test environments (default: kim209 from ../shared, else generated mazes)")
+    parser.add_argument(
+        "--population", type=positive_int, default=100, metavar="N", help="genomes per generation"
+    )
+    parser.add_argument(
+        "--trials", type=positive_int, default=8, metavar="N", help="training environments per generation"
+    )
+    parser.add_argument(
+        "--time-limit-s",
+        dest="time_limit",
+        type=positive_float,
+        default=300.0,
+        metavar="S",
+        help="training episode limit in seconds",
+    )
+    parser.add_argument(
+        "--test-envs",
+        type=Path,
+        metavar="DIR",
+        help="test environments (default: kim209 from ../shared, else generated mazes)",
+    )
     parser.add_argument("--n-test", type=positive_int, default=48, metavar="N", help="test environments used")
-    parser.add_argument("--backend", choices=("inprocess", "processes"), default="processes",
-                        help="evaluation backend")
+    parser.add_argument(
+        "--backend", choices=("inprocess", "processes"), default="processes", help="evaluation backend"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

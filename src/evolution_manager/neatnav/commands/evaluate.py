@@ -27,21 +27,53 @@ from neatnav.argtypes import existing_file, positive_float
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--genome", nargs="+", required=True, type=existing_file, metavar="FILE",
-                        help="genome files (original text or neatnav JSON); all run in one batch")
-    parser.add_argument("--out", required=True, type=Path, metavar="DIR",
-                        help="output directory: DIR/<genome>/ per genome and DIR/genomes.csv")
-    parser.add_argument("--envs", nargs="+", metavar="DIR_OR_FILE",
-                        help="environments (PNG/JSON files or directories); bearing experiment only")
-    parser.add_argument("--experiment", choices=EXPERIMENTS,
-                        help="controller I/O (default: by input count, 16 bearing, 2 no-bearing)")
-    parser.add_argument("--time-limit-s", dest="time_limit", type=positive_float, metavar="S",
-                        help="episode limit in seconds (default: 300 bearing, 80 no-bearing)")
-    parser.add_argument("--success-radius-m", dest="success_radius", type=positive_float, default=1.0,
-                        metavar="M", help="goal radius in metres")
-    parser.add_argument("--astar-file", type=existing_file, metavar="FILE",
-                        help="per-environment A* lengths in m, one per line in environment order "
-                        "(default: computed)")
+    parser.add_argument(
+        "--genome",
+        nargs="+",
+        required=True,
+        type=existing_file,
+        metavar="FILE",
+        help="genome files (original text or neatnav JSON); all run in one batch",
+    )
+    parser.add_argument(
+        "--out",
+        required=True,
+        type=Path,
+        metavar="DIR",
+        help="output directory: DIR/<genome>/ per genome and DIR/genomes.csv",
+    )
+    parser.add_argument(
+        "--envs",
+        nargs="+",
+        metavar="DIR_OR_FILE",
+        help="environments (PNG/JSON files or directories); bearing experiment only",
+    )
+    parser.add_argument(
+        "--experiment",
+        choices=EXPERIMENTS,
+        help="controller I/O (default: by input count, 16 bearing, 2 no-bearing)",
+    )
+    parser.add_argument(
+        "--time-limit-s",
+        dest="time_limit",
+        type=positive_float,
+        metavar="S",
+        help="episode limit in seconds (default: 300 bearing, 80 no-bearing)",
+    )
+    parser.add_argument(
+        "--success-radius-m",
+        dest="success_radius",
+        type=positive_float,
+        default=1.0,
+        metavar="M",
+        help="goal radius in metres",
+    )
+    parser.add_argument(
+        "--astar-file",
+        type=existing_file,
+        metavar="FILE",
+        help="per-environment A* lengths in m, one per line in environment order (default: computed)",
+    )
     parser.add_argument("--no-trajectories", action="store_true", help="skip trajectories/*.csv")
     parser.add_argument("--no-render", action="store_true", help="skip grid.png")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -130,7 +162,13 @@ def _renderer_available() -> bool:
 
 def _write_genome_table(path: Path, summaries: list[tuple[str, dict[str, Any]]]) -> None:
     columns = (
-        "genome", "n", "n_success", "success_rate", "traj_astar_mean", "traj_astar_median", "n_collided",
+        "genome",
+        "n",
+        "n_success",
+        "success_rate",
+        "traj_astar_mean",
+        "traj_astar_median",
+        "n_collided",
     )
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)

@@ -20,16 +20,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     new_run = parser.add_argument_group("a new run (required unless --resume DIR)")
     new_run.add_argument("--experiment", choices=EXPERIMENTS, help="bearing (maze navigation) or no-bearing")
     new_run.add_argument("--method", choices=METHODS, help="NEAT or NEAT-GRU")
-    new_run.add_argument("--seed", type=non_negative_int, metavar="N",
-                         help="run seed (everything is deterministic given it)")
+    new_run.add_argument(
+        "--seed", type=non_negative_int, metavar="N", help="run seed (everything is deterministic given it)"
+    )
     new_run.add_argument("--out", type=Path, metavar="DIR", help="new run directory (must not hold files)")
-    parser.add_argument("--resume", type=Path, metavar="DIR",
-                        help="continue the killed run in DIR; with --generations N, extend it to N")
+    parser.add_argument(
+        "--resume",
+        type=Path,
+        metavar="DIR",
+        help="continue the killed run in DIR; with --generations N, extend it to N",
+    )
     add_run_options(parser)
-    parser.add_argument("--backend", choices=BACKENDS,
-                        help="evaluation backend (default: inprocess; with --resume, the run's own)")
-    parser.add_argument("--workers", type=positive_int, metavar="N",
-                        help="worker processes / ROS nodes / CPUs of a local Ray (default: all cores)")
+    parser.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        help="evaluation backend (default: inprocess; with --resume, the run's own)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        metavar="N",
+        help="worker processes / ROS nodes / CPUs of a local Ray (default: all cores)",
+    )
     add_ray_address(parser)
     parser.add_argument("--quiet", action="store_true", help="no per-generation progress on stderr")
 
@@ -37,30 +49,70 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def add_run_options(parser: argparse.ArgumentParser) -> None:
     """The run settings that `evolve` and `campaign` share (read back by `run_settings`)."""
     parser.add_argument(
-        "--config", default="", metavar="PRESET_OR_FILE",
+        "--config",
+        default="",
+        metavar="PRESET_OR_FILE",
         help="NEAT parameters: a preset (ap_35, ap_39, ap_4_nb, ap_5_nb), a TOML file with a [neat] table, "
         "or an original .ne file (default: the paper's preset for the experiment and method). Precedence: "
         "defaults < preset < this file < the options below; the run's config.toml records each source",
-    )  # fmt: skip
-    parser.add_argument("--generations", type=positive_int, metavar="N",
-                        help="generations (default: the config's num_gens, 1000 bearing / 5000 no-bearing)")
-    parser.add_argument("--population", type=positive_int, metavar="N",
-                        help="genomes per generation (default: the config's pop_size, 150)")
-    parser.add_argument("--trials", type=positive_int, metavar="N",
-                        help="episodes per genome per generation (default: the config's num_trials, 10 / 5)")
-    parser.add_argument("--time-limit-s", type=positive_float, metavar="S",
-                        help="training episode limit in seconds (default: 300 bearing, 80 no-bearing)")
-    parser.add_argument("--aggregation", choices=("mean", "median"), default="mean",
-                        help="how a genome's trial fitnesses combine: mean (the paper's runs) or median")
-    parser.add_argument("--checkpoint-every", type=positive_int, default=10, metavar="N",
-                        help="checkpoint period in generations")
-    parser.add_argument("--test-every", type=positive_int, default=25, metavar="N",
-                        help="test-set evaluation period in generations (bearing)")
-    parser.add_argument("--test-envs", default="", metavar="DIR",
-                        help="test environments (default: ../shared/datasets/kim209/envs; "
-                        "'none' skips the test evaluations)")  # fmt: skip
-    parser.add_argument("--test-limit", type=non_negative_int, default=0, metavar="N",
-                        help="use only the first N test environments (0 = all)")
+    )
+    parser.add_argument(
+        "--generations",
+        type=positive_int,
+        metavar="N",
+        help="generations (default: the config's num_gens, 1000 bearing / 5000 no-bearing)",
+    )
+    parser.add_argument(
+        "--population",
+        type=positive_int,
+        metavar="N",
+        help="genomes per generation (default: the config's pop_size, 150)",
+    )
+    parser.add_argument(
+        "--trials",
+        type=positive_int,
+        metavar="N",
+        help="episodes per genome per generation (default: the config's num_trials, 10 / 5)",
+    )
+    parser.add_argument(
+        "--time-limit-s",
+        type=positive_float,
+        metavar="S",
+        help="training episode limit in seconds (default: 300 bearing, 80 no-bearing)",
+    )
+    parser.add_argument(
+        "--aggregation",
+        choices=("mean", "median"),
+        default="mean",
+        help="how a genome's trial fitnesses combine: mean (the paper's runs) or median",
+    )
+    parser.add_argument(
+        "--checkpoint-every",
+        type=positive_int,
+        default=10,
+        metavar="N",
+        help="checkpoint period in generations",
+    )
+    parser.add_argument(
+        "--test-every",
+        type=positive_int,
+        default=25,
+        metavar="N",
+        help="test-set evaluation period in generations (bearing)",
+    )
+    parser.add_argument(
+        "--test-envs",
+        default="",
+        metavar="DIR",
+        help="test environments (default: ../shared/datasets/kim209/envs; 'none' skips the test evaluations)",
+    )
+    parser.add_argument(
+        "--test-limit",
+        type=non_negative_int,
+        default=0,
+        metavar="N",
+        help="use only the first N test environments (0 = all)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -74,11 +126,19 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError("--resume DIR and --out DIR are exclusive")
         ignored = ignored_by_resume(args)
         if ignored:  # the run keeps its own settings (config.toml); say so instead of silently dropping them
-            print(f"neatnav evolve: --resume ignores {', '.join(ignored)} (the run keeps the settings in "
-                  f"{args.resume / 'config.toml'})", file=sys.stderr)  # fmt: skip
+            print(
+                f"neatnav evolve: --resume ignores {', '.join(ignored)} (the run keeps the settings in "
+                f"{args.resume / 'config.toml'})",
+                file=sys.stderr,
+            )
         # --generations N with --resume extends the run (identical to asking N from the start)
-        out = resume_run(args.resume, progress=progress, backend=args.backend, workers=args.workers,
-                         generations=args.generations)  # fmt: skip
+        out = resume_run(
+            args.resume,
+            progress=progress,
+            backend=args.backend,
+            workers=args.workers,
+            generations=args.generations,
+        )
         print(out)
         return 0
     missing = [name for name in ("experiment", "method", "seed", "out") if getattr(args, name) is None]

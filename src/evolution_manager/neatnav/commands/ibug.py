@@ -23,24 +23,44 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source = parser.add_argument_group("environments (one of them is required)").add_mutually_exclusive_group(
         required=True
     )
-    source.add_argument("--envs", nargs="+", metavar="DIR_OR_FILE",
-                        help="environment files (PNG or neatnav JSON) or directories of them")
-    source.add_argument("--generate", type=positive_int, metavar="N",
-                        help="run on N environments from our generator")
+    source.add_argument(
+        "--envs",
+        nargs="+",
+        metavar="DIR_OR_FILE",
+        help="environment files (PNG or neatnav JSON) or directories of them",
+    )
+    source.add_argument(
+        "--generate", type=positive_int, metavar="N", help="run on N environments from our generator"
+    )
     parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory")
-    parser.add_argument("--seed", type=non_negative_int, default=0, metavar="N",
-                        help="first generator seed (environment i uses seed + i)")
-    parser.add_argument("--time-limit-s", type=positive_float, default=300.0, metavar="S",
-                        help="episode limit in seconds")
-    parser.add_argument("--success-radius-m", type=positive_float, default=1.0, metavar="M",
-                        help="goal radius in metres")
-    parser.add_argument("--astar-file", type=existing_file, metavar="FILE",
-                        help="per-environment A* lengths in m, one per line in environment order "
-                             "(default: computed with the original C++ A*)")
-    parser.add_argument("--wall-box-px", type=positive_int, metavar="PX",
-                        help="override the wall square side of every environment, in pixels (default: each "
-                             "file's own; kim mazes: 2 = 0.2 m walls, 4 = the 0.4 m walls of some original "
-                             "builds)")
+    parser.add_argument(
+        "--seed",
+        type=non_negative_int,
+        default=0,
+        metavar="N",
+        help="first generator seed (environment i uses seed + i)",
+    )
+    parser.add_argument(
+        "--time-limit-s", type=positive_float, default=300.0, metavar="S", help="episode limit in seconds"
+    )
+    parser.add_argument(
+        "--success-radius-m", type=positive_float, default=1.0, metavar="M", help="goal radius in metres"
+    )
+    parser.add_argument(
+        "--astar-file",
+        type=existing_file,
+        metavar="FILE",
+        help="per-environment A* lengths in m, one per line in environment order "
+        "(default: computed with the original C++ A*)",
+    )
+    parser.add_argument(
+        "--wall-box-px",
+        type=positive_int,
+        metavar="PX",
+        help="override the wall square side of every environment, in pixels (default: each "
+        "file's own; kim mazes: 2 = 0.2 m walls, 4 = the 0.4 m walls of some original "
+        "builds)",
+    )
     parser.add_argument("--no-trajectories", action="store_true", help="skip trajectories/*.csv")
     parser.add_argument("--no-render", action="store_true", help="skip grid.png")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")

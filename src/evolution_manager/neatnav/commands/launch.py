@@ -22,19 +22,39 @@ from neatnav.argtypes import positive_float, positive_int, ros_name
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", required=True, type=Path, help="environment file (JSON or original PNG)")
-    parser.add_argument("--controller", required=True,
-                        help="genome:FILE[@bearing|@no-bearing] (original text or JSON genome) or ibug")
+    parser.add_argument(
+        "--controller",
+        required=True,
+        help="genome:FILE[@bearing|@no-bearing] (original text or JSON genome) or ibug",
+    )
     parser.add_argument("--record", type=Path, default=None, help="write the episode to this MCAP bag")
     pace = parser.add_mutually_exclusive_group()
-    pace.add_argument("--lockstep", action="store_true",
-                      help="step once per command, as fast as the loop goes (the default)")
-    pace.add_argument("--rate", type=positive_float, default=None,
-                      help="real time instead of lockstep, scaled by this factor (1 = 10 Hz)")
+    pace.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="step once per command, as fast as the loop goes (the default)",
+    )
+    pace.add_argument(
+        "--rate",
+        type=positive_float,
+        default=None,
+        help="real time instead of lockstep, scaled by this factor (1 = 10 Hz)",
+    )
     parser.add_argument("--robot", type=ros_name, default="bot0", help="robot name (topic prefix)")
-    parser.add_argument("--sensor-source", choices=("scan", "status"), default="scan",
-                        help="controller reads proximity from the LaserScan (float32) or status (exact)")
-    parser.add_argument("--time-limit-ticks", dest="time_limit", type=positive_int, default=3000, metavar="N",
-                        help="episode length limit in 0.1 s ticks")
+    parser.add_argument(
+        "--sensor-source",
+        choices=("scan", "status"),
+        default="scan",
+        help="controller reads proximity from the LaserScan (float32) or status (exact)",
+    )
+    parser.add_argument(
+        "--time-limit-ticks",
+        dest="time_limit",
+        type=positive_int,
+        default=3000,
+        metavar="N",
+        help="episode length limit in 0.1 s ticks",
+    )
     parser.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
     parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: from the pid)")
     parser.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a temp dir)")
@@ -43,8 +63,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def announce(info: dict[str, Any], stream: TextIO = sys.stderr) -> None:
     """What a user needs to attach ROS tools to the running episode."""
     domain = info["domain_id"]
-    print(f"neatnav launch: ROS_DOMAIN_ID={domain} (attach with: export ROS_DOMAIN_ID={domain} "
-          "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)", file=stream)
+    print(
+        f"neatnav launch: ROS_DOMAIN_ID={domain} (attach with: export ROS_DOMAIN_ID={domain} "
+        "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)",
+        file=stream,
+    )
     print(f"  topics:   {' '.join(info['topics'])}", file=stream)
     print(f"  services: {' '.join(info['services'])}", file=stream)
     print(f"  node logs: {info['log_dir']}", file=stream, flush=True)
@@ -65,8 +88,10 @@ class ProgressLine:
         if now - self.last < self.every_s and not status.get("done"):
             return
         self.last = now
-        text = (f"tick {status['tick']:5d}  sim {status['tick'] / 10:6.1f} s  "
-                f"distance to goal {status['distance_m']:6.2f} m")
+        text = (
+            f"tick {status['tick']:5d}  sim {status['tick'] / 10:6.1f} s  "
+            f"distance to goal {status['distance_m']:6.2f} m"
+        )
         if status.get("done"):
             text += "  " + ("reached the goal" if status.get("success") else "time limit")
         end = "\n" if status.get("done") or not self.tty else ""
@@ -78,10 +103,19 @@ def run(args: argparse.Namespace) -> int:
 
     lockstep = args.rate is None
     report = launch_episode(
-        args.env, args.controller, record=args.record, lockstep=lockstep,
-        rate=1.0 if lockstep else args.rate, robot=args.robot, sensor_source=args.sensor_source,
-        time_limit_ticks=args.time_limit, timeout_s=args.timeout, domain_id=args.domain_id,
-        log_dir=args.log_dir, announce=announce, progress=ProgressLine(),
+        args.env,
+        args.controller,
+        record=args.record,
+        lockstep=lockstep,
+        rate=1.0 if lockstep else args.rate,
+        robot=args.robot,
+        sensor_source=args.sensor_source,
+        time_limit_ticks=args.time_limit,
+        timeout_s=args.timeout,
+        domain_id=args.domain_id,
+        log_dir=args.log_dir,
+        announce=announce,
+        progress=ProgressLine(),
     )
     print(json.dumps(report, sort_keys=True))
     if report.get("dropped_ticks"):

@@ -17,14 +17,28 @@ from neatnav.argtypes import non_negative_int, positive_float
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("bag", type=Path, help="an MCAP episode bag (neatnav launch --record)")
     mode = parser.add_mutually_exclusive_group(required=True)
-    mode.add_argument("--out", type=Path, metavar="PNG",
-                      help="render the trajectory over its environment to this PNG")
-    mode.add_argument("--publish", action="store_true",
-                      help="republish the recorded topics at the episode's sim-time pace")
-    parser.add_argument("--rate", "--speed", dest="rate", type=positive_float, default=1.0, metavar="FACTOR",
-                        help="--publish at this multiple of the sim-time pace (default 1)")
-    parser.add_argument("--domain-id", type=non_negative_int, default=None, metavar="N",
-                        help="ROS_DOMAIN_ID for --publish (default: from the process id)")
+    mode.add_argument(
+        "--out", type=Path, metavar="PNG", help="render the trajectory over its environment to this PNG"
+    )
+    mode.add_argument(
+        "--publish", action="store_true", help="republish the recorded topics at the episode's sim-time pace"
+    )
+    parser.add_argument(
+        "--rate",
+        "--speed",
+        dest="rate",
+        type=positive_float,
+        default=1.0,
+        metavar="FACTOR",
+        help="--publish at this multiple of the sim-time pace (default 1)",
+    )
+    parser.add_argument(
+        "--domain-id",
+        type=non_negative_int,
+        default=None,
+        metavar="N",
+        help="ROS_DOMAIN_ID for --publish (default: from the process id)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -16,31 +16,56 @@ from neatnav.argtypes import non_negative_int
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("root", type=Path, metavar="RUNS",
-                        help="a run directory, a campaign, or a folder of them")
+    parser.add_argument(
+        "root", type=Path, metavar="RUNS", help="a run directory, a campaign, or a folder of them"
+    )
     parser.add_argument("--out", type=Path, metavar="DIR", help="report directory (default RUNS/report)")
-    parser.add_argument("--ibug", type=Path, metavar="DIR",
-                        help="a `neatnav ibug --out` directory covering the runs' test mazes "
-                        "(default: I-Bug 2 is run on them here)")  # fmt: skip
-    parser.add_argument("--paper-genomes", type=Path, metavar="DIR",
-                        help="genome files to compare on the test mazes too, labelled as the paper's "
-                        "(e.g. ../shared/genomes/bearing_neat_gru)")  # fmt: skip
-    parser.add_argument("--test-envs", type=Path, metavar="DIR",
-                        help="the runs' test environments, when they moved (default: the runs' own)")
-    parser.add_argument("--render-envs", type=non_negative_int, default=6, metavar="N",
-                        help="test mazes in each controller's trajectory grid (0: none)")
+    parser.add_argument(
+        "--ibug",
+        type=Path,
+        metavar="DIR",
+        help="a `neatnav ibug --out` directory covering the runs' test mazes "
+        "(default: I-Bug 2 is run on them here)",
+    )
+    parser.add_argument(
+        "--paper-genomes",
+        type=Path,
+        metavar="DIR",
+        help="genome files to compare on the test mazes too, labelled as the paper's "
+        "(e.g. ../shared/genomes/bearing_neat_gru)",
+    )
+    parser.add_argument(
+        "--test-envs",
+        type=Path,
+        metavar="DIR",
+        help="the runs' test environments, when they moved (default: the runs' own)",
+    )
+    parser.add_argument(
+        "--render-envs",
+        type=non_negative_int,
+        default=6,
+        metavar="N",
+        help="test mazes in each controller's trajectory grid (0: none)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     from evolution_manager.report.build import build_report
 
     out = args.out or args.root / "report"
-    command = " ".join(["neatnav report", shlex.quote(str(args.root)), "--out", shlex.quote(str(out))] + [
-        f"{flag} {shlex.quote(str(value))}"
-        for flag, value in (("--ibug", args.ibug), ("--paper-genomes", args.paper_genomes),
-                            ("--test-envs", args.test_envs), ("--render-envs", args.render_envs))
-        if value is not None
-    ])
+    command = " ".join(
+        ["neatnav report", shlex.quote(str(args.root)), "--out", shlex.quote(str(out))]
+        + [
+            f"{flag} {shlex.quote(str(value))}"
+            for flag, value in (
+                ("--ibug", args.ibug),
+                ("--paper-genomes", args.paper_genomes),
+                ("--test-envs", args.test_envs),
+                ("--render-envs", args.render_envs),
+            )
+            if value is not None
+        ]
+    )
     written = build_report(
         args.root,
         out,

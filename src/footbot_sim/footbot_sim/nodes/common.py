@@ -17,24 +17,24 @@ from footbot_sim.ros_msgs import ScanGroup, scan_groups
 from footbot_sim.sensors import EVOLVED_12, IBUG_24, RANGE_ONLY, SensorConfig
 
 # Per-robot topics, relative to "<robot_name>/" (docs/interfaces.md, "ROS 2"). SI units (REP 103).
-PROXIMITY = "proximity"          # sensor_msgs/LaserScan per beam group ("proximity/<group>" for several)
-GOAL_RANGE = "goal_range"        # std_msgs/Float64, m, centre to centre (through walls)
-GOAL_BEARING = "goal_bearing"    # std_msgs/Float64, rad, robot frame, CCW positive, [-pi, pi]
-GOAL = "goal"                    # geometry_msgs/PointStamped, the goal in the odom frame
-ODOM = "odom"                    # nav_msgs/Odometry, ground truth: odom -> <robot>/base_link
-POSE = "pose"                    # geometry_msgs/PoseStamped, ground truth in the map frame
-COLLISION = "collision"          # std_msgs/Bool, sticky crash flag
-STATUS = "status"                # neatnav_interfaces/msg/EpisodeStatus; last of a tick
+PROXIMITY = "proximity"  # sensor_msgs/LaserScan per beam group ("proximity/<group>" for several)
+GOAL_RANGE = "goal_range"  # std_msgs/Float64, m, centre to centre (through walls)
+GOAL_BEARING = "goal_bearing"  # std_msgs/Float64, rad, robot frame, CCW positive, [-pi, pi]
+GOAL = "goal"  # geometry_msgs/PointStamped, the goal in the odom frame
+ODOM = "odom"  # nav_msgs/Odometry, ground truth: odom -> <robot>/base_link
+POSE = "pose"  # geometry_msgs/PoseStamped, ground truth in the map frame
+COLLISION = "collision"  # std_msgs/Bool, sticky crash flag
+STATUS = "status"  # neatnav_interfaces/msg/EpisodeStatus; last of a tick
 WHEEL_SPEEDS = "wheel_speeds_cm_s"  # std_msgs/Float64MultiArray [left, right] cm/s (subscribed)
-CMD_VEL = "cmd_vel"              # geometry_msgs/Twist, m/s and rad/s (subscribed)
+CMD_VEL = "cmd_vel"  # geometry_msgs/Twist, m/s and rad/s (subscribed)
 RESET_SERVICE = "reset_episode"  # neatnav_interfaces/srv/ResetEpisode
 LOAD_SERVICE = "load_environment"  # neatnav_interfaces/srv/LoadEnvironment
 STATUS_SERVICE = "episode_status"  # neatnav_interfaces/srv/GetEpisodeStatus (for monitors)
 # Shared by every robot (absolute names).
-CLOCK = "/clock"                 # rosgraph_msgs/Clock, sim time
-TF = "/tf"                       # tf2_msgs/TFMessage: odom -> <robot>/base_link per tick
-TF_STATIC = "/tf_static"         # tf2_msgs/TFMessage, latched: map -> odom, base_link -> proximity
-MAP = "/map"                     # nav_msgs/OccupancyGrid, latched, frame map
+CLOCK = "/clock"  # rosgraph_msgs/Clock, sim time
+TF = "/tf"  # tf2_msgs/TFMessage: odom -> <robot>/base_link per tick
+TF_STATIC = "/tf_static"  # tf2_msgs/TFMessage, latched: map -> odom, base_link -> proximity
+MAP = "/map"  # nav_msgs/OccupancyGrid, latched, frame map
 # Frames (REP 105). The simulator's odometry is ground truth, so map -> odom is the identity.
 MAP_FRAME = "map"
 ODOM_FRAME = "odom"
@@ -50,12 +50,16 @@ SCAN_GROUP_NAMES: dict[str, tuple[str, ...]] = {"ibug_24": ("ring", "wedge")}
 # Reliable and deep: a recorder outside the lockstep loop (neatnav launch --record) that the OS stalls for
 # a moment on a loaded machine catches up on up to 1000 ticks (100 s of sim time) without losing one.
 SENSOR_QOS = QoSProfile(
-    depth=1000, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+    depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE,
+    history=HistoryPolicy.KEEP_LAST,
     durability=DurabilityPolicy.VOLATILE,
 )
 # Latched (tf2's static QoS, map_server's map QoS): a late subscriber still gets the last message.
 LATCHED_QOS = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    history=HistoryPolicy.KEEP_LAST,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )
 
@@ -96,8 +100,9 @@ def sensor_preset(name: str) -> SensorConfig:
     try:
         return SENSOR_PRESETS[name]
     except KeyError:
-        raise ValueError(f"parameter 'sensors': unknown preset {name!r} "
-                         f"(expected one of {', '.join(SENSOR_PRESETS)})") from None
+        raise ValueError(
+            f"parameter 'sensors': unknown preset {name!r} (expected one of {', '.join(SENSOR_PRESETS)})"
+        ) from None
 
 
 def topic(robot: str, name: str) -> str:

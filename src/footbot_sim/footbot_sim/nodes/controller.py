@@ -74,6 +74,7 @@ class ControllerNode(Node):
         def on_scan(msg: LaserScan) -> None:
             self.scans[index] = msg
             self._try_act()
+
         return on_scan
 
     def _on_status(self, status: EpisodeStatus) -> None:
@@ -81,8 +82,9 @@ class ControllerNode(Node):
             return  # a resent frame we already answered
         if status.sensors != self.expected_sensors and not self._warned_sensors:
             self._warned_sensors = True
-            self.get_logger().warning(f"simulator sensors {status.sensors!r}, this controller expects "
-                                      f"{self.expected_sensors!r}")
+            self.get_logger().warning(
+                f"simulator sensors {status.sensors!r}, this controller expects {self.expected_sensors!r}"
+            )
         self.pending = status
         self._try_act()
 
@@ -108,7 +110,7 @@ class ControllerNode(Node):
         except MessageError as exc:
             self.get_logger().warning(f"tick {status.tick}: malformed sensor message, no command: {exc}")
             return
-        if self.pstate is None:   # joined mid-episode: start a fresh policy
+        if self.pstate is None:  # joined mid-episode: start a fresh policy
             self.pstate = self.policy.reset(1)
         self.pstate, wheels = self.policy.act(self.pstate, obs)
         self.ticks_acted += 1
@@ -120,8 +122,10 @@ class ControllerNode(Node):
             if not np.isfinite(values).all() or (values < 0).any():
                 raise MessageError("status.proximity: readings must be finite and >= 0")
             return values
-        parts = [ranges_to_proximity(scan.ranges, self.origin_radius_m, expected=size)  # type: ignore[union-attr]
-                 for scan, size in zip(self.scans, self.scan_sizes, strict=True)]
+        parts = [
+            ranges_to_proximity(scan.ranges, self.origin_radius_m, expected=size)  # type: ignore[union-attr]
+            for scan, size in zip(self.scans, self.scan_sizes, strict=True)
+        ]
         return np.concatenate(parts) if parts else np.zeros(0)
 
     def observation(self, status: EpisodeStatus) -> Observation:
@@ -129,8 +133,11 @@ class ControllerNode(Node):
             proximity=self._proximity(status),
             range_cm=finite_float(status.range_cm, "status.range_cm"),
             bearing=finite_float(status.bearing, "status.bearing"),
-            x=finite_float(status.x, "status.x"), y=finite_float(status.y, "status.y"),
-            yaw=finite_float(status.yaw, "status.yaw"), collided=bool(status.collided), done=False,
+            x=finite_float(status.x, "status.x"),
+            y=finite_float(status.y, "status.y"),
+            yaw=finite_float(status.yaw, "status.yaw"),
+            collided=bool(status.collided),
+            done=False,
         )
         return Observation(**fields)
 

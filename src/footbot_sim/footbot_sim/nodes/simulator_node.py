@@ -98,7 +98,8 @@ class SimulatorNode(Node):
         self.params = engine.EpisodeParams(
             success_radius_m=float(value("success_radius_m")),
             time_limit_ticks=int(value("time_limit_ticks")),
-            max_wheel_cm_s=None if clamp < 0 else clamp, physics=str(value("physics")),
+            max_wheel_cm_s=None if clamp < 0 else clamp,
+            physics=str(value("physics")),
         )
         self.lockstep = bool(value("lockstep"))
         self.env = load_or_generate(str(value("environment")), int(value("seed")))
@@ -111,7 +112,7 @@ class SimulatorNode(Node):
         self.rejected = 0
         self._frame: list[tuple[Any, Any]] = []
         self._built: dict[int, Any] = {}
-        self._active: set[int] = set()   # publishers with listeners, refreshed by the 0.2 s timer
+        self._active: set[int] = set()  # publishers with listeners, refreshed by the 0.2 s timer
         self._listeners = 0
         self._create_interfaces()
         self.publish_static()
@@ -138,8 +139,10 @@ class SimulatorNode(Node):
         self.pub_tf = pub(self, TFMessage, common.TF)
         self.pub_tf_static = pub(self, TFMessage, common.TF_STATIC, common.LATCHED_QOS)
         self.pub_map = pub(self, OccupancyGrid, common.MAP, common.LATCHED_QOS)
-        self.scans = [(pub(self, LaserScan, topic), group)
-                      for topic, group in common.scan_topics(self.robot, self.sensors_name)]
+        self.scans = [
+            (pub(self, LaserScan, topic), group)
+            for topic, group in common.scan_topics(self.robot, self.sensors_name)
+        ]
         self.pub_range = pub(self, Float64, name(common.GOAL_RANGE))
         self.pub_bearing = pub(self, Float64, name(common.GOAL_BEARING))
         self.pub_goal = pub(self, PointStamped, name(common.GOAL))
@@ -155,12 +158,15 @@ class SimulatorNode(Node):
 
     def publish_static(self) -> None:
         """Latched: map -> odom (identity: odometry is ground truth), base_link -> proximity, the map."""
-        frames = [fill_transform(TransformStamped(), self.map_frame, self.odom_frame, 0.0, 0.0, 0.0, 0),
-                  fill_transform(TransformStamped(), self.base_frame, self.scan_frame, 0.0, 0.0, 0.0, 0)]
+        frames = [
+            fill_transform(TransformStamped(), self.map_frame, self.odom_frame, 0.0, 0.0, 0.0, 0),
+            fill_transform(TransformStamped(), self.base_frame, self.scan_frame, 0.0, 0.0, 0.0, 0),
+        ]
         self.pub_tf_static.publish(TFMessage(transforms=frames))
         rows, cols = (int(v) for v in self.worlds.shape[0])
-        layout = occupancy_layout(self.worlds.solid[0, :rows, :cols], self.worlds.lower_left[0],
-                                  self.worlds.cell_m)
+        layout = occupancy_layout(
+            self.worlds.solid[0, :rows, :cols], self.worlds.lower_left[0], self.worlds.cell_m
+        )
         self.pub_map.publish(fill_occupancy_grid(OccupancyGrid(), layout, self.map_frame))
 
     def _on_set_parameters(self, changes: list[Parameter]) -> SetParametersResult:
@@ -274,13 +280,25 @@ class SimulatorNode(Node):
         x, y = float(state.x[0]), float(state.y[0])
         goal = self.worlds.goal[0]
         return fill_status(
-            EpisodeStatus(), self.map_frame,
-            robot=self.robot, episode=self.episode, tick=int(state.steps[0]), done=bool(state.done[0]),
-            success=bool(state.success[0]), collided=bool(state.collided[0]),
-            path_length_m=float(state.path_length[0]), distance_m=float(math.hypot(goal[0] - x, goal[1] - y)),
-            env=self.env.name, sensors=self.sensors_name, range_cm=float(obs.range_cm[0]),
-            bearing=float(obs.bearing[0]), x=x, y=y, yaw=float(state.yaw[0]), proximity=obs.proximity[0],
-        )  # fmt: skip
+            EpisodeStatus(),
+            self.map_frame,
+            robot=self.robot,
+            episode=self.episode,
+            tick=int(state.steps[0]),
+            done=bool(state.done[0]),
+            success=bool(state.success[0]),
+            collided=bool(state.collided[0]),
+            path_length_m=float(state.path_length[0]),
+            distance_m=float(math.hypot(goal[0] - x, goal[1] - y)),
+            env=self.env.name,
+            sensors=self.sensors_name,
+            range_cm=float(obs.range_cm[0]),
+            bearing=float(obs.bearing[0]),
+            x=x,
+            y=y,
+            yaw=float(state.yaw[0]),
+            proximity=obs.proximity[0],
+        )
 
     def _body_velocity(self) -> tuple[float, float, float]:
         """(forward m/s, leftward m/s, yaw rate rad/s) of the body: the engine's drive state, in base_link."""
@@ -300,9 +318,15 @@ class SimulatorNode(Node):
         ranges = proximity_to_ranges(obs.proximity[0], sensors.ray_origin_radius_m).tolist()
 
         def scan(group: Any) -> Any:
-            return lambda: fill_laser_scan(LaserScan(), ranges[group.start:group.stop], group,
-                                           sensors.ray_origin_radius_m, sensors.ray_length_m, tick,
-                                           self.scan_frame)
+            return lambda: fill_laser_scan(
+                LaserScan(),
+                ranges[group.start : group.stop],
+                group,
+                sensors.ray_origin_radius_m,
+                sensors.ray_length_m,
+                tick,
+                self.scan_frame,
+            )
 
         def tf() -> TFMessage:
             frame = fill_transform(TransformStamped(), self.odom_frame, self.base_frame, x, y, yaw, tick)
@@ -344,7 +368,7 @@ class SimulatorNode(Node):
         if refresh or not self._active:
             self._active = {id(p) for p, _ in self._frame if p.get_subscription_count() > 0}
         for index, (publisher, build) in enumerate(self._frame):
-            if id(publisher) in self._active:   # unheard topics cost nothing
+            if id(publisher) in self._active:  # unheard topics cost nothing
                 message = self._built.get(index)
                 if message is None:
                     message = self._built[index] = build()
