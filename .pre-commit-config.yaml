@@ -10,6 +10,12 @@ repos:
         language: system
         pass_filenames: false
         types: [python]
+      - id: ruff-format
+        name: ruff format --check
+        entry: .venv/bin/ruff format --check src tests scripts benchmarks examples
+        language: system
+        pass_filenames: false
+        types: [python]
       - id: import-linter
         name: import-linter contracts (pyproject.toml)
         entry: .venv/bin/lint-imports
@@ -17,7 +23,7 @@ repos:
         pass_filenames: false
         types: [python]
       - id: mypy
-        name: mypy (src/evolution_manager)
+        name: mypy (src/, pyproject.toml [tool.mypy])
         entry: .venv/bin/mypy
         language: system
         pass_filenames: false

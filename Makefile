@@ -56,9 +56,10 @@ test: lint
 test-fast: venv
 	$(PY) -m pytest -q -x tests -m "not slow"
 
-# ruff, the architecture contracts of pyproject.toml [tool.importlinter] (layers, rclpy, no cycles), mypy.
+# ruff (lint + format), the architecture contracts of pyproject.toml [tool.importlinter] (layers, rclpy, no cycles), mypy.
 lint: venv
 	$(VENV)/bin/ruff check src tests scripts benchmarks examples
+	$(VENV)/bin/ruff format --check --quiet src tests scripts benchmarks examples
 	$(VENV)/bin/lint-imports
 	$(VENV)/bin/mypy
 

@@ -24,8 +24,15 @@ NO_END = EpisodeParams(success_radius_m=0.0, time_limit_ticks=10**6)
 
 
 def open_floor() -> WorldBatch:
-    env = Environment(pixels=np.zeros((200, 200), dtype=np.uint8), resolution_m=0.1, origin_m=(-10.0, -10.0),
-                      wall_box_px=1, start=(0.0, 0.0, 0.0), goal=(9.0, 9.0), name="open")  # fmt: skip
+    env = Environment(
+        pixels=np.zeros((200, 200), dtype=np.uint8),
+        resolution_m=0.1,
+        origin_m=(-10.0, -10.0),
+        wall_box_px=1,
+        start=(0.0, 0.0, 0.0),
+        goal=(9.0, 9.0),
+        name="open",
+    )
     return WorldBatch.from_environments([env])
 
 
@@ -36,8 +43,15 @@ def arena(extra_walls: tuple = ()) -> WorldBatch:
     pixels[:, :3] = pixels[:, -3:] = 1
     for r, c in extra_walls:
         pixels[r, c] = 1
-    env = Environment(pixels=pixels, resolution_m=0.1, origin_m=(-4.0, -4.0), wall_box_px=2,
-                      start=(0.0, 0.0, 0.0), goal=(3.0, 3.0), name="arena")  # fmt: skip
+    env = Environment(
+        pixels=pixels,
+        resolution_m=0.1,
+        origin_m=(-4.0, -4.0),
+        wall_box_px=2,
+        start=(0.0, 0.0, 0.0),
+        goal=(3.0, 3.0),
+        name="arena",
+    )
     return WorldBatch.from_environments([env])
 
 
@@ -104,8 +118,11 @@ def test_from_rest_the_drive_lags_its_commands() -> None:
 
 def test_velocity_changes_by_at_most_the_joint_limit_and_zero_wheels_mean_rest() -> None:
     engine = Engine(open_floor(), RANGE_ONLY, NO_END)
-    states = drive(engine, np.zeros((1, 3)), np.array([[[MAX_WHEEL_CM_S] * 2]] * 3 + [[[-MAX_WHEEL_CM_S] * 2]]
-                                                      + [[[0.0, 0.0]]] * 2))  # fmt: skip
+    states = drive(
+        engine,
+        np.zeros((1, 3)),
+        np.array([[[MAX_WHEEL_CM_S] * 2]] * 3 + [[[-MAX_WHEEL_CM_S] * 2]] + [[[0.0, 0.0]]] * 2),
+    )
     cruising, reversed_, stopping, stopped = states[2], states[3], states[4], states[5]
     # Full forward to full reverse: 2·v = 0.687 m/s of change takes 8 substeps of 0.0893 m/s.
     speeds = [V_FULL - CAP * k for k in range(8)]
@@ -154,8 +171,11 @@ def test_turning_against_a_wall_turns_as_in_free_space() -> None:
 def test_rounding_a_convex_corner_meets_one_corner() -> None:
     # A 0.2 m wall X in [-0.1, 0.1], Y up to 2.0: sliding along its -X face at 45°, the robot rounds its end.
     worlds = arena(extra_walls=tuple((40, c) for c in range(20, 60)))
-    states = drive(Engine(worlds, RANGE_ONLY, NO_END), np.array([[-0.5, 1.0, math.pi / 4]]),
-                   np.array([[[MAX_WHEEL_CM_S] * 2]] * 80))  # fmt: skip
+    states = drive(
+        Engine(worlds, RANGE_ONLY, NO_END),
+        np.array([[-0.5, 1.0, math.pi / 4]]),
+        np.array([[[MAX_WHEEL_CM_S] * 2]] * 80),
+    )
     ys = np.array([s.y[0] for s in states])
     xs = np.array([s.x[0] for s in states])
     sliding = (xs > -0.1 - R) & (ys < 2.0)

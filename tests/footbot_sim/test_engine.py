@@ -34,8 +34,15 @@ def arena(extra_walls: tuple = (), size_px: int = 81) -> WorldBatch:
     pixels[:, :3] = pixels[:, -3:] = 1
     for r, c in extra_walls:
         pixels[r, c] = 1
-    env = Environment(pixels=pixels, resolution_m=0.1, origin_m=(-4.0, -4.0), wall_box_px=2,
-                      start=(0.0, 0.0, 0.0), goal=(3.0, 3.0), name="arena")  # fmt: skip
+    env = Environment(
+        pixels=pixels,
+        resolution_m=0.1,
+        origin_m=(-4.0, -4.0),
+        wall_box_px=2,
+        start=(0.0, 0.0, 0.0),
+        goal=(3.0, 3.0),
+        name="arena",
+    )
     return WorldBatch.from_environments([env])
 
 
@@ -256,8 +263,22 @@ def test_runs_are_deterministic() -> None:
 
 def test_bench_sim_prints_one_json_object(kim209_dir, capsys) -> None:
     # Functional smoke test only: speed figures belong to `neatnav bench sim` itself, not to tests.
-    argv = ["bench", "sim", "--envs", str(kim209_dir), "--robots", "6", "--ticks", "3", "--repeats", "1",
-            "--pymunk-robots", "2", "--pymunk-ticks", "2"]  # fmt: skip
+    argv = [
+        "bench",
+        "sim",
+        "--envs",
+        str(kim209_dir),
+        "--robots",
+        "6",
+        "--ticks",
+        "3",
+        "--repeats",
+        "1",
+        "--pymunk-robots",
+        "2",
+        "--pymunk-ticks",
+        "2",
+    ]
     assert neatnav(argv) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["robots"] == 6 and report["environments"] == 209

@@ -105,8 +105,9 @@ def test_run_episodes_equals_the_public_step_loop(kim209_dir) -> None:
     world_index = np.arange(12) % worlds.n
     params = EpisodeParams(success_radius_m=1.0, time_limit_ticks=150)
     start = _near_goal_starts(worlds, world_index, np.random.default_rng(2))
-    results = run_episodes(worlds, EVOLVED_12, params, _HistoryPolicy(), world_index, start=start,
-                           record_trajectories=True)  # fmt: skip
+    results = run_episodes(
+        worlds, EVOLVED_12, params, _HistoryPolicy(), world_index, start=start, record_trajectories=True
+    )
     policy = _HistoryPolicy()
     state = new_state(worlds, world_index, start)
     pstate, command, xs = policy.reset(12), np.zeros((12, 2)), [state.x]
@@ -115,8 +116,12 @@ def test_run_episodes_equals_the_public_step_loop(kim209_dir) -> None:
         xs.append(state.x)
         if not state.done.all():
             pstate, command = policy.act(pstate, obs)
-    for name, mine in (("steps", results.steps), ("path_length", results.path_length_m),
-                       ("collided", results.collided), ("success", results.success)):  # fmt: skip
+    for name, mine in (
+        ("steps", results.steps),
+        ("path_length", results.path_length_m),
+        ("collided", results.collided),
+        ("success", results.success),
+    ):
         assert _same(mine, getattr(state, name)), name
     assert 0 < results.success.sum() < 12
     x_all = np.stack(xs)

@@ -31,8 +31,15 @@ def arena(extra_walls: tuple = ()) -> WorldBatch:
     pixels[:, :3] = pixels[:, -3:] = 1
     for r, c in extra_walls:
         pixels[r, c] = 1
-    env = Environment(pixels=pixels, resolution_m=0.1, origin_m=(-4.0, -4.0), wall_box_px=2,
-                      start=(0.0, 0.0, 0.0), goal=(3.5, 3.5), name="arena")  # fmt: skip
+    env = Environment(
+        pixels=pixels,
+        resolution_m=0.1,
+        origin_m=(-4.0, -4.0),
+        wall_box_px=2,
+        start=(0.0, 0.0, 0.0),
+        goal=(3.5, 3.5),
+        name="arena",
+    )
     return WorldBatch.from_environments([env])
 
 
@@ -63,9 +70,15 @@ def test_boundary_segments_trace_the_union_of_the_cells_once() -> None:
 
 def test_free_space_trajectories_match_over_3000_ticks() -> None:
     # 20 m of open floor (outside the grid is solid): the robots stay well inside it.
-    open_floor = Environment(pixels=np.zeros((200, 200), dtype=np.uint8), resolution_m=0.1,
-                             origin_m=(-10.0, -10.0), wall_box_px=1, start=(0.0, 0.0, 0.0),
-                             goal=(9.0, 9.0), name="open")  # fmt: skip
+    open_floor = Environment(
+        pixels=np.zeros((200, 200), dtype=np.uint8),
+        resolution_m=0.1,
+        origin_m=(-10.0, -10.0),
+        wall_box_px=1,
+        start=(0.0, 0.0, 0.0),
+        goal=(9.0, 9.0),
+        name="open",
+    )
     worlds = WorldBatch.from_environments([open_floor])
     rng = np.random.default_rng(99)
     n, ticks = 6, 3000
@@ -114,8 +127,12 @@ def test_proximity_matches_on_poses_that_touch_walls(kim209_dir, sensors) -> Non
     angles = sensors.angles_array()
     ox = start[:, :1] + R * np.cos(start[:, 2:] + angles)
     oy = start[:, 1:2] + R * np.sin(start[:, 2:] + angles)
-    inside = np.array([[worlds.is_solid(w, a, b) for a, b in zip(xs, ys, strict=True)]
-                       for w, xs, ys in zip(index, ox, oy, strict=True)])  # fmt: skip
+    inside = np.array(
+        [
+            [worlds.is_solid(w, a, b) for a, b in zip(xs, ys, strict=True)]
+            for w, xs, ys in zip(index, ox, oy, strict=True)
+        ]
+    )
     assert inside.sum() > 20 and (obs.proximity[inside] > 0).sum() > 5
 
 

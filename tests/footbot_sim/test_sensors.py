@@ -21,9 +21,14 @@ def box_env(wall_box_px: int = 2, size_px: int = 41, extra_walls: tuple = ()) ->
     for r, c in extra_walls:
         pixels[r, c] = 1
     return Environment(
-        pixels=pixels, resolution_m=0.1, origin_m=(-2.0, -2.0), wall_box_px=wall_box_px,
-        start=(0.0, 0.0, 0.0), goal=(1.0, 1.0), name=f"box{wall_box_px}",
-    )  # fmt: skip
+        pixels=pixels,
+        resolution_m=0.1,
+        origin_m=(-2.0, -2.0),
+        wall_box_px=wall_box_px,
+        start=(0.0, 0.0, 0.0),
+        goal=(1.0, 1.0),
+        name=f"box{wall_box_px}",
+    )
 
 
 def in_wall_squares(env: Environment, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -40,8 +45,15 @@ def in_wall_squares(env: Environment, x: np.ndarray, y: np.ndarray) -> np.ndarra
 def test_cell_grid_is_the_union_of_wall_squares(wall_box_px: int) -> None:
     rng = np.random.default_rng(3)
     pixels = (rng.random((23, 19)) < 0.15).astype(np.uint8)
-    env = Environment(pixels=pixels, resolution_m=0.1, origin_m=(1.0, -3.0), wall_box_px=wall_box_px,
-                      start=(0.0, 0.0, 0.0), goal=(0.0, 0.0), name="random")  # fmt: skip
+    env = Environment(
+        pixels=pixels,
+        resolution_m=0.1,
+        origin_m=(1.0, -3.0),
+        wall_box_px=wall_box_px,
+        start=(0.0, 0.0, 0.0),
+        goal=(0.0, 0.0),
+        name="random",
+    )
     worlds = WorldBatch.from_environments([env])
     half = wall_box_px * 0.05
     # Sample inside the region the squares can reach (the cell grid's extent).
@@ -75,12 +87,26 @@ def test_bad_environments_raise_value_error_naming_the_field() -> None:
     with pytest.raises(ValueError, match="empty"):
         WorldBatch.from_environments([])
     env = box_env()
-    odd = Environment(pixels=env.pixels, resolution_m=0.05, origin_m=env.origin_m, wall_box_px=2,
-                      start=env.start, goal=env.goal, name="fine")  # fmt: skip
+    odd = Environment(
+        pixels=env.pixels,
+        resolution_m=0.05,
+        origin_m=env.origin_m,
+        wall_box_px=2,
+        start=env.start,
+        goal=env.goal,
+        name="fine",
+    )
     with pytest.raises(ValueError, match="resolution_m"):
         WorldBatch.from_environments([env, odd])
-    bad_box = Environment(pixels=env.pixels, resolution_m=0.1, origin_m=env.origin_m, wall_box_px=0,
-                          start=env.start, goal=env.goal, name="zero")  # fmt: skip
+    bad_box = Environment(
+        pixels=env.pixels,
+        resolution_m=0.1,
+        origin_m=env.origin_m,
+        wall_box_px=0,
+        start=env.start,
+        goal=env.goal,
+        name="zero",
+    )
     with pytest.raises(ValueError, match="wall_box_px"):
         WorldBatch.from_environments([bad_box])
 
@@ -126,8 +152,15 @@ def test_nothing_within_range_reads_zero() -> None:
 
 def test_outside_the_grid_is_solid() -> None:
     # wall_box_px = 1 grid with no walls: the grid edge itself must stop the rays.
-    env = Environment(pixels=np.zeros((20, 20), dtype=np.uint8), resolution_m=0.1, origin_m=(0.0, 0.0),
-                      wall_box_px=1, start=(1.0, 1.0, 0.0), goal=(1.5, 1.5), name="open")  # fmt: skip
+    env = Environment(
+        pixels=np.zeros((20, 20), dtype=np.uint8),
+        resolution_m=0.1,
+        origin_m=(0.0, 0.0),
+        wall_box_px=1,
+        start=(1.0, 1.0, 0.0),
+        goal=(1.5, 1.5),
+        name="open",
+    )
     worlds = WorldBatch.from_environments([env])
     ray = SensorConfig(ray_angles=(0.0, math.pi), ray_length_m=3.0)
     _, obs = reset(worlds, ray, [0])
@@ -215,8 +248,15 @@ def test_kim_start_pose_range_and_bearing(kim209_dir) -> None:
 def test_clearance_is_a_lower_bound_on_the_wall_distance() -> None:
     rng = np.random.default_rng(8)
     pixels = (rng.random((30, 30)) < 0.03).astype(np.uint8)
-    env = Environment(pixels=pixels, resolution_m=0.1, origin_m=(0.0, 0.0), wall_box_px=2,
-                      start=(1.0, 1.0, 0.0), goal=(2.0, 2.0), name="sparse")  # fmt: skip
+    env = Environment(
+        pixels=pixels,
+        resolution_m=0.1,
+        origin_m=(0.0, 0.0),
+        wall_box_px=2,
+        start=(1.0, 1.0, 0.0),
+        goal=(2.0, 2.0),
+        name="sparse",
+    )
     worlds = WorldBatch.from_environments([env])
     solid = worlds.solid[0] != 0
     rows, cols = solid.shape

@@ -243,9 +243,15 @@ def cast_ray_boxes(
                         continue
                     covered = True
                     hit = box_entry(
-                        left_x + bi * cell, left_x + (bi + box_cells) * cell,
-                        low_y + bj * cell, low_y + (bj + box_cells) * cell, ox, oy, inv_dx, inv_dy,
-                    )  # fmt: skip
+                        left_x + bi * cell,
+                        left_x + (bi + box_cells) * cell,
+                        low_y + bj * cell,
+                        low_y + (bj + box_cells) * cell,
+                        ox,
+                        oy,
+                        inv_dx,
+                        inv_dy,
+                    )
                     if hit >= 0.0 and hit < best:
                         best = hit
             if not covered and t_cell > 0.0:
@@ -441,8 +447,9 @@ def drive_argos(
         for sub in range(1, ARGOS_SUBSTEPS + 1):
             x, y, yaw, vx, vy = argos_substep(x, y, yaw, vx, vy, omega, target_vx, target_vy)
             if sub >= first_query:
-                vx, vy, touching = slide_on_walls(solid, world, cells, count, x, y, vx, vy, radius,
-                                                  ARGOS_WALL_MU)  # fmt: skip
+                vx, vy, touching = slide_on_walls(
+                    solid, world, cells, count, x, y, vx, vy, radius, ARGOS_WALL_MU
+                )
                 touched = touched or touching
             omega = target_omega
     else:
@@ -566,8 +573,9 @@ def sense_one(
         j = int(math.floor((oy - low_y) / cell))
         if is_solid(solid, world, i, j):
             # The start lies in a wall (a robot touching it): box by box, skipping the boxes around it.
-            hit = cast_ray_boxes(solid, boxes, world, box_cells, left_x, low_y, cell, ox, oy, dx, dy,
-                                 ray_length, i, j)  # fmt: skip
+            hit = cast_ray_boxes(
+                solid, boxes, world, box_cells, left_x, low_y, cell, ox, oy, dx, dy, ray_length, i, j
+            )
         else:
             hit = cast_ray(solid, world, left_x, low_y, cell, ox, oy, dx, dy, ray_length, i, j)
         proximity_row[r] = hit if hit > 0.0 else 0.0
@@ -589,10 +597,27 @@ def sense_robot(k: int, geometry: Geometry, poses: Poses, sensing: Sensing, read
     proximity, range_cm, bearing = readings
     w = world[k]
     range_cm[k], bearing[k] = sense_one(
-        solid, clearance, boxes, box_cells[w], w, lower_left[w, 0], lower_left[w, 1], cell, x[k], y[k],
-        yaw[k], goal[w, 0], goal[w, 1], ray_cos, ray_sin, ray_origin, ray_length, use_range, use_bearing,
+        solid,
+        clearance,
+        boxes,
+        box_cells[w],
+        w,
+        lower_left[w, 0],
+        lower_left[w, 1],
+        cell,
+        x[k],
+        y[k],
+        yaw[k],
+        goal[w, 0],
+        goal[w, 1],
+        ray_cos,
+        ray_sin,
+        ray_origin,
+        ray_length,
+        use_range,
+        use_bearing,
         proximity[k],
-    )  # fmt: skip
+    )
 
 
 @njit(cache=True)
@@ -662,14 +687,37 @@ def move_robot(
     right = min(max(right, -max_wheel), max_wheel)
     if physics == PHYSICS_KINEMATIC:
         px, py, new_yaw, vx[k], vy[k], omega[k], touched = drive_kinematic(
-            solid, clearance, w, lower_left[w, 0], lower_left[w, 1], cell, x[k], y[k], yaw[k], left, right,
+            solid,
+            clearance,
+            w,
+            lower_left[w, 0],
+            lower_left[w, 1],
+            cell,
+            x[k],
+            y[k],
+            yaw[k],
+            left,
+            right,
             radius,
-        )  # fmt: skip
+        )
     else:
         px, py, new_yaw, vx[k], vy[k], omega[k], touched = drive_argos(
-            solid, clearance, w, lower_left[w, 0], lower_left[w, 1], cell, x[k], y[k], yaw[k], vx[k],
-            vy[k], omega[k], left, right, radius,
-        )  # fmt: skip
+            solid,
+            clearance,
+            w,
+            lower_left[w, 0],
+            lower_left[w, 1],
+            cell,
+            x[k],
+            y[k],
+            yaw[k],
+            vx[k],
+            vy[k],
+            omega[k],
+            left,
+            right,
+            radius,
+        )
     path_length[k] += math.sqrt((px - x[k]) ** 2 + (py - y[k]) ** 2)
     x[k] = px
     y[k] = py
@@ -708,8 +756,16 @@ def _step_all(
         sense_robot(k, geometry, poses, sensing, readings)
 
 
-def _advance_all(geometry: Geometry, poses: Poses, drive: Drive, status: Status, wheels: np.ndarray,
-                 motion: Motion, sensing: Sensing, readings: Readings) -> int:  # fmt: skip
+def _advance_all(
+    geometry: Geometry,
+    poses: Poses,
+    drive: Drive,
+    status: Status,
+    wheels: np.ndarray,
+    motion: Motion,
+    sensing: Sensing,
+    readings: Readings,
+) -> int:
     """One tick for every robot, in place, keeping readings between ticks; returns the robots done.
 
     A robot done before the tick stays put, so its readings of the last tick (kept in `readings`) are

@@ -118,10 +118,19 @@ class RobotState:
 
     def copy(self) -> RobotState:
         return RobotState(
-            self.world.copy(), self.x.copy(), self.y.copy(), self.yaw.copy(), self.collided.copy(),
-            self.done.copy(), self.success.copy(), self.steps.copy(), self.path_length.copy(),
-            self.vx.copy(), self.vy.copy(), self.omega.copy(),
-        )  # fmt: skip
+            self.world.copy(),
+            self.x.copy(),
+            self.y.copy(),
+            self.yaw.copy(),
+            self.collided.copy(),
+            self.done.copy(),
+            self.success.copy(),
+            self.steps.copy(),
+            self.path_length.copy(),
+            self.vx.copy(),
+            self.vy.copy(),
+            self.omega.copy(),
+        )
 
 
 class Observation(NamedTuple):
@@ -183,8 +192,20 @@ def check_wheels(wheel_cm_s: Any, n: int) -> np.ndarray:
 
 
 # Every per-robot array of a RobotState, in constructor order.
-STATE_ARRAYS = ("world", "x", "y", "yaw", "collided", "done", "success", "steps", "path_length", "vx", "vy",
-                "omega")  # fmt: skip
+STATE_ARRAYS = (
+    "world",
+    "x",
+    "y",
+    "yaw",
+    "collided",
+    "done",
+    "success",
+    "steps",
+    "path_length",
+    "vx",
+    "vy",
+    "omega",
+)
 
 
 def _check_state(worlds: WorldBatch, state: RobotState) -> None:
@@ -238,8 +259,15 @@ def _empty_observation(state: RobotState, n_rays: int) -> Observation:
 
 
 def _geometry(worlds: WorldBatch) -> tuple[Any, ...]:
-    return (worlds.solid, worlds.clearance, worlds.boxes, worlds.box_cells, worlds.lower_left, worlds.goal,
-            worlds.cell_m)  # fmt: skip
+    return (
+        worlds.solid,
+        worlds.clearance,
+        worlds.boxes,
+        worlds.box_cells,
+        worlds.lower_left,
+        worlds.goal,
+        worlds.cell_m,
+    )
 
 
 def _poses(state: RobotState) -> tuple[np.ndarray, ...]:
@@ -256,9 +284,12 @@ def _status(state: RobotState) -> tuple[np.ndarray, ...]:
 
 def _motion(params: EpisodeParams) -> tuple[float | int, ...]:
     return (
-        PHYSICS_MODELS.index(params.physics), params.wheel_clamp, BODY_RADIUS_M,
-        float(params.success_radius_m), int(params.time_limit_ticks),
-    )  # fmt: skip
+        PHYSICS_MODELS.index(params.physics),
+        params.wheel_clamp,
+        BODY_RADIUS_M,
+        float(params.success_radius_m),
+        int(params.time_limit_ticks),
+    )
 
 
 def _sensing(sensors: SensorConfig) -> tuple[Any, ...]:
@@ -271,9 +302,13 @@ def _sensing(sensors: SensorConfig) -> tuple[Any, ...]:
 def _sensing_tables(sensors: SensorConfig) -> tuple[Any, ...]:
     ray_cos, ray_sin = _ray_tables(sensors)
     return (
-        ray_cos, ray_sin, float(sensors.ray_origin_radius_m), float(sensors.ray_length_m),
-        bool(sensors.range), bool(sensors.bearing),
-    )  # fmt: skip
+        ray_cos,
+        ray_sin,
+        float(sensors.ray_origin_radius_m),
+        float(sensors.ray_length_m),
+        bool(sensors.range),
+        bool(sensors.bearing),
+    )
 
 
 # SensorConfig is frozen and the kernels only read the ray tables: built once per configuration.
@@ -318,8 +353,9 @@ def step(
     kernels = _kernels()
     advance = kernels.step_batch if _threaded(state.n) else kernels.step_serial
     geometry, sensing = _geometry(worlds), _sensing(sensors)
-    advance(geometry, _poses(nxt), _drive(nxt), _status(nxt), wheels, _motion(params), sensing,
-            _readings(obs))  # fmt: skip
+    advance(
+        geometry, _poses(nxt), _drive(nxt), _status(nxt), wheels, _motion(params), sensing, _readings(obs)
+    )
     return nxt, obs
 
 
@@ -353,8 +389,9 @@ class EpisodeStepper:
         """One tick with the wheel commands (checked as in `step`); returns how many robots are done."""
         wheels = check_wheels(wheel_cm_s, self.state.n)  # the kernel does not bounds-check
         geometry, poses, drive, status = self._fixed
-        self.n_done = int(self._advance(geometry, poses, drive, status, wheels, self._motion, self._sensing,
-                                        self._readings))  # fmt: skip
+        self.n_done = int(
+            self._advance(geometry, poses, drive, status, wheels, self._motion, self._sensing, self._readings)
+        )
         return self.n_done
 
     def observation(self) -> Observation:
@@ -362,9 +399,15 @@ class EpisodeStepper:
         proximity, range_cm, bearing = self._readings
         s = self.state
         return Observation(
-            proximity.copy(), range_cm.copy(), bearing.copy(), s.x.copy(), s.y.copy(), s.yaw.copy(),
-            s.collided.copy(), s.done.copy(),
-        )  # fmt: skip
+            proximity.copy(),
+            range_cm.copy(),
+            bearing.copy(),
+            s.x.copy(),
+            s.y.copy(),
+            s.yaw.copy(),
+            s.collided.copy(),
+            s.done.copy(),
+        )
 
 
 class Engine:

@@ -162,8 +162,9 @@ def predict_one_step(log: ArgosLog, worlds: WorldBatch, world: int, physics: str
     The heading is the model's own (contact never changes it, so it is the dead reckoning of the logged
     wheel speeds), the position is reset to the logged one after each tick, the velocity state is kept.
     """
-    engine = Engine(worlds, EVOLVED_12, EpisodeParams(success_radius_m=0.0, time_limit_ticks=NO_LIMIT,
-                                                      physics=physics))  # fmt: skip
+    engine = Engine(
+        worlds, EVOLVED_12, EpisodeParams(success_radius_m=0.0, time_limit_ticks=NO_LIMIT, physics=physics)
+    )
     commands = log.commands()
     n = log.ticks
     state = _single(worlds, world)
@@ -211,8 +212,9 @@ def predict_ahead(
     starts = np.asarray(starts, dtype=np.int64)
     if starts.size == 0:
         return np.zeros(0), np.zeros(0), np.zeros((0, 2))
-    engine = Engine(worlds, EVOLVED_12, EpisodeParams(success_radius_m=0.0, time_limit_ticks=NO_LIMIT,
-                                                      physics=physics))  # fmt: skip
+    engine = Engine(
+        worlds, EVOLVED_12, EpisodeParams(success_radius_m=0.0, time_limit_ticks=NO_LIMIT, physics=physics)
+    )
     state = _rows(prediction.before, starts)
     commands = log.commands()
     obs = None
@@ -240,8 +242,9 @@ def closed_loop_agreement(
     """Run `policy` from the start for the log's length; the first tick (1-based) more than 1 mm off the
     logged position, None if it never leaves."""
     params = EpisodeParams(success_radius_m=0.0, time_limit_ticks=log.ticks, physics=physics)
-    results = run_episodes(worlds, EVOLVED_12, params, policy, [world], start=np.array([START_POSE]),
-                           record_trajectories=True)  # fmt: skip
+    results = run_episodes(
+        worlds, EVOLVED_12, params, policy, [world], start=np.array([START_POSE]), record_trajectories=True
+    )
     assert results.trajectories is not None
     simulated = results.trajectories[0][1:]
     off = np.flatnonzero(np.hypot(*(simulated - log_xy).T) > AGREEMENT_M)
@@ -321,6 +324,7 @@ def fidelity_report(
         ],
     }
     if policy is not None:
-        report["closed_loop_off_tick"] = closed_loop_agreement(log, worlds, world, policy, prediction.log_xy,
-                                                                   physics)  # fmt: skip
+        report["closed_loop_off_tick"] = closed_loop_agreement(
+            log, worlds, world, policy, prediction.log_xy, physics
+        )
     return report

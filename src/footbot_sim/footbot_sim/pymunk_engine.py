@@ -165,8 +165,17 @@ class ArgosRobot:
         pin = pymunk.PivotJoint(self.base, self.gripper, (0.0, 0.0), (0.0, 0.0))
         turret = pymunk.GearJoint(self.base, self.gripper, 0.0, 1.0)
         turret.max_bias, turret.max_force = 0.0, ARGOS_MAX_TORQUE_NM
-        self.parts: tuple[Any, ...] = (self.control, self.base, self.gripper, self.shape, grip, drive, steer,
-                                       pin, turret)  # fmt: skip
+        self.parts: tuple[Any, ...] = (
+            self.control,
+            self.base,
+            self.gripper,
+            self.shape,
+            grip,
+            drive,
+            steer,
+            pin,
+            turret,
+        )
 
 
 class PymunkEngine:
@@ -287,8 +296,9 @@ class PymunkEngine:
             space = self._spaces[world]
             for _ in range(ARGOS_SUBSTEPS):
                 space.step(ARGOS_SUBSTEP_S)
-        after = np.array([(*r.base.position, r.base.angle, *r.base.velocity, r.base.angular_velocity)
-                          for r in robots]).reshape(-1, 6)  # fmt: skip
+        after = np.array(
+            [(*r.base.position, r.base.angle, *r.base.velocity, r.base.angular_velocity) for r in robots]
+        ).reshape(-1, 6)
         nxt.path_length[active] += np.hypot(after[:, 0] - nxt.x[active], after[:, 1] - nxt.y[active])
         nxt.x[active], nxt.y[active] = after[:, 0], after[:, 1]
         nxt.yaw[active] = wrap_angles(after[:, 2])

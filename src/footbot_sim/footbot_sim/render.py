@@ -10,7 +10,7 @@ from __future__ import annotations
 import textwrap
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 
@@ -114,7 +114,11 @@ def render_environment(
 
 
 def new_figure(
-    nrows: int, ncols: int, *, panel_in: float = 3.0, layout: str | None = "constrained"
+    nrows: int,
+    ncols: int,
+    *,
+    panel_in: float = 3.0,
+    layout: Literal["constrained", "compressed", "tight"] | None = "constrained",
 ) -> Figure:
     """A figure on an Agg canvas (no pyplot, no global backend switch)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -163,7 +167,7 @@ def render_grid(
     `legend=True` adds a key under the title: start, goal, success radius, trajectory, failure frame.
     """
     if isinstance(first, str | Path):
-        out_png, envs = Path(first), list(second)  # type: ignore[arg-type]
+        out_png, envs = Path(first), list(cast("Sequence[Environment]", second))
         trajectories = list(third) if third is not None and not isinstance(third, int) else [None] * len(envs)
         flags = list(success) if success is not None else [True] * len(envs)
         names = list(titles) if titles is not None else [env.name for env in envs]

@@ -121,8 +121,11 @@ def run(args: argparse.Namespace) -> int:
             raise FileNotFoundError(f"{log.name}: its maze {maze} does not exist")
         worlds = WorldBatch.from_environments([load_environment(maze)])
         policy = GenomePolicy.from_genomes([genome], [0], "bearing")
-        reports.append(fidelity_report(log, worlds, 0, policy=policy, spans=spans, ahead_ticks=args.ahead,
-                                       physics=args.physics))  # fmt: skip
+        reports.append(
+            fidelity_report(
+                log, worlds, 0, policy=policy, spans=spans, ahead_ticks=args.ahead, physics=args.physics
+            )
+        )
     if args.json:
         print(json.dumps({"physics": args.physics, "ahead_ticks": args.ahead, "logs": reports}))
     else:
@@ -132,15 +135,19 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_table(reports: list[dict[str, Any]], ahead: int) -> None:
     print(f"{'':<26}{'one step (free ticks)':>24}{f'{ahead} ticks ahead':>26}")
-    print(f"{'log':<14}{'maze':<12}{'free':>6}{'range cm':>10}{'bearing':>10}{'windows':>8}{'range cm':>10}"
-          f"{'bearing':>10}{'span cm':>16}{'closed loop':>14}")  # fmt: skip
+    print(
+        f"{'log':<14}{'maze':<12}{'free':>6}{'range cm':>10}{'bearing':>10}{'windows':>8}{'range cm':>10}"
+        f"{'bearing':>10}{'span cm':>16}{'closed loop':>14}"
+    )
     for r in reports:
         span = " ".join(f"{s['position_error_cm']:.4f}" for s in r["spans"]) or "-"
         off = r.get("closed_loop_off_tick")
         closed = "-" if "closed_loop_off_tick" not in r else (f"{off - 1}" if off else f"{r['ticks']} (all)")
-        print(f"{r['log']:<14}{r['environment']:<12}{r['free_ticks']:>6}{r['one_step_range_rms_cm']:>10.5f}"
-              f"{r['one_step_bearing_rms_rad']:>10.2e}{r['ahead_windows']:>8}{r['ahead_range_rms_cm']:>10.5f}"
-              f"{r['ahead_bearing_rms_rad']:>10.2e}{span:>16}{closed:>14}")  # fmt: skip
+        print(
+            f"{r['log']:<14}{r['environment']:<12}{r['free_ticks']:>6}{r['one_step_range_rms_cm']:>10.5f}"
+            f"{r['one_step_bearing_rms_rad']:>10.2e}{r['ahead_windows']:>8}{r['ahead_range_rms_cm']:>10.5f}"
+            f"{r['ahead_bearing_rms_rad']:>10.2e}{span:>16}{closed:>14}"
+        )
     print(
         "range and bearing: RMS over free-space ticks; span: position error at its end; closed loop: ticks "
         "within 1 mm of the log from the start"
