@@ -3,6 +3,8 @@ SHELL := /bin/bash
 PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
+# apt-get runs as root in CI; elsewhere through sudo.
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 PACKAGES := footbot_sim ibug_controller neatgru_controller evolution_manager
 # DDS stays on loopback, on our own domain (tests pick their own per-run domain ids).
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
@@ -14,6 +16,11 @@ export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 all: test
 
 $(PY):
+	@# The two ROS interface packages without a wheel are compiled (C/C++): install the Debian compilers
+	@# when the machine has none (a fresh Debian with only Python 3.11 and pip).
+	@command -v cc >/dev/null && command -v c++ >/dev/null || { \
+		echo "installing gcc/g++ (Debian packages) for the ROS interface build"; \
+		$(SUDO) apt-get update -qq && $(SUDO) apt-get install -y -qq --no-install-recommends gcc g++; }
 	$(PYTHON) -m venv $(VENV) 2>/dev/null || python3 -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check --upgrade pip
 

@@ -208,7 +208,7 @@ def compile_networks(genomes: Sequence[Genome]) -> NetworkBatch:
                 link_coef += gru_link_coefficients(genome, node.id, genes, p)  # weights into GRUs are ignored
             link_source += [local[g.in_id] for g in enabled]
             link_start.append(len(link_source))
-    batch_arrays = {
+    batch_arrays: dict[str, np.ndarray] = {
         "n_nodes": np.array(n_nodes, dtype=np.int32),
         "node_start": np.array(node_start, dtype=np.int32),
         "node_kind": np.array(kinds, dtype=np.int8),

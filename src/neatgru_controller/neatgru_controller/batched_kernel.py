@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import types
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 from numba import njit, prange
@@ -35,7 +35,16 @@ KIND_SENSOR, KIND_NEURON, KIND_GRU = 0, 1, 2
 OP_NEURON, OP_GRU = 0, 1
 ROBOTS_PER_CHUNK = 16  # robots per prange iteration: they share one scratch row (no allocation per robot)
 
-_JIT = {"cache": True, "error_model": "numpy", "boundscheck": False}
+
+class _JitFlags(TypedDict):
+    """The numba flags every kernel here compiles with (a TypedDict so `njit(**_JIT)` type-checks)."""
+
+    cache: bool
+    error_model: Literal["python", "numpy"]
+    boundscheck: bool
+
+
+_JIT: _JitFlags = {"cache": True, "error_model": "numpy", "boundscheck": False}
 
 # The kernel's argument groups, passed as tuples so that each signature names a group once (numba unpacks
 # them for free), as in footbot_sim._kernels. Built by batched.NetworkBatch / NetworkState.

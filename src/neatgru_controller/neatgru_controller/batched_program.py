@@ -126,22 +126,21 @@ def compile_settled(
         fire_start.append(len(fire_node))
         passes.append(1 if all(active[o] for o in output_nodes[g].tolist()) else MAX_PASSES)
     source = np.array(live_source, dtype=np.uint32)
-    unsigned = {"dtype": np.uint32}
     return SettledProgram(
         active=np.array(active_all, dtype=np.bool_),
         input_nodes=input_nodes.astype(np.uint32),
-        op_start=np.array(op_start, **unsigned),
-        op_node=np.array(op_node, **unsigned),
+        op_start=np.array(op_start, dtype=np.uint32),
+        op_node=np.array(op_node, dtype=np.uint32),
         op_kind=np.array(op_kind, dtype=np.uint8),
-        op_gru=np.array(op_gru, **unsigned),
-        op_link_start=np.array(op_link_start, **unsigned),
-        op_link_end=np.array(op_link_end, **unsigned),
+        op_gru=np.array(op_gru, dtype=np.uint32),
+        op_link_start=np.array(op_link_start, dtype=np.uint32),
+        op_link_end=np.array(op_link_end, dtype=np.uint32),
         neuron_source=source[neuron_links],
         neuron_weight=np.ascontiguousarray(link_coef[neuron_links, 0]),
         gru_source=source[gru_links],
         gru_coef=np.ascontiguousarray(link_coef[gru_links]).reshape(-1, 3),
-        fire_start=np.array(fire_start, **unsigned),
-        fire_node=np.array(fire_node, **unsigned),
+        fire_start=np.array(fire_start, dtype=np.uint32),
+        fire_node=np.array(fire_node, dtype=np.uint32),
         fire_is_neuron=np.array(fire_is_neuron, dtype=np.bool_),
         passes=np.array(passes, dtype=np.int32),
     )

@@ -377,8 +377,9 @@ def format_ne(config: Config) -> str:
 
 # ------------------------------------------------------------------------------------------------ presets
 
-_NEAT_BEARING = dict(gru_weight_mut_power=1.5, mutate_add_gru_node_prob=0.0)
-_NO_BEARING = dict(
+# dict[str, Any]: keyword overrides of Config fields of several types.
+_NEAT_BEARING: dict[str, Any] = dict(gru_weight_mut_power=1.5, mutate_add_gru_node_prob=0.0)
+_NO_BEARING: dict[str, Any] = dict(
     weight_mut_power=0.5,
     disjoint_coeff=1.25,
     excess_coeff=1.25,

@@ -6,6 +6,7 @@ file, the line (text) or field (JSON) and the problem.
 
 from __future__ import annotations
 
+import builtins
 import json
 import math
 from pathlib import Path
@@ -124,7 +125,8 @@ def _parse_nodegru(line: _Line) -> NodeGene:
         vectors[name], index = _parse_bracketed(line, index, name)
     if index != len(line.tokens):
         raise line.error(f"unexpected token {line.tokens[index]!r} after the GRU vectors")
-    return NodeGene(id=node_id, kind=NodeKind.GRU, trait_id=0, gru=GruParams(**scalars, **vectors))
+    params: dict[str, Any] = {**scalars, **vectors}
+    return NodeGene(id=node_id, kind=NodeKind.GRU, trait_id=0, gru=GruParams(**params))
 
 
 def _parse_gene(line: _Line) -> ConnectionGene:
@@ -336,7 +338,7 @@ class _Fields:
             raise self.error(key, f"must be true or false, got {value!r}")
         return value
 
-    def floats(self, key: str) -> list[float]:
+    def floats(self, key: str) -> list[builtins.float]:  # `float` here is the method above
         value = self.get(key)
         if not isinstance(value, list):
             raise self.error(key, "must be a list of numbers")
@@ -355,7 +357,7 @@ def _as_float(value: Any, error: Any) -> float:
     try:
         number = float(value)
     except OverflowError:  # an integer beyond the float range
-        raise error(f"must be finite, got a {value.bit_length()}-bit integer") from None
+        raise error(f"must be finite, got a {int(value).bit_length()}-bit integer") from None
     if not math.isfinite(number):
         raise error(f"must be finite, got {value!r}")
     return number
@@ -405,8 +407,9 @@ def _node_from_fields(n: _Fields) -> NodeGene:
     gru = None
     if kind is NodeKind.GRU:
         g = _Fields(n.source, f"{n.path}.gru", n.get("gru"))
-        scalars = {name: g.float(name) for name in _GRU_SCALARS}
-        gru = GruParams(**scalars, **{name: g.floats(name) for name in _GRU_VECTORS})
+        params: dict[str, Any] = {name: g.float(name) for name in _GRU_SCALARS}
+        params.update({name: g.floats(name) for name in _GRU_VECTORS})
+        gru = GruParams(**params)
     elif "gru" in n.obj:
         raise n.error("gru", f"only GRU nodes carry GRU parameters (kind is {kind.value})")
     return NodeGene(id=n.int("id"), kind=kind, trait_id=n.int("trait_id"), gru=gru)

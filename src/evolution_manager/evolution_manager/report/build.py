@@ -245,7 +245,7 @@ def _bearing(
         w.figure([median_png], "The same against the traj/A* median.", note)
     else:
         w.say("No run has a test evaluation yet (tests run every --test-every generations).")
-    if controllers:
+    if controllers and test is not None:  # controllers come from the test set
         w.blocks.append(H2(f"bearing: controllers on the same {test.description}"))
         w.table(controllers_table(controllers, test.description, PAPER_IBUG))
         w.headlines.append(

@@ -356,8 +356,8 @@ def head_to_head_figure(ibug: Controller, others: Sequence[Controller], out: Pat
 
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     labels = []
-    for c, row in zip(others, outcomes, strict=True):
-        labels.append(f"{c.label}\n{row.count('genome')} won, {row.count('ibug')} lost")
+    for c, per_maze in zip(others, outcomes, strict=True):
+        labels.append(f"{c.label}\n{per_maze.count('genome')} won, {per_maze.count('ibug')} lost")
     ax.set_yticks(range(len(others)), labels, fontsize=7)
     ax.set_xlabel(f"test maze (number in test-set order, 1..{n_mazes})")
     ax.legend(

@@ -77,7 +77,8 @@ def _init_worker(threads: int, parent_pid: int | None = None) -> None:
     if "numba" in sys.modules:
         import numba
 
-        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        # NUMBA_NUM_THREADS is set in numba.config through globals() at import: the stubs don't list it.
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 
 def run_one(run_dir: str, config_dict: dict[str, Any]) -> tuple[str, str]:
