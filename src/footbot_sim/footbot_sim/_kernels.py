@@ -782,7 +782,7 @@ def _advance_all(
     return n_done
 
 
-def _compile(body: Callable[..., None], name: str, *, parallel: bool) -> Any:
+def _compile(body: Callable[..., Any], name: str, *, parallel: bool) -> Any:
     """`body` compiled under its own name: prange threads over robots with parallel=True, runs as range
     without. A renamed copy of the function, because numba keys its disk cache by the function's name
     and bytecode, not by the compile flags: two dispatchers of one function would load each other's code.

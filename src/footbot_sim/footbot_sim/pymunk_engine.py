@@ -91,17 +91,21 @@ def boundary_segments(solid: np.ndarray, lower_left: tuple[float, float], cell: 
             (padded[i, 1:-1] & ~padded[i + 1, 1:-1], -1),
             (padded[i + 1, 1:-1] & ~padded[i, 1:-1], 1),
         ):
-            for a, b in _runs(faces):
+            for lo, hi in _runs(faces):
                 # The solid cell at each end, as the quadrant it occupies around that end point.
-                ends.append(((x, lower_left[1] + a * cell), (x, lower_left[1] + b * cell), (sx, 1), (sx, -1)))
+                ends.append(
+                    ((x, lower_left[1] + lo * cell), (x, lower_left[1] + hi * cell), (sx, 1), (sx, -1))
+                )
     for j in range(cols + 1):
         y = lower_left[1] + j * cell
         for faces, sy in (
             (padded[1:-1, j] & ~padded[1:-1, j + 1], -1),
             (padded[1:-1, j + 1] & ~padded[1:-1, j], 1),
         ):
-            for a, b in _runs(faces):
-                ends.append(((lower_left[0] + a * cell, y), (lower_left[0] + b * cell, y), (1, sy), (-1, sy)))
+            for lo, hi in _runs(faces):
+                ends.append(
+                    ((lower_left[0] + lo * cell, y), (lower_left[0] + hi * cell, y), (1, sy), (-1, sy))
+                )
     # A corner of one solid cell joins the two segment ends that share the point and the quadrant.
     corner: dict[tuple[float, float, int, int], list[tuple[int, int]]] = {}
     for index, (a, b, qa, qb) in enumerate(ends):
@@ -110,7 +114,7 @@ def boundary_segments(solid: np.ndarray, lower_left: tuple[float, float], cell: 
     segments: list[Segment] = []
     for a, b, qa, qb in ends:
         vertical = a[0] == b[0]
-        points = []
+        points: list[Point] = []
         for end, other, key in ((a, b, (*a, *qa)), (b, a, (*b, *qb))):
             partners = [ends[k][far] for k, far in corner[key] if ends[k][0:2] != (a, b)]
             if not partners:
