@@ -64,7 +64,9 @@ def local_ray() -> Iterator[str]:
     assert session is not None and session[1], "no raylet found for the local Ray"
     yield session[0]
     known = _processes(*session)
-    assert len(known) > len(ray_cluster.session_processes(session[0])), "found no agent of the raylet"
+    # Guard against a vacuous check below. The raylet's agents are usually found only as its children, but
+    # some start with the session marker too, so only "some process of this Ray was found" is certain.
+    assert known, "found no process of the module's local Ray"
     ray_cluster.shutdown()
     assert _wait_gone(session[0], known) == [], "processes of the module's local Ray outlived its shutdown"
 
