@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from arena_worlds import arena
 from footbot_sim.constants import BODY_RADIUS_M, MAX_WHEEL_CM_S
 from footbot_sim.engine import Engine, EpisodeParams
 from footbot_sim.environment import Environment
@@ -32,25 +33,6 @@ def open_floor() -> WorldBatch:
         start=(0.0, 0.0, 0.0),
         goal=(9.0, 9.0),
         name="open",
-    )
-    return WorldBatch.from_environments([env])
-
-
-def arena(extra_walls: tuple = ()) -> WorldBatch:
-    """A walled 8 m square (3 px border, 0.2 m squares), origin (−4, −4): inner faces at ±3.7."""
-    pixels = np.zeros((81, 81), dtype=np.uint8)
-    pixels[:3] = pixels[-3:] = 1
-    pixels[:, :3] = pixels[:, -3:] = 1
-    for r, c in extra_walls:
-        pixels[r, c] = 1
-    env = Environment(
-        pixels=pixels,
-        resolution_m=0.1,
-        origin_m=(-4.0, -4.0),
-        wall_box_px=2,
-        start=(0.0, 0.0, 0.0),
-        goal=(3.0, 3.0),
-        name="arena",
     )
     return WorldBatch.from_environments([env])
 

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from arena_worlds import arena
 from footbot_sim.constants import (
     ARGOS_CM_TO_M,
     ARGOS_MAX_DV_M_S,
@@ -19,31 +20,10 @@ from footbot_sim.constants import (
     WHEEL_BASE_M,
 )
 from footbot_sim.engine import PARALLEL_MIN_ROBOTS, STATE_ARRAYS, Engine, EpisodeParams
-from footbot_sim.environment import Environment
 from footbot_sim.sensors import EVOLVED_12, RANGE_ONLY
-from footbot_sim.world import WorldBatch
 from neatnav.cli import main as neatnav
 
 R = BODY_RADIUS_M
-
-
-def arena(extra_walls: tuple = (), size_px: int = 81) -> WorldBatch:
-    """A walled 8 m square (3 px border, 0.2 m squares), origin (−4, −4): inner faces at ±3.7."""
-    pixels = np.zeros((size_px, size_px), dtype=np.uint8)
-    pixels[:3] = pixels[-3:] = 1
-    pixels[:, :3] = pixels[:, -3:] = 1
-    for r, c in extra_walls:
-        pixels[r, c] = 1
-    env = Environment(
-        pixels=pixels,
-        resolution_m=0.1,
-        origin_m=(-4.0, -4.0),
-        wall_box_px=2,
-        start=(0.0, 0.0, 0.0),
-        goal=(3.0, 3.0),
-        name="arena",
-    )
-    return WorldBatch.from_environments([env])
 
 
 def run(engine: Engine, start: np.ndarray, wheels: np.ndarray, ticks: int):

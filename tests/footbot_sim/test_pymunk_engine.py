@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from arena_worlds import arena
 from footbot_sim.constants import BODY_RADIUS_M, MAX_WHEEL_CM_S
 from footbot_sim.engine import Engine, EpisodeParams
 from footbot_sim.environment import Environment, load_environment
@@ -17,30 +18,12 @@ from neatgru_controller.formats import load_genome
 from neatgru_controller.policy import GenomePolicy
 
 R = BODY_RADIUS_M
+PYMUNK_GOAL = (3.5, 3.5)
 NO_END = EpisodeParams(success_radius_m=0.0, time_limit_ticks=10**6)
 
 
 def both(worlds: WorldBatch, sensors, params: EpisodeParams) -> tuple[Engine, PymunkEngine]:
     return Engine(worlds, sensors, params), PymunkEngine(worlds, sensors, params)
-
-
-def arena(extra_walls: tuple = ()) -> WorldBatch:
-    """Walled 8 m square, origin (−4, −4), inner faces at ±3.7 (0.2 m squares)."""
-    pixels = np.zeros((81, 81), dtype=np.uint8)
-    pixels[:3] = pixels[-3:] = 1
-    pixels[:, :3] = pixels[:, -3:] = 1
-    for r, c in extra_walls:
-        pixels[r, c] = 1
-    env = Environment(
-        pixels=pixels,
-        resolution_m=0.1,
-        origin_m=(-4.0, -4.0),
-        wall_box_px=2,
-        start=(0.0, 0.0, 0.0),
-        goal=(3.5, 3.5),
-        name="arena",
-    )
-    return WorldBatch.from_environments([env])
 
 
 def drive(engine, start: np.ndarray, commands: np.ndarray, world_index=None):
@@ -138,7 +121,7 @@ def test_proximity_matches_on_poses_that_touch_walls(kim209_dir, sensors) -> Non
 
 @pytest.mark.parametrize("degrees", [0, 3, 10, 30, 45, 60, 85, -20])
 def test_sliding_along_a_wall_matches_over_100_ticks(degrees: int) -> None:
-    worlds = arena()
+    worlds = arena(goal=PYMUNK_GOAL)
     heading = math.radians(degrees)
     # Three walls, from 2 cm off each: toward +X, toward +Y (rotated 90°), toward −X (rotated 180°).
     off = 3.7 - R - 0.02
@@ -155,7 +138,7 @@ def test_sliding_along_a_wall_matches_over_100_ticks(degrees: int) -> None:
 
 
 def test_no_tunnelling_through_a_02m_wall_in_either_engine() -> None:
-    worlds = arena(extra_walls=tuple((50, c) for c in range(3, 78)))  # X in [0.9, 1.1]
+    worlds = arena(goal=PYMUNK_GOAL, extra_walls=tuple((50, c) for c in range(3, 78)))  # X in [0.9, 1.1]
     start = np.column_stack([np.full(5, 0.4), np.linspace(-2, 2, 5), np.linspace(-0.8, 0.8, 5)])
     for speed, params in (
         (MAX_WHEEL_CM_S, EpisodeParams()),
@@ -170,7 +153,7 @@ def test_no_tunnelling_through_a_02m_wall_in_either_engine() -> None:
 
 
 def test_termination_agrees_with_the_batched_engine() -> None:
-    worlds = arena()
+    worlds = arena(goal=PYMUNK_GOAL)
     params = EpisodeParams(success_radius_m=1.0, time_limit_ticks=90)
     start = np.array([[1.0, 1.0, math.pi / 4], [0.0, 0.0, 0.0]])
     commands = np.tile(np.array([[MAX_WHEEL_CM_S, MAX_WHEEL_CM_S], [-4.0, 4.0]]), (100, 1, 1))
@@ -183,14 +166,14 @@ def test_termination_agrees_with_the_batched_engine() -> None:
 
 
 def test_pymunk_engine_rejects_bad_commands_and_other_physics() -> None:
-    engine = PymunkEngine(arena(), EVOLVED_12)
+    engine = PymunkEngine(arena(goal=PYMUNK_GOAL), EVOLVED_12)
     state, _ = engine.reset(np.zeros(2, dtype=np.int32))
     with pytest.raises(ValueError, match="wheel_cm_s"):
         engine.step(state, np.zeros((2, 3)))
     state, _ = engine.step(state, np.array([[np.nan, np.inf], [0.0, 0.0]]))
     assert state.x.tolist() == [0.0, 0.0] and np.isfinite(state.yaw).all()
     with pytest.raises(ValueError, match="physics"):
-        PymunkEngine(arena(), EVOLVED_12, EpisodeParams(physics="kinematic"))
+        PymunkEngine(arena(goal=PYMUNK_GOAL), EVOLVED_12, EpisodeParams(physics="kinematic"))
 
 
 def _mcnemar_p(only_a: int, only_b: int) -> float:
