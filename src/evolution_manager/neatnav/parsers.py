@@ -32,3 +32,17 @@ def apply_help_format(parser: argparse.ArgumentParser) -> argparse.ArgumentParse
             for child in action.choices.values():
                 apply_help_format(child)
     return parser
+
+
+def add_time_limit_s(
+    parser: argparse.ArgumentParser,
+    *,
+    default: float | None = 300.0,
+    help_text: str = "episode limit in seconds",
+) -> None:
+    """`--time-limit-s S` into `args.time_limit`: an episode limit in seconds, positive and finite."""
+    from neatnav.argtypes import positive_float
+
+    parser.add_argument(
+        "--time-limit-s", dest="time_limit", type=positive_float, default=default, metavar="S", help=help_text
+    )

@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 from neatgru_controller.genome import Genome
 
+from neatnav.parsers import add_time_limit_s
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from neatnav.argtypes import non_negative_int, positive_float, positive_int
@@ -28,14 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--trials", type=positive_int, default=10, metavar="N", help="training environments per generation"
     )
-    parser.add_argument(
-        "--time-limit-s",
-        dest="time_limit",
-        type=positive_float,
-        default=300.0,
-        metavar="S",
-        help="episode limit in seconds",
-    )
+    add_time_limit_s(parser)
     parser.add_argument(
         "--repeats", type=positive_int, default=3, metavar="N", help="timed generations per state and backend"
     )

@@ -38,21 +38,16 @@ from typing import Any
 import numpy as np
 from evolution_manager.evaluation.ray_evaluator import BATCHES_PER_WORKER
 
+from neatnav.parsers import add_time_limit_s
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of `neatnav bench ray`."""
-    from neatnav.argtypes import non_negative_int, positive_float, positive_int
+    from neatnav.argtypes import non_negative_int, positive_int
 
     parser.add_argument("--population", type=positive_int, default=150, metavar="N", help="genomes")
     parser.add_argument("--trials", type=positive_int, default=10, metavar="N", help="mazes per genome")
-    parser.add_argument(
-        "--time-limit-s",
-        dest="time_limit",
-        type=positive_float,
-        default=300.0,
-        metavar="S",
-        help="episode limit in seconds",
-    )
+    add_time_limit_s(parser)
     parser.add_argument(
         "--repeats",
         type=positive_int,

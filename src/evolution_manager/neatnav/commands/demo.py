@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from neatnav.argtypes import non_negative_int, positive_float, positive_int
+from neatnav.argtypes import non_negative_int, positive_int
+from neatnav.parsers import add_time_limit_s
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -18,14 +19,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--trials", type=positive_int, default=8, metavar="N", help="training environments per generation"
     )
-    parser.add_argument(
-        "--time-limit-s",
-        dest="time_limit",
-        type=positive_float,
-        default=300.0,
-        metavar="S",
-        help="training episode limit in seconds",
-    )
+    add_time_limit_s(parser, help_text="training episode limit in seconds")
     parser.add_argument(
         "--test-envs",
         type=Path,

@@ -24,6 +24,7 @@ from typing import Any
 from neatgru_controller.task_io import EXPERIMENTS
 
 from neatnav.argtypes import existing_file, positive_float
+from neatnav.parsers import add_time_limit_s
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -53,12 +54,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=EXPERIMENTS,
         help="controller I/O (default: by input count, 16 bearing, 2 no-bearing)",
     )
-    parser.add_argument(
-        "--time-limit-s",
-        dest="time_limit",
-        type=positive_float,
-        metavar="S",
-        help="episode limit in seconds (default: 300 bearing, 80 no-bearing)",
+    add_time_limit_s(
+        parser, default=None, help_text="episode limit in seconds (default: 300 bearing, 80 no-bearing)"
     )
     parser.add_argument(
         "--success-radius-m",
