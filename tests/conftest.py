@@ -17,6 +17,10 @@ SHARED = Path(os.environ.get("NEATNAV_SHARED", REPO.parent / "shared"))
 # Anything that starts ROS in the tests stays on loopback.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+# ...and on UDP loopback, not Fast DDS's shared-memory transport: the tests SIGKILL nodes, and a node killed
+# while it holds a lock inside a /dev/shm port segment leaves that port locked for good, so a later process
+# that draws the same domain and port blocks forever. UDP keeps no state between processes.
+os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
 
 
 def shared_path(*parts: str) -> Path:
