@@ -1,6 +1,7 @@
 """The paper's I-Bug experiment end to end (`neatnav ibug` on the 209 kim environments) against the
 fidelity targets of the issue, at the margins this implementation actually reaches (measured with the ARGoS
-drive: success 95.2 %, mean 2.425, median 1.747, per-environment success agreement 94.3 %)."""
+drive and the I-Bug build's 0.4 m walls: success 93.3 %, mean 2.453, median 1.792, per-environment success
+agreement 96.2 %; with the kim maps' own 0.2 m walls: 95.2 %, 2.425, 1.747 and 94.3 %)."""
 
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ def test_kim209_reproduces_the_paper(kim209_dir, tmp_path, capsys) -> None:
 
     assert abs(summary["success_rate"] - PAPER_SUCCESS_RATE) <= 0.02  # issue: within 2 points
     assert summary["traj_astar_mean"] == pytest.approx(PAPER_TRAJ_ASTAR_MEAN, rel=0.04)  # issue: 10 %
-    assert summary["traj_astar_median"] == pytest.approx(PAPER_TRAJ_ASTAR_MEDIAN, rel=0.05)  # issue: 10 %
-    assert fidelity["success_agreement"] >= 0.94  # issue: 90 %
-    assert fidelity["ratio_spearman"] >= 0.75  # per-environment ratios rank like the original's
-    assert fidelity["ratio_rel_diff_median_abs"] <= 0.06
+    assert summary["traj_astar_median"] == pytest.approx(PAPER_TRAJ_ASTAR_MEDIAN, rel=0.07)  # issue: 10 %
+    assert fidelity["success_agreement"] >= 0.95  # issue 9: >= 95 %
+    assert fidelity["ratio_spearman"] >= 0.80  # per-environment ratios rank like the original's (0.865)
+    assert fidelity["ratio_rel_diff_median_abs"] <= 0.04  # (0.020)

@@ -1,18 +1,78 @@
-"""Issue 15 item 4: a lockstep recording holds every tick of the episode, and the launcher reports ticks
-missing from the bag (per topic) in its result JSON and as a warning, instead of saying nothing."""
+"""Issue 15 item 4: a lockstep recording holds every tick of the episode by construction (the simulator waits
+for the recorder's acknowledgement of each tick), and the launcher reports ticks missing from the bag (per
+topic) in its result JSON and as a warning, instead of saying nothing."""
 
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 from evolution_manager.ros.bag import cdr_stamp_ns, read_bag
 from evolution_manager.ros.episode_watcher import EpisodeWatcher
-from rosutil import domain_id, neatnav
+from rosutil import REPO, domain_id, neatnav, ros_env
 
 PER_TICK = ("/clock", "/tf", "/bot0/proximity", "/bot0/goal", "/bot0/odom", "/bot0/pose", "/bot0/status")
+UNSTAMPED = ("/bot0/goal_range", "/bot0/goal_bearing", "/bot0/collision")
+TICKS = 1100
+
+# `neatnav launch` whose recorder stalls: EpisodeRecorder.write sleeps `stall_s` once, at the `at`-th message
+# (a disk that blocks, a recorder the OS stops), and `delay_s` on every message (a recorder slower than the
+# loop). The patch is made before the launcher imports the class, so its watcher writes through it.
+SLOW_LAUNCH = """
+import sys, time
+from evolution_manager.ros import bag
+
+stall_s, at, delay_s = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+write = bag.EpisodeRecorder.write
+
+def slow_write(self, *args, **kwargs):
+    time.sleep(stall_s if self.message_count == at else delay_s)
+    write(self, *args, **kwargs)
+
+bag.EpisodeRecorder.write = slow_write
+from neatnav.cli import main
+raise SystemExit(main(sys.argv[4:]))
+"""
+
+
+def launch_args(bag_path: Path, kim209_dir: Path, genomes_dir: Path) -> list[str]:
+    return [
+        "launch",
+        "--env",
+        str(kim209_dir / "rand_env_1.png"),
+        "--controller",
+        f"genome:{genomes_dir / 'bearing_neat_gru' / 'g1'}",
+        "--lockstep",
+        "--time-limit-ticks",
+        str(TICKS),
+        "--record",
+        str(bag_path),
+    ]
+
+
+def check_complete(result: subprocess.CompletedProcess[str], bag_path: Path) -> None:
+    """The episode ran to the tick limit, the launcher reports nothing lost, and the bag holds every tick."""
+    assert result.returncode == 0, result.stderr[-2000:]
+    report = json.loads(result.stdout.strip().splitlines()[-1])
+    final = report["status"]["tick"]
+    assert final == TICKS
+    ticks: dict[str, set[int]] = {}
+    counts: dict[str, int] = {}
+    for message in read_bag(bag_path).messages:
+        counts[message.topic] = counts.get(message.topic, 0) + 1
+        stamp = cdr_stamp_ns(message.datatype, message.cdr)
+        if stamp is not None:
+            ticks.setdefault(message.topic, set()).add(round(stamp / 1e8))
+    missing = {topic: len(set(range(final + 1)) - ticks.get(topic, set())) for topic in PER_TICK}
+    assert missing == dict.fromkeys(PER_TICK, 0), missing
+    for topic in UNSTAMPED:  # no stamp to check, but one message per tick (a resent frame adds one)
+        assert counts.get(topic, 0) >= final + 1, (topic, counts.get(topic))
+    assert report["dropped_ticks"] == {}
+    assert "misses ticks" not in result.stderr
 
 
 def test_missing_ticks_are_counted_per_topic() -> None:
@@ -27,28 +87,32 @@ def test_every_tick_of_a_lockstep_episode_is_in_the_bag(
     tmp_path: Path, kim209_dir: Path, genomes_dir: Path
 ) -> None:
     bag_path = tmp_path / "lock.mcap"
-    result = neatnav(
-        "launch",
-        "--env",
-        str(kim209_dir / "rand_env_1.png"),
-        "--controller",
-        f"genome:{genomes_dir / 'bearing_neat_gru' / 'g1'}",
-        "--lockstep",
-        "--time-limit-ticks",
-        "1100",
-        "--record",
-        str(bag_path),
-        domain=domain_id(),
+    result = neatnav(*launch_args(bag_path, kim209_dir, genomes_dir), domain=domain_id())
+    check_complete(result, bag_path)
+
+
+@pytest.mark.ros
+def test_a_stalled_recorder_still_gets_every_tick(
+    tmp_path: Path, kim209_dir: Path, genomes_dir: Path
+) -> None:
+    # A 20 s stall early in the episode: without waiting for the recorder the simulator runs the whole
+    # episode meanwhile and the publishers' 1000-message history overflows (ticks lost); waiting, it
+    # resumes where the recorder is. 20 s is below the simulator's recorder_timeout_s (60 s).
+    bag_path = tmp_path / "slow.mcap"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            SLOW_LAUNCH,
+            "20",
+            "60",
+            "0.0005",
+            *launch_args(bag_path, kim209_dir, genomes_dir),
+        ],
+        env=ros_env(domain_id()),
+        capture_output=True,
+        text=True,
+        timeout=400,
+        cwd=REPO,
     )
-    assert result.returncode == 0, result.stderr[-2000:]
-    report = json.loads(result.stdout.strip().splitlines()[-1])
-    final = report["status"]["tick"]
-    assert final == 1100 and report["dropped_ticks"] == {}
-    assert "misses ticks" not in result.stderr
-    ticks: dict[str, set[int]] = {}
-    for message in read_bag(bag_path).messages:
-        stamp = cdr_stamp_ns(message.datatype, message.cdr)
-        if stamp is not None:
-            ticks.setdefault(message.topic, set()).add(round(stamp / 1e8))
-    for topic in PER_TICK:
-        assert ticks[topic] == set(range(final + 1)), topic
+    check_complete(result, bag_path)

@@ -19,6 +19,18 @@ from footbot_sim.constants import TICKS_PER_S
 from neatnav.argtypes import existing_file, non_negative_int, positive_float, positive_int
 
 
+def walls_choice(text: str) -> str | int:
+    """--walls: 'ibug-build', 'file' or a wall square side in pixels (>= 1)."""
+    if text in ("ibug-build", "file"):
+        return text
+    try:
+        return positive_int(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(
+            f"expected 'ibug-build', 'file' or a wall square side in pixels (an integer >= 1), got {text!r}"
+        ) from None
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     source = parser.add_argument_group("environments (one of them is required)").add_mutually_exclusive_group(
         required=True
@@ -54,12 +66,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: computed with the original C++ A*)",
     )
     parser.add_argument(
-        "--wall-box-px",
-        type=positive_int,
-        metavar="PX",
-        help="override the wall square side of every environment, in pixels (default: each "
-        "file's own; kim mazes: 2 = 0.2 m walls, 4 = the 0.4 m walls of some original "
-        "builds)",
+        "--walls",
+        type=walls_choice,
+        default="ibug-build",
+        metavar="WALLS",
+        help="the wall squares: 'ibug-build' (0.4 m wherever a maze has the 0.2 m squares of the kim "
+        "maps: the build of the paper's I-Bug runs, calibrated on their 0.58-0.60 m wall-following "
+        "standoff), 'file' (each file's own) or a side in pixels for every maze",
     )
     parser.add_argument("--no-trajectories", action="store_true", help="skip trajectories/*.csv")
     parser.add_argument("--no-render", action="store_true", help="skip grid.png")
@@ -68,10 +81,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from footbot_sim.envset import load_environment_set, read_astar_file
-    from ibug_controller.runner import run_ibug, with_wall_box
+    from ibug_controller.runner import run_ibug
 
     started = time.perf_counter()
-    envs = with_wall_box(load_environment_set(args.envs, args.generate, args.seed), args.wall_box_px)
+    envs = load_environment_set(args.envs, args.generate, args.seed)
     astar = read_astar_file(args.astar_file, len(envs)) if args.astar_file else None
     summary = run_ibug(
         envs,
@@ -82,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
         write_trajectories=not args.no_trajectories,
         astar_lengths_m=astar,
         render=not args.no_render,
+        walls=args.walls,
     )
     wall = time.perf_counter() - started
     print(
