@@ -8,12 +8,15 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import pytest
 from evolution_manager.run.config import RunConfig
 from evolution_manager.run.csvlog import read_rows
 from evolution_manager.run.loop import FITNESS_COLUMNS, RunDirError, resume_run, start_run
+from evolution_manager.run.reporters import Reporter
 from evolution_manager.run.runlog import read_topic
 from toy_components import toy_config, toy_hooks
 
@@ -136,3 +139,42 @@ def test_test_picks_follow_the_paper(tmp_path: Path) -> None:
     # A new all-time best that is this generation's champion is not duplicated.
     evolution.state.best = [25, 1.0, {"g": 25, "r": 1}]
     assert len(evolution._test_picks(75)) == 6
+
+
+class _Recording(Reporter):
+    """A user's reporter: what the loop tells it, in order."""
+
+    def __init__(self, run_dir: Path) -> None:
+        self.run_dir, self.calls, self.rows = run_dir, [], []
+
+    def generation(self, row: Mapping[str, Any]) -> None:
+        # The run's own files come first: this generation is already in generations.csv.
+        written = [int(r["generation"]) for r in read_rows(self.run_dir / "generations.csv")]
+        assert written[-1] == row["generation"]
+        self.rows.append(dict(row))
+        self.calls.append(f"generation {row['generation']}")
+
+    def event(self, generation: int, name: str) -> None:
+        self.calls.append(f"{name} {generation}")
+
+    def checkpoint(self, generation: int) -> None:
+        self.calls.append(f"checkpoint {generation}")
+
+    def close(self) -> None:
+        self.calls.append("close")
+
+
+def test_start_and_resume_take_the_users_reporters(tmp_path: Path) -> None:
+    run_dir = tmp_path / "run"
+    first = _Recording(run_dir)
+    start_run(toy_config(), run_dir, hooks=toy_hooks(), progress=QUIET, stop_after=5, reporters=[first])
+    assert first.calls[0] == "start 0" and first.calls[-1] == "close"
+    assert [c for c in first.calls if c.startswith("checkpoint")] == ["checkpoint 4"]
+    assert [r["generation"] for r in first.rows] == [1, 2, 3, 4, 5]
+    second = _Recording(run_dir)
+    resume_run(run_dir, hooks=toy_hooks(), progress=QUIET, reporters=[second])
+    assert second.calls[0] == "resume 4"  # the newest checkpoint: generation 5 is computed again
+    assert second.calls[-3:] == ["finish 12", "checkpoint 12", "close"]
+    assert [r["generation"] for r in second.rows] == list(range(5, 13))
+    rows = read_rows(run_dir / "generations.csv")
+    assert [float(r["best"]) for r in rows[4:]] == [r["best"] for r in second.rows]

@@ -18,4 +18,6 @@ simulator:
     auto_reset: false        # start a new episode when one ends
     map_frame: map
     odom_frame: odom
+    wait_for_recorder: false # lockstep: step only once the recorder acknowledged the tick (recorded_tick)
+    recorder_timeout_s: 60.0 # ...and stop waiting for a recorder silent this long (warning)
     use_sim_time: false      # the simulator is the /clock source and paces itself on the steady clock

@@ -3,6 +3,10 @@
 Messages are recorded as the raw CDR bytes that arrived (like rosbag2), with sim time as log time (their
 own stamp, else the latest /clock: `evolution_manager.ros.bag.SimTimeLog`) and each topic's offered QoS as
 channel metadata. /tf_static and /map are latched: subscribed transient-local, they arrive on matching.
+
+In lockstep the recording is complete by construction (`acknowledge`): once every per-tick topic of a tick
+and both latched topics are written, the watcher publishes [episode, tick] on `<robot>/recorded_tick`, and
+the simulator (parameter wait_for_recorder) does not step before it has that acknowledgement.
 """
 
 from __future__ import annotations
@@ -23,10 +27,16 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import Bool, Float64, Float64MultiArray
+from std_msgs.msg import Bool, Float64, Float64MultiArray, UInt32MultiArray
 from tf2_msgs.msg import TFMessage
 
-from evolution_manager.ros.bag import EpisodeRecorder, SimTimeLog, cdr_stamp_ns, qos_profiles_yaml
+from evolution_manager.ros.bag import (
+    EpisodeRecorder,
+    SimTimeLog,
+    cdr_stamp_ns,
+    qos_profiles_yaml,
+    stamp_layout,
+)
 from neatnav_interfaces.msg import EpisodeStatus
 from neatnav_interfaces.srv import GetEpisodeStatus, ResetEpisode
 
@@ -109,9 +119,15 @@ class EpisodeOutcome:
 
 
 class EpisodeWatcher(Node):
-    """The launcher's node: resets the episode, polls or records its topics."""
+    """The launcher's node: resets the episode, polls or records its topics (acknowledging each tick)."""
 
-    def __init__(self, robot: str, recorder: EpisodeRecorder | None, sensors: str = "evolved_12") -> None:
+    def __init__(
+        self,
+        robot: str,
+        recorder: EpisodeRecorder | None,
+        sensors: str = "evolved_12",
+        acknowledge: bool = False,
+    ) -> None:
         super().__init__("neatnav_launch")
         self.robot = robot
         self.recorder = recorder
@@ -121,6 +137,18 @@ class EpisodeWatcher(Node):
         self.subs = []
         self._qos: dict[str, str] = {}
         self.ticks: dict[str, set[int]] = {}  # stamped topics: the ticks recorded (completeness check)
+        # Acknowledging (recording only): what of the latest status's tick is written so far.
+        self.ack_pub = None
+        if acknowledge and recorder is not None:
+            ack_topic = common.topic(robot, common.RECORDED_TICK)
+            self.ack_pub = common.publisher(self, UInt32MultiArray, ack_topic)
+        per_tick = episode_topics(robot, sensors)[: -len(LATCHED_TOPICS) - COMMAND_TOPICS]
+        self._stamped = {topic for topic, _, datatype, _ in per_tick if stamp_layout(datatype) is not None}
+        self._unstamped = {topic for topic, *_ in per_tick} - self._stamped
+        self._latest: dict[str, int] = {}  # stamped topic -> tick of its latest message
+        self._fresh: set[str] = set()  # unstamped topics heard since the last acknowledgement
+        self._latched: set[str] = set()
+        self._frame: tuple[int, int] | None = None  # (episode, tick) of the latest status, not yet acked
         # Without a recorder nothing is heard: the status is polled (every listener costs the simulator).
         for topic, msg_type, datatype, qos in episode_topics(robot, sensors) if recorder is not None else ():
             callback = self._recording(topic, datatype, msg_type is EpisodeStatus)
@@ -138,12 +166,39 @@ class EpisodeWatcher(Node):
                     qos = self._qos[topic] = qos_profiles_yaml([offered_qos(i.qos_profile) for i in infos])
                 self.recorder.write(topic, datatype, data, self.sim_time.log_time(datatype, data), qos)
                 stamp = cdr_stamp_ns(datatype, data)
-                if stamp is not None and topic not in LATCHED_TOPICS:
-                    self.ticks.setdefault(topic, set()).add(round(stamp / TICK_NS))
+                if topic in LATCHED_TOPICS:
+                    self._latched.add(topic)
+                elif stamp is not None:
+                    tick = round(stamp / TICK_NS)
+                    self.ticks.setdefault(topic, set()).add(tick)
+                    self._latest[topic] = tick
+                elif topic in self._unstamped:
+                    self._fresh.add(topic)
             if is_status:
                 self.status = status_to_dict(deserialize_message(data, EpisodeStatus))
+                self._frame = (int(self.status["episode"]), int(self.status["tick"]))
+            if self.ack_pub is not None:
+                self._acknowledge()
 
         return on_message
+
+    def _acknowledge(self) -> None:
+        """Tell the simulator the latest status's tick is written, once every per-tick topic has it.
+
+        Stamped topics must carry that tick; unstamped ones (Float64, Bool) must have been heard since the
+        previous acknowledgement: the simulator publishes no further tick before it, so that message is
+        this tick's. A resent frame is acknowledged again (the simulator may have missed the first).
+        """
+        if self._frame is None or self.ack_pub is None:
+            return
+        episode, tick = self._frame
+        if len(self._latched) < len(LATCHED_TOPICS) or self._fresh != self._unstamped:
+            return
+        if any(self._latest.get(topic) != tick for topic in self._stamped):
+            return
+        self.ack_pub.publish(UInt32MultiArray(data=[episode, tick]))
+        self._fresh.clear()
+        self._frame = None
 
     def dropped_ticks(self, final_tick: int) -> dict[str, int]:
         """Per stamped topic, the ticks of 0..final_tick that never reached the recorder (none: {})."""
@@ -159,6 +214,9 @@ class EpisodeWatcher(Node):
             self.count_publishers(common.topic(self.robot, common.WHEEL_SPEEDS)) < 1
             and self.count_publishers(common.topic(self.robot, common.CMD_VEL)) < 1
         ):
+            return False
+        # The simulator listens for acknowledgements (else tick 0 would go out unwaited for).
+        if self.ack_pub is not None and self.ack_pub.get_subscription_count() < 1:
             return False
         # Every simulator topic has its publisher matched (commands come from the controller).
         return all(sub.get_publisher_count() >= 1 for sub in self.subs[: len(self.subs) - COMMAND_TOPICS])
@@ -191,15 +249,17 @@ def watch_episode(
     check: Callable[[], None] | None = None,
     sensors: str = "evolved_12",
     progress: Callable[[dict[str, Any]], None] | None = None,
+    acknowledge: bool = False,
 ) -> EpisodeOutcome:
     """Wait for the nodes, reset the episode, spin until its final status; rclpy must be initialised.
 
     `check()` is called while waiting and may raise (the launcher uses it to report a node that died).
     The ready timeout is generous: a node's first start compiles its numba kernels into the disk cache.
     `sensors` (the simulator's preset) names the scan topics to record; `progress(status)` is called with
-    each new status seen.
+    each new status seen. `acknowledge` (recording a lockstep episode whose simulator has
+    wait_for_recorder): publish each tick's acknowledgement on `<robot>/recorded_tick`.
     """
-    node = EpisodeWatcher(robot, recorder, sensors)
+    node = EpisodeWatcher(robot, recorder, sensors, acknowledge)
     check = check or (lambda: None)
     try:
         deadline = time.monotonic() + ready_timeout_s

@@ -4,7 +4,8 @@ The simulator and the controller run as their own processes (`python -m <pkg>.no
 as the console scripts) with the parameter files of footbot_sim/config (`--params-file`, as
 episode.launch.py), on loopback and on a domain id of their own. This process resets the episode, follows
 `status` until the episode ends (recording every topic when asked), and stops both nodes cleanly (SIGINT,
-then wait). Lockstep is the default, as in the launch file.
+then wait). Lockstep is the default, as in the launch file. A lockstep recording is complete by
+construction: the simulator waits for this process's acknowledgement of each tick (wait_for_recorder).
 """
 
 from __future__ import annotations
@@ -62,7 +63,14 @@ def parse_controller(text: str) -> ControllerSpec:
 
 
 def simulator_params(
-    env: Path, sensors: str, lockstep: bool, rate: float, robot: str, clamp: bool, time_limit_ticks: int
+    env: Path,
+    sensors: str,
+    lockstep: bool,
+    rate: float,
+    robot: str,
+    clamp: bool,
+    time_limit_ticks: int,
+    wait_for_recorder: bool = False,
 ) -> dict[str, Any]:
     """Parameters of `simulator_node` for one episode (the wheel clamp only for evolved controllers)."""
     return {
@@ -74,6 +82,7 @@ def simulator_params(
         "max_wheel_cm_s": MAX_WHEEL_CM_S if clamp else -1.0,
         "autostart": False,
         "time_limit_ticks": int(time_limit_ticks),
+        "wait_for_recorder": bool(wait_for_recorder),
     }
 
 
@@ -123,6 +132,7 @@ def launch_episode(
     # Node output always goes to files, so that a node that fails can be explained in one line.
     logs: Path = log_dir or Path(tempfile.mkdtemp(prefix="neatnav_launch_"))
     logs.mkdir(parents=True, exist_ok=True)
+    acknowledge = record is not None and lockstep  # the simulator steps once this process has the tick
     sim = start_node(
         "footbot_sim.nodes.simulator_node",
         simulator_params(
@@ -133,6 +143,7 @@ def launch_episode(
             robot,
             clamp=spec.kind != IBUG,
             time_limit_ticks=time_limit_ticks,
+            wait_for_recorder=acknowledge,
         ),
         domain_id,
         logs / "simulator.log",
@@ -166,7 +177,9 @@ def launch_episode(
             announce({"domain_id": domain_id, "topics": topics, "services": services, "log_dir": str(logs)})
 
     try:
-        outcome = _watch(env, robot, record, metadata, timeout_s, check, spec.sensors, on_start, progress)
+        outcome = _watch(
+            env, robot, record, metadata, timeout_s, check, spec.sensors, on_start, progress, acknowledge
+        )
     finally:
         codes = {"simulator": stop_node(sim), "controller": stop_node(ctl)}
     return {
@@ -194,6 +207,7 @@ def _watch(
     sensors: str,
     on_start: Callable[[list[str], list[str]], None],
     progress: Callable[[dict[str, Any]], None] | None,
+    acknowledge: bool,
 ) -> Any:
     from evolution_manager.ros.bag import EpisodeRecorder
     from evolution_manager.ros.episode_watcher import (
@@ -210,7 +224,13 @@ def _watch(
     with ros_session():
         try:
             return watch_episode(
-                robot, recorder, timeout_s=float(timeout_s), check=check, sensors=sensors, progress=progress
+                robot,
+                recorder,
+                timeout_s=float(timeout_s),
+                check=check,
+                sensors=sensors,
+                progress=progress,
+                acknowledge=acknowledge,
             )
         finally:
             if recorder is not None:

@@ -170,14 +170,19 @@ def start_run(
     hooks: Hooks | None = None,
     progress: TextIO | None = None,
     stop_after: int | None = None,
+    reporters: Sequence[Reporter] = (),
 ) -> Path:
-    """Create `out_dir` and run. Refuses a directory that already holds files (use resume)."""
+    """Create `out_dir` and run. Refuses a directory that already holds files (use resume).
+
+    `reporters`: more outputs of your own (`run.reporters.Reporter`), called after the run's files are
+    written for the same step (its CSV rows, run log and checkpoint come first).
+    """
     hooks = hooks or Hooks()
     out_dir = Path(out_dir)
     check_new_run_dir(out_dir)  # not empty: RunDirBusyError naming a live writer, else a plain refusal
     config.validate("command line")
     config.neat = hooks.resolve_neat(config)
-    run = Evolution(config, out_dir, hooks, progress)
+    run = Evolution(config, out_dir, hooks, progress, reporters)
     run.begin_fresh()  # builds the population before anything is written: a bad config leaves no dir
 
     def first_files(tmp: Path) -> None:  # written in a hidden sibling, renamed to out_dir when complete
@@ -185,13 +190,15 @@ def start_run(
         atomic_write_text(tmp / "generations.csv", ",".join(GENERATION_COLUMNS) + "\r\n")
 
     with create_run_dir(out_dir, first_files), stop_on_signals():  # one writer, for the run's life
+        for reporter in reporters:
+            reporter.event(0, "start")
         return run.loop(stop_after)
 
 
 def resume_run(out_dir: Path, **options: Any) -> Path:
     """`_resume_run` under the run directory's lock (one writer; stale temporary files removed first).
 
-    Options: hooks, progress, backend, workers, stop_after, generations (see `_resume_run`).
+    Options: hooks, progress, backend, workers, stop_after, generations, reporters (see `_resume_run`).
     """
     out_dir = Path(out_dir)
     if not out_dir.is_dir():
@@ -210,6 +217,7 @@ def _resume_run(
     workers: int | None = None,
     stop_after: int | None = None,
     generations: int | None = None,
+    reporters: Sequence[Reporter] = (),
 ) -> Path:
     """Continue a killed run from its newest checkpoint (validates everything before touching files).
 
@@ -234,7 +242,7 @@ def _resume_run(
                 "cannot shorten it"
             )
         extend_generations(config, generations)
-    run = Evolution(config, out_dir, hooks, progress)
+    run = Evolution(config, out_dir, hooks, progress, reporters)
     run.begin_resume()
     if config.generations != planned:  # validated: now record the new length
         config.save(out_dir / "config.toml")
@@ -258,7 +266,14 @@ def extend_generations(config: RunConfig, generations: int) -> None:
 class Evolution:
     """The generation loop of one run directory (see `start_run` / `resume_run`)."""
 
-    def __init__(self, config: RunConfig, out_dir: Path, hooks: Hooks, progress: TextIO | None) -> None:
+    def __init__(
+        self,
+        config: RunConfig,
+        out_dir: Path,
+        hooks: Hooks,
+        progress: TextIO | None,
+        reporters: Sequence[Reporter] = (),
+    ) -> None:
         self.config = config
         self.dir = out_dir
         self.hooks = hooks
@@ -271,6 +286,7 @@ class Evolution:
         self._test_set: TrialSet | None = None
         self._evaluator: Evaluator | None = None
         self._reporters: list[Reporter] = []
+        self._user_reporters = list(reporters)
 
     def _check_test_envs(self) -> None:
         """Fail at the start, not at generation 25, when the test environments are missing."""
@@ -324,6 +340,8 @@ class Evolution:
         self.runlog, self.population, self.state = runlog, population, loop
         RunLogReporter(runlog).event(generation, "resume")
         self.out.event(generation, "resume")
+        for reporter in self._user_reporters:
+            reporter.event(generation, "resume")
 
     def _make_reporters(self) -> list[Reporter]:
         """CSV rows, then the run log, then checkpoints, then progress (the order of a checkpoint).
@@ -336,6 +354,7 @@ class Evolution:
             RunLogReporter(self.runlog),
             CheckpointReporter(self.dir, self.config.digest(), self._checkpoint_state),
             self.out,
+            *self._user_reporters,
         ]
 
     def loop(self, stop_after: int | None = None) -> Path:

@@ -30,6 +30,7 @@ CMD_VEL = "cmd_vel"  # geometry_msgs/Twist, m/s and rad/s (subscribed)
 RESET_SERVICE = "reset_episode"  # neatnav_interfaces/srv/ResetEpisode
 LOAD_SERVICE = "load_environment"  # neatnav_interfaces/srv/LoadEnvironment
 STATUS_SERVICE = "episode_status"  # neatnav_interfaces/srv/GetEpisodeStatus (for monitors)
+RECORDED_TICK = "recorded_tick"  # std_msgs/UInt32MultiArray [episode, tick]: a lockstep recorder's ack
 # Shared by every robot (absolute names).
 CLOCK = "/clock"  # rosgraph_msgs/Clock, sim time
 TF = "/tf"  # tf2_msgs/TFMessage: odom -> <robot>/base_link per tick
@@ -47,8 +48,9 @@ SENSOR_PRESETS: dict[str, SensorConfig] = {
 # Beam groups of presets with several (footbot_sim.ros_msgs.scan_groups): the I-Bug ring and front wedge.
 SCAN_GROUP_NAMES: dict[str, tuple[str, ...]] = {"ibug_24": ("ring", "wedge")}
 
-# Reliable and deep: a recorder outside the lockstep loop (neatnav launch --record) that the OS stalls for
-# a moment on a loaded machine catches up on up to 1000 ticks (100 s of sim time) without losing one.
+# Reliable and deep: a real-time recorder (neatnav launch --rate K --record) that the OS stalls for a moment
+# catches up on up to 1000 ticks (100 s of sim time) without losing one; in lockstep the simulator waits for
+# the recorder instead (simulator_node's wait_for_recorder), whatever the depth.
 SENSOR_QOS = QoSProfile(
     depth=1000,
     reliability=ReliabilityPolicy.RELIABLE,

@@ -6,19 +6,29 @@ PNG; empty = generate from `seed`), `seed`, `sensors` (preset: evolved_12 | ibug
 `robot_name` (topic and frame prefix), `success_radius_m`, `time_limit_ticks`, `max_wheel_cm_s` (< 0 = no
 clamp, the I-Bug bridge), `physics` (argos | kinematic: `engine.EpisodeParams.physics`), `autostart` +
 `min_subscribers` (start the first episode once that many nodes listen to `status`), `auto_reset`,
-`map_frame`, `odom_frame`. `use_sim_time` is accepted like on any node;
-the simulator is the clock's source and paces itself on the steady clock.
+`map_frame`, `odom_frame`, `wait_for_recorder` + `recorder_timeout_s` (below). `use_sim_time` is accepted
+like on any node; the simulator is the clock's source and paces itself on the steady clock.
 
 Each tick publishes /clock first, then /tf (odom -> <robot>/base_link), the proximity scan(s), goal_range
 (m), goal_bearing, goal, odom, pose, collision and, last, status; /tf_static (map -> odom, base_link ->
 proximity) and /map are latched. Stamps are the sim time of the tick; a reset restarts it at 0. Tick 1
 moves with zero wheel speeds whatever was commanded (as in ARGoS); in lockstep a controller answers the
 tick-0 frame with any command (zeros) to trigger it. Bad messages are rejected with a warning.
+
+Recording in lockstep (`wait_for_recorder`, set by `neatnav launch --record`): a recorder acknowledges each
+tick on `<robot>/recorded_tick` (std_msgs/UInt32MultiArray [episode, tick]) once it has written all of the
+tick's topics, and the simulator steps only when it has both the controller's command and that
+acknowledgement, so the recording is complete however slow the recorder is. While a frame is owed, it is
+resent after 1, 3, 9, 27 s (a publisher matched after the frame went out gets it; the controller ignores
+a frame it has answered); a recorder that leaves, or stays silent for `recorder_timeout_s`, is no longer
+waited for (a warning; its next acknowledgement turns waiting back on). Without a recorder (no publisher
+on `recorded_tick`) nothing is waited for.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +41,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import LaserScan
-from std_msgs.msg import Bool, Float64, Float64MultiArray
+from std_msgs.msg import Bool, Float64, Float64MultiArray, UInt32MultiArray
 from tf2_msgs.msg import TFMessage
 
 from footbot_sim import engine
@@ -59,6 +69,7 @@ from neatnav_interfaces.srv import GetEpisodeStatus, LoadEnvironment, ResetEpiso
 
 # Parameters that may change while the node runs (the others shape the episode and are read once).
 RUNTIME_PARAMETERS = ("environment", "use_sim_time")
+FIRST_RESEND_S = 1.0  # a frame the recorder has not acknowledged is resent after 1 s, then 3, 9, 27 s
 
 
 def load_or_generate(path: str, seed: int) -> Environment:
@@ -88,6 +99,8 @@ class SimulatorNode(Node):
         declare("auto_reset", False)
         declare("map_frame", common.MAP_FRAME)
         declare("odom_frame", common.ODOM_FRAME)
+        declare("wait_for_recorder", False)
+        declare("recorder_timeout_s", 60.0)
         value = self._param
         self.robot = str(value("robot_name"))
         self.sensors_name = str(value("sensors"))
@@ -102,6 +115,16 @@ class SimulatorNode(Node):
             physics=str(value("physics")),
         )
         self.lockstep = bool(value("lockstep"))
+        # Real time keeps its pace whatever listens: only lockstep waits for a recorder.
+        self.wait_for_recorder = self.lockstep and bool(value("wait_for_recorder"))
+        self.recorder_timeout_s = float(value("recorder_timeout_s"))
+        if not (math.isfinite(self.recorder_timeout_s) and self.recorder_timeout_s > 0):
+            raise ValueError(f"parameter 'recorder_timeout_s': must be > 0, got {self.recorder_timeout_s}")
+        self._ack_due: tuple[int, int] | None = None  # (episode, tick) the recorder has yet to acknowledge
+        self._ack_since = 0.0  # steady time the owed frame went out
+        self._resend_at = 0.0
+        self._step_waiting = False  # a command came while the acknowledgement was owed: step on its arrival
+        self._recorder_lost = False  # timed out: not waited for until it acknowledges again
         self.env = load_or_generate(str(value("environment")), int(value("seed")))
         self.worlds = WorldBatch.from_environments([self.env])
         self.pending_env: Environment | None = None
@@ -152,6 +175,11 @@ class SimulatorNode(Node):
         self.pub_status = pub(self, EpisodeStatus, name(common.STATUS))
         common.subscription(self, Float64MultiArray, name(common.WHEEL_SPEEDS), self._on_wheels)
         common.subscription(self, Twist, name(common.CMD_VEL), self._on_twist)
+        self.sub_recorded = None
+        if self.wait_for_recorder:
+            self.sub_recorded = common.subscription(
+                self, UInt32MultiArray, name(common.RECORDED_TICK), self._on_recorded
+            )
         self.create_service(ResetEpisode, name(common.RESET_SERVICE), self._on_reset)
         self.create_service(LoadEnvironment, name(common.LOAD_SERVICE), self._on_load)
         self.create_service(GetEpisodeStatus, name(common.STATUS_SERVICE), self._on_status_query)
@@ -189,6 +217,7 @@ class SimulatorNode(Node):
         self.episode += 1
         self.state, self.obs = engine.reset(self.worlds, self.sensors, np.zeros(1, dtype=np.int32))
         self.command = np.zeros((1, 2), dtype=np.float64)
+        self._ack_due, self._step_waiting = None, False  # what was owed for the old episode is moot
         self.publish_frame(refresh=True)  # listeners that joined since the last check hear tick 0
 
     def advance(self) -> None:
@@ -246,12 +275,68 @@ class SimulatorNode(Node):
                 self.start_episode()
         elif joined and self.lockstep and not bool(self.state.done[0]):
             self._republish(refresh=True)
+        if self._ack_due is not None:
+            self._check_recorder()
+
+    # ------------------------------------------------------------------------------------------ recorder
+    def _recorder_present(self) -> bool:
+        return self.sub_recorded is not None and self.sub_recorded.get_publisher_count() > 0
+
+    def _owe_ack(self, tick: int) -> None:
+        """The frame just published must be acknowledged before the next step (when a recorder is there)."""
+        if not self.wait_for_recorder or self._recorder_lost or not self._recorder_present():
+            return
+        self._ack_due = (self.episode, tick)
+        self._ack_since = time.monotonic()
+        self._resend_at = self._ack_since + FIRST_RESEND_S
+
+    def _stop_waiting(self, why: str) -> None:
+        assert self._ack_due is not None
+        episode, tick = self._ack_due
+        self.get_logger().warning(
+            f"recorder: no acknowledgement of tick {tick} (episode {episode}): {why}; stepping on without "
+            "it, so the recording may miss ticks (waiting resumes at its next acknowledgement)"
+        )
+        self._ack_due, self._recorder_lost = None, True
+        self._step_if_waiting()
+
+    def _step_if_waiting(self) -> None:
+        if self._step_waiting:
+            self._step_waiting = False
+            self.advance()
+
+    def _check_recorder(self) -> None:
+        """Timer side of an owed acknowledgement: resend the frame, or give up on a gone/silent recorder."""
+        now = time.monotonic()
+        waited = now - self._ack_since
+        if not self._recorder_present():
+            self._stop_waiting("the recorder left")
+        elif waited > self.recorder_timeout_s:
+            self._stop_waiting(f"silent for {waited:.0f} s (recorder_timeout_s {self.recorder_timeout_s:g})")
+        elif now >= self._resend_at:
+            self._resend_at = now + 2.0 * waited  # 1, 3, 9, 27 s: few duplicates in a stalled recording
+            self._republish(refresh=True)
+
+    def _on_recorded(self, msg: UInt32MultiArray) -> None:
+        if len(msg.data) != 2:
+            self._reject(MessageError(f"recorded_tick: expected [episode, tick], got {len(msg.data)} values"))
+            return
+        acked = (int(msg.data[0]), int(msg.data[1]))
+        if self._recorder_lost:
+            self._recorder_lost = False
+            self.get_logger().info(f"recorder: acknowledged tick {acked[1]}; waiting for it again")
+        if self._ack_due is not None and acked >= self._ack_due:
+            self._ack_due = None
+            self._step_if_waiting()
 
     # ------------------------------------------------------------------------------------------ commands
     def _apply_command(self, wheels: np.ndarray) -> None:
         self.command = wheels.reshape(1, 2)
         if self.lockstep:
-            self.advance()
+            if self._ack_due is not None:
+                self._step_waiting = True  # the recorder still writes this tick: step when it acknowledges
+            else:
+                self.advance()
 
     def _on_wheels(self, msg: Float64MultiArray) -> None:
         try:
@@ -363,6 +448,8 @@ class SimulatorNode(Node):
         ]
         self._built = {}
         self._republish(refresh)
+        if not bool(state.done[0]):  # a finished episode steps no further: nothing to hold back
+            self._owe_ack(tick)
 
     def _republish(self, refresh: bool = False) -> None:
         if refresh or not self._active:
