@@ -190,6 +190,7 @@ def astar_m(env: Environment) -> float:
 
 
 def astar_lengths(env: Environment) -> dict[str, float]:
+    """Both A* lengths in metres: `astar_m` (true shortest) and `astar_original_m` (the paper's L*)."""
     return {"astar_m": astar_m(env), "astar_original_m": astar_original_m(env)}
 
 

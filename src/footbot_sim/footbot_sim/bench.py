@@ -37,6 +37,7 @@ def default_envs_dir() -> Path:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """The `neatnav bench sim` options (sizes of the batched and pymunk runs, repeats, seed)."""
     parser.add_argument("--envs", type=Path, default=None, help="directory of environment PNG/JSON files")
     parser.add_argument("--robots", type=int, default=1500, help="robots in the batched run")
     parser.add_argument("--ticks", type=int, default=200, help="ticks per timed batched repeat")
@@ -143,6 +144,7 @@ def _time_pymunk_loop(
 
 
 def run(args: argparse.Namespace) -> int:
+    """Time the engines and print the JSON report (module docstring); returns the exit status."""
     from footbot_sim.sensors import EVOLVED_12, IBUG_24
     from footbot_sim.world import WorldBatch
 

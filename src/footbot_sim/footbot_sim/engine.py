@@ -55,6 +55,8 @@ PARALLEL_MIN_ROBOTS = 128
 
 @dataclass
 class EpisodeParams:
+    """Episode rules shared by every robot of a batch: stop radius, time limit, wheel clamp, physics."""
+
     success_radius_m: float = 1.0
     time_limit_ticks: int = 3000  # 300 s at 10 Hz
     # Clamp of each wheel; None = no clamp (I-Bug's ROS bridge does not saturate: its 0.8 m arcs need
@@ -85,6 +87,7 @@ class EpisodeParams:
 
     @property
     def wheel_clamp(self) -> float:
+        """The wheel clamp in cm/s as a float (inf when `max_wheel_cm_s` is None)."""
         return np.inf if self.max_wheel_cm_s is None else float(self.max_wheel_cm_s)
 
 
@@ -114,9 +117,11 @@ class RobotState:
 
     @property
     def n(self) -> int:
+        """Number of robots."""
         return int(self.x.shape[0])
 
     def copy(self) -> RobotState:
+        """A deep copy (every array copied), so that `step` never modifies its input."""
         return RobotState(
             self.world.copy(),
             self.x.copy(),
@@ -338,6 +343,7 @@ def observe(worlds: WorldBatch, sensors: SensorConfig, state: RobotState) -> Obs
 def reset(
     worlds: WorldBatch, sensors: SensorConfig, world_index: Any, start: Any = None
 ) -> tuple[RobotState, Observation]:
+    """New robots in worlds `world_index` (int [N]) at the start poses (or `start`), and their readings."""
     state = new_state(worlds, world_index, start)
     return state, observe(worlds, sensors, state)
 
@@ -421,7 +427,9 @@ class Engine:
         self.params = params if params is not None else EpisodeParams()
 
     def reset(self, world_index: Any, start: Any = None) -> tuple[RobotState, Observation]:
+        """`reset` on this engine's worlds and sensors."""
         return reset(self.worlds, self.sensors, world_index, start)
 
     def step(self, state: RobotState, wheel_cm_s: Any) -> tuple[RobotState, Observation]:
+        """`step` on this engine's worlds, sensors and episode parameters."""
         return step(self.worlds, self.sensors, self.params, state, wheel_cm_s)

@@ -134,6 +134,7 @@ def load_png(path: str | Path, *, validate: bool = True) -> Environment:
 
 
 def encode_rle_rows(pixels: np.ndarray) -> list[list[int]]:
+    """The `rle-rows` encoding of a wall grid: per row, alternating free / wall run lengths, free first."""
     return [_rle_row(row) for row in pixels]
 
 
@@ -178,6 +179,7 @@ def decode_rle_rows(rows: Any, width: int, source: str, height: int | None = Non
 
 
 def environment_to_dict(env: Environment) -> dict[str, Any]:
+    """The neatnav JSON document of `env` (format name and version, geometry, poses, RLE grid, meta)."""
     h, w = env.shape
     return {
         "format": FORMAT_NAME,
@@ -332,6 +334,10 @@ def save_environment(env: Environment, path: str | Path) -> Path:
 
 
 def load_json(path: str | Path, *, validate: bool = True) -> Environment:
+    """Read a neatnav JSON environment (validated unless `validate=False`).
+
+    EnvironmentFormatError, naming the file, when it is not UTF-8 JSON or not a valid environment.
+    """
     path = _existing_file(path)
     _check_file_size(path, MAX_JSON_BYTES, "an environment JSON file")
     try:
@@ -364,4 +370,5 @@ def load_environment(path: str | Path, *, validate: bool = True) -> Environment:
 
 
 def load_environments(paths: Sequence[str | Path]) -> list[Environment]:
+    """`load_environment` on each path, in order."""
     return [load_environment(p) for p in paths]

@@ -69,6 +69,7 @@ class Environment:
 
     @property
     def shape(self) -> tuple[int, int]:
+        """(rows H, columns W) of the pixel grid."""
         return int(self.pixels.shape[0]), int(self.pixels.shape[1])
 
     @property

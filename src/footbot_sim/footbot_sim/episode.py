@@ -39,6 +39,7 @@ class EpisodeResults:
 
     @property
     def n(self) -> int:
+        """Number of robots."""
         return int(self.success.shape[0])
 
 

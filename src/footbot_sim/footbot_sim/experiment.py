@@ -59,6 +59,7 @@ class ProgressBar:
             self._bar = tqdm(total=self.total, desc=label, unit="robot", file=self.stream, dynamic_ncols=True)
 
     def __call__(self, tick: int, n_done: int, *_: Any) -> None:
+        """The progress callback: `tick` just simulated and `n_done` robots finished (n_total is ignored)."""
         self._last = (tick, n_done)
         if self._bar is not None:
             self._bar.set_postfix_str(f"tick {tick}", refresh=False)
@@ -77,6 +78,7 @@ class ProgressBar:
         self.stream.flush()
 
     def close(self) -> None:
+        """Close the bar, or write the last plain line if it was not printed yet."""
         if self._bar is not None:
             self._bar.close()
         elif self._last is not None and self._last != self._printed:
@@ -147,6 +149,7 @@ def nan_to_null(value: Any) -> Any:
 
 
 def write_per_env_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    """Write `per_env.csv`: PER_ENV_COLUMNS, one row per environment (flags as 0/1, floats to 6 decimals)."""
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(PER_ENV_COLUMNS)

@@ -60,6 +60,7 @@ class ArgosLog:
 
     @property
     def ticks(self) -> int:
+        """Number of logged ticks T."""
         return int(self.range_cm.shape[0])
 
     def commands(self) -> np.ndarray:

@@ -66,14 +66,17 @@ class GeneratorParams:
 
     @property
     def cells(self) -> int:
+        """Walk-grid side in cells (7 for the original 14 m / 2 m)."""
         return int(round(self.size_m / self.cell_m))
 
     @property
     def cell_px(self) -> int:
+        """Side of one walk cell in pixels (20 for 2 m at 0.1 m)."""
         return int(round(self.cell_m / self.resolution_m))
 
     @property
     def size_px(self) -> int:
+        """Side of the image in pixels (140 for the original)."""
         return self.cells * self.cell_px
 
 
@@ -160,6 +163,7 @@ def corridor_cells(
 
 
 def corridor_mask(corridor: np.ndarray, params: GeneratorParams) -> np.ndarray:
+    """Step 4: bool [size_px, size_px] corridor mask: cells upscaled, dilated, S and G squares filled."""
     px = params.cell_px
     mask = np.kron(corridor, np.ones((px, px), dtype=bool)).astype(bool)
     mask = dilate_3x3(mask, params.dilate_px)  # same as a replicated border: edges add nothing
@@ -269,6 +273,11 @@ def contour_boxes(binary: np.ndarray) -> list[tuple[int, int, int, int]]:
 
 
 def room_walls(mask: np.ndarray, params: GeneratorParams) -> np.ndarray:
+    """Step 6: bool [size_px, size_px] room walls.
+
+    In the box of every contour of the obstacle (~mask), the obstacle pixels on columns x + k·⌊w/2⌋
+    when w >= room_fraction · size_px and on rows y + k·⌊h/2⌋ when h >= room_fraction · size_px.
+    """
     obstacle = ~mask
     threshold = int(params.room_fraction * params.size_px)
     walls = np.zeros_like(mask)

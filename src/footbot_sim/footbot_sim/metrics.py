@@ -25,11 +25,13 @@ def traj_astar_ratio(path_length_m: Any, astar_original_m: Any) -> np.ndarray:
 
 
 def mean(values: Any) -> float:
+    """Mean as a float; NaN for no values (instead of numpy's warning)."""
     arr = np.asarray(values, dtype=np.float64)
     return float(arr.mean()) if arr.size else float("nan")
 
 
 def median(values: Any) -> float:
+    """Median as a float; NaN for no values (instead of numpy's warning)."""
     arr = np.asarray(values, dtype=np.float64)
     return float(np.median(arr)) if arr.size else float("nan")
 

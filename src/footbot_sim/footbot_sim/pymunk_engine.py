@@ -267,6 +267,7 @@ class PymunkEngine:
     # -- API ------------------------------------------------------------------------------------------
 
     def reset(self, world_index: Any, start: Any = None) -> tuple[RobotState, Observation]:
+        """Fresh robots (as `engine.reset`), each added to its world's pymunk space; the old ones removed."""
         for robot in self._robots:
             if robot.base.space is not None:
                 robot.base.space.remove(*robot.parts)
@@ -282,6 +283,7 @@ class PymunkEngine:
         return state, self.observe(state)
 
     def step(self, state: RobotState, wheel_cm_s: Any) -> tuple[RobotState, Observation]:
+        """One tick with pymunk (10 substeps of the ARGoS drive), as `engine.step`; returns a new state."""
         if state.n != len(self._robots):
             raise ValueError(f"PymunkEngine.step: state has {state.n} robots, the engine {len(self._robots)}")
         wheels = check_wheels(wheel_cm_s, state.n)

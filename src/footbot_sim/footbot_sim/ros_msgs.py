@@ -66,6 +66,7 @@ def tick_stamp(tick: int) -> tuple[int, int]:
 
 
 def set_stamp(header: Any, tick: int) -> None:
+    """Stamp `header` with tick `tick`'s sim time."""
     header.stamp.sec, header.stamp.nanosec = tick_stamp(tick)
 
 
@@ -75,6 +76,7 @@ def stamp_ns(stamp: Any) -> int:
 
 
 def stamp_to_tick(header: Any) -> int:
+    """The tick of a header's stamp (inverse of `set_stamp`, rounded to the nearest tick)."""
     return int(round(stamp_ns(header.stamp) / NS_PER_TICK))
 
 
@@ -97,10 +99,12 @@ class ScanGroup:
 
     @property
     def size(self) -> int:
+        """Number of beams in the group."""
         return self.stop - self.start
 
     @property
     def angle_max(self) -> float:
+        """Angle (rad) of the group's last beam."""
         return self.angle_min + (self.size - 1) * self.angle_increment
 
 
@@ -248,6 +252,7 @@ def _set_rotation(q: Any, yaw: float) -> None:
 
 
 def fill_pose(pose: Any, x: float, y: float, yaw: float) -> None:
+    """Set a geometry_msgs/Pose to (x, y, 0) m with heading `yaw` (rad) about Z."""
     pose.position.x, pose.position.y, pose.position.z = float(x), float(y), 0.0
     _set_rotation(pose.orientation, yaw)
 
@@ -299,6 +304,7 @@ def occupancy_layout(solid: np.ndarray, lower_left: Sequence[float], cell_m: flo
 
 
 def fill_occupancy_grid(msg: Any, layout: GridLayout, frame_id: str, tick: int = 0) -> Any:
+    """nav_msgs/OccupancyGrid of `layout` in frame `frame_id`, stamped (and map_load_time) at tick `tick`."""
     set_stamp(msg.header, tick)
     msg.header.frame_id = frame_id
     info = msg.info

@@ -21,6 +21,10 @@ from footbot_sim.constants import BODY_RADIUS_M
 
 @dataclass(frozen=True)
 class SensorConfig:
+    """A sensor set: proximity rays (angles in rad CCW from forward, origin radius and length in m) and
+    whether the goal range and bearing are sensed (disabled ones read 0).
+    """
+
     ray_angles: tuple[float, ...]  # rad, CCW from forward
     ray_origin_radius_m: float = BODY_RADIUS_M
     ray_length_m: float = 0.1
@@ -39,6 +43,7 @@ class SensorConfig:
 
     @property
     def n_rays(self) -> int:
+        """Number of proximity rays."""
         return len(self.ray_angles)
 
     def angles_array(self) -> np.ndarray:

@@ -36,19 +36,32 @@ class EnvironmentLike(Protocol):
     frozen Environment dataclass satisfies the protocol)."""
 
     @property
-    def pixels(self) -> np.ndarray: ...
+    def pixels(self) -> np.ndarray:
+        """uint8 [H, W] wall grid: nonzero = wall pixel, 0 = free."""
+
     @property
-    def resolution_m(self) -> float: ...
+    def resolution_m(self) -> float:
+        """Side of a pixel in metres."""
+
     @property
-    def origin_m(self) -> tuple[float, float]: ...
+    def origin_m(self) -> tuple[float, float]:
+        """World (X, Y) in metres of the centre of pixel (0, 0)."""
+
     @property
-    def wall_box_px(self) -> int: ...
+    def wall_box_px(self) -> int:
+        """Side of a wall square in pixels."""
+
     @property
-    def start(self) -> tuple[float, float, float]: ...
+    def start(self) -> tuple[float, float, float]:
+        """Start pose (X m, Y m, yaw rad)."""
+
     @property
-    def goal(self) -> tuple[float, float]: ...
+    def goal(self) -> tuple[float, float]:
+        """Goal (X, Y) in metres."""
+
     @property
-    def name(self) -> str: ...
+    def name(self) -> str:
+        """Environment name (for messages and results)."""
 
 
 def cell_grid(pixels: np.ndarray, wall_box_px: int) -> np.ndarray:
@@ -123,10 +136,12 @@ class WorldBatch:
 
     @property
     def n(self) -> int:
+        """Number of worlds."""
         return int(self.solid.shape[0])
 
     @classmethod
     def from_environments(cls, envs: Sequence[EnvironmentLike]) -> WorldBatch:
+        """The batch of `envs` (all of one resolution), grids padded to the largest; ValueError if invalid."""
         envs = list(envs)
         if not envs:
             raise ValueError("WorldBatch.from_environments: the list of environments is empty")

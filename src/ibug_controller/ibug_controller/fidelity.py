@@ -83,6 +83,7 @@ def _spearman(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def format_report(c: dict[str, Any]) -> str:
+    """The `compare` figures as an aligned plain-text report, each next to the paper's value."""
     lines = [
         f"environments          {c['n']}",
         f"success               {100 * c['success_rate']:.1f} %  (paper {100 * PAPER_SUCCESS_RATE:.1f} %, "

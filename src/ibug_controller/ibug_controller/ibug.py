@@ -235,6 +235,11 @@ def ibug_batch(
     c90: float,
     twist_out: np.ndarray,
 ) -> None:
+    """`ibug_tick` for every robot not done, writing (v, w) twist units to float64 `twist_out` [N, 2].
+
+    `mem` [N, N_FIELDS] and `fol` [N, wall_follower.N_FIELDS] advance in place; done robots get (0, 0).
+    `prox` is float64 [N, 24] (the IBUG_24 beams, m); `range_cm`, `bearing` (rad), `yaw` (rad) are [N].
+    """
     for i in range(mem.shape[0]):
         if done[i]:
             twist_out[i, 0] = 0.0
@@ -247,6 +252,7 @@ def ibug_batch(
 
 @njit(cache=True)
 def reset_batch(mem: np.ndarray, fol: np.ndarray) -> None:
+    """Reset every row of I-Bug's memory (ROTATE_TO_GOAL, first rotation pending) and the follower's."""
     for i in range(mem.shape[0]):
         _reset_row(mem, i)
         reset_row(fol, i)

@@ -62,6 +62,7 @@ def new_memory(n: int) -> np.ndarray:
 
 @njit(cache=True)
 def reset_row(mem: np.ndarray, i: int) -> None:
+    """Reset row i of the memory (state START, all memories 0); works on rows of any width."""
     for k in range(mem.shape[1]):
         mem[i, k] = 0.0
 

@@ -63,10 +63,12 @@ class NetworkBatch:
 
     @property
     def n_networks(self) -> int:
+        """Number of networks G."""
         return len(self.n_nodes)
 
     @property
     def max_nodes(self) -> int:
+        """Node count of the largest network (the width of a NetworkState's arrays)."""
         return int(self.n_nodes.max())
 
     def new_state(self, net_index: Sequence[int] | np.ndarray) -> NetworkState:
@@ -136,6 +138,7 @@ class NetworkState:
 
     @property
     def n_robots(self) -> int:
+        """Number of robots R."""
         return len(self.net_index)
 
     @property

@@ -224,6 +224,7 @@ def _check_size(path: Path) -> None:
 
 
 def read_original(path: str | Path) -> Genome:
+    """Read a genome in the original NEAT-GRU text format (ASCII; GenomeError naming file and line)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"genome file not found: {path}")
@@ -266,6 +267,7 @@ def format_original(genome: Genome) -> str:
 
 
 def write_original(genome: Genome, path: str | Path) -> None:
+    """Validate `genome`, then write it in the original text format (ASCII)."""
     genome.validate(str(path))
     Path(path).write_text(format_original(genome), encoding="ascii")
 
@@ -274,6 +276,7 @@ def write_original(genome: Genome, path: str | Path) -> None:
 
 
 def genome_to_dict(genome: Genome) -> dict[str, Any]:
+    """The versioned JSON document of `genome` (format, version, id, meta, traits, nodes, connections)."""
     nodes = []
     for node in genome.nodes:
         entry: dict[str, Any] = {"id": node.id, "kind": node.kind.value, "trait_id": node.trait_id}
@@ -364,6 +367,7 @@ def _as_float(value: Any, error: Any) -> float:
 
 
 def genome_from_dict(data: Any, source: str = "<genome>") -> Genome:
+    """The genome of a JSON document, validated; GenomeError naming `source` and the bad field."""
     top = _Fields(source, "", data)
     if top.get("format") != JSON_FORMAT:
         raise top.error("format", f"must be {JSON_FORMAT!r}, got {top.get('format')!r}")
@@ -416,6 +420,7 @@ def _node_from_fields(n: _Fields) -> NodeGene:
 
 
 def read_json(path: str | Path) -> Genome:
+    """Read a genome in the neatnav JSON format (GenomeError naming the file and the problem)."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"genome file not found: {path}")
@@ -434,6 +439,7 @@ def read_json(path: str | Path) -> Genome:
 
 
 def write_json(genome: Genome, path: str | Path) -> None:
+    """Validate `genome`, then write it as indented JSON (floats round-trip exactly)."""
     genome.validate(str(path))
     # Python floats print as the shortest repr that parses back exactly, so JSON round trips are lossless.
     Path(path).write_text(json.dumps(genome_to_dict(genome), indent=1) + "\n", encoding="utf-8")

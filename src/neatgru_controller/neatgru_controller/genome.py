@@ -12,6 +12,8 @@ from enum import StrEnum
 
 
 class NodeKind(StrEnum):
+    """The role of a node: bias and input are sensors, output and hidden are neurons, gru a GRU unit."""
+
     BIAS = "bias"
     INPUT = "input"
     OUTPUT = "output"
@@ -45,6 +47,8 @@ class GruParams:
 
 @dataclass
 class NodeGene:
+    """A node gene: id, kind, trait, and the GRU parameters when it is a GRU node."""
+
     id: int
     kind: NodeKind
     trait_id: int = 0  # 0 = no trait
@@ -52,11 +56,14 @@ class NodeGene:
 
     @property
     def is_sensor(self) -> bool:
+        """True for bias and input nodes (their values are the network inputs, never computed)."""
         return self.kind in SENSOR_KINDS
 
 
 @dataclass
 class ConnectionGene:
+    """A connection gene `in_id` -> `out_id`, identified by its innovation number (the historical marking)."""
+
     innovation: int
     in_id: int
     out_id: int
@@ -69,6 +76,8 @@ class ConnectionGene:
 
 @dataclass
 class Trait:
+    """A NEAT trait: an id and 8 parameters, carried through evolution and the files only."""
+
     id: int
     params: list[float]  # 8 reals, never affect activation
 
@@ -94,10 +103,12 @@ class Genome:
 
     @property
     def output_ids(self) -> list[int]:
+        """Output node ids in node order (left wheel, then right wheel for the controllers)."""
         return [n.id for n in self.nodes if n.kind is NodeKind.OUTPUT]
 
     @property
     def gru_nodes(self) -> list[NodeGene]:
+        """The GRU node genes in node order."""
         return [n for n in self.nodes if n.kind is NodeKind.GRU]
 
     def node(self, node_id: int) -> NodeGene:

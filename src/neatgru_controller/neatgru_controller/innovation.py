@@ -64,9 +64,11 @@ class InnovationTracker:
         return found
 
     def find_link(self, in_id: int, out_id: int, recurrent: bool) -> NewLink | None:
+        """The link (in, out, recurrent) already added this generation, or None."""
         return self.links.get((in_id, out_id, recurrent))
 
     def new_link(self, in_id: int, out_id: int, recurrent: bool, weight: float, trait_index: int) -> NewLink:
+        """Record a new link this generation with the next innovation number and return it."""
         link = NewLink(in_id, out_id, recurrent, self.next_innovation, weight, trait_index)
         self.next_innovation += 1
         self.links[(in_id, out_id, recurrent)] = link
@@ -78,6 +80,7 @@ class InnovationTracker:
         self.links.clear()
 
     def state_dict(self) -> dict[str, Any]:
+        """The counters and this generation's innovations as a JSON-ready dict (for checkpoints)."""
         return {
             "next_node_id": self.next_node_id,
             "next_innovation": self.next_innovation,
@@ -87,6 +90,7 @@ class InnovationTracker:
 
     @classmethod
     def from_state(cls, state: dict[str, Any]) -> InnovationTracker:
+        """A tracker restored from what `state_dict` returned."""
         tracker = cls(int(state["next_node_id"]), int(state["next_innovation"]))
         for entry in state.get("splits", []):
             s = NodeSplit(**entry)

@@ -20,6 +20,7 @@ N_TRAIT_PARAMS = 8
 
 
 def copy_node(n: NodeGene) -> NodeGene:
+    """A copy of a node gene whose GRU parameters (weight vectors included) are not shared."""
     gru = n.gru
     if gru is None:
         return NodeGene(n.id, n.kind, n.trait_id, None)

@@ -20,6 +20,7 @@ MAX_PASSES = 19  # the original gives up silently after 19 passes without every 
 
 
 def sigmoid(s: float) -> float:
+    """The original's steepened sigmoid 1 / (1 + exp(-4.924273·s)), 0 where exp overflows."""
     try:
         return 1.0 / (1.0 + math.exp(-STEEPNESS * s))
     except OverflowError:  # exp overflows to inf in C (and in the compiled kernel): the sigmoid is 0
@@ -94,10 +95,12 @@ class Network:
 
     @property
     def n_inputs(self) -> int:
+        """Number of sensor (bias and input) nodes."""
         return len(self.inputs)
 
     @property
     def n_outputs(self) -> int:
+        """Number of output nodes."""
         return len(self.outputs)
 
     def flush(self) -> None:

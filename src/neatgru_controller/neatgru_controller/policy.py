@@ -19,6 +19,7 @@ WHEEL_GAIN_CM_S = 2.0 * MAX_WHEEL_CM_S
 
 
 def range_input(range_cm: np.ndarray) -> np.ndarray:
+    """Range input R / 1350 cm, saturating at 1 beyond 13.5 m (float64, same shape as `range_cm`)."""
     return np.where(range_cm > RANGE_SCALE_CM, 1.0, range_cm / RANGE_SCALE_CM)
 
 
@@ -33,6 +34,7 @@ def bearing_inputs(bearing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def proximity_inputs(proximity_m: np.ndarray) -> np.ndarray:
+    """Proximity inputs 1 - d / 0.1 m of the ray readings d (m, float64 [N, n_rays]); 0 where d is 0."""
     # 0 means "nothing seen"; otherwise nearer obstacles give larger inputs.
     return np.where(proximity_m == 0.0, 0.0, 1.0 - proximity_m / PROXIMITY_RANGE_M)
 
@@ -116,6 +118,7 @@ class GenomePolicy:
     def from_genomes(
         cls, genomes: Sequence[Genome], net_index: Sequence[int] | np.ndarray, experiment: str
     ) -> GenomePolicy:
+        """Compile `genomes` into one NetworkBatch; robot r runs genome `net_index[r]` (int [R])."""
         return cls(compile_networks(genomes), net_index, experiment)
 
     def reset(self, n: int) -> NetworkState:

@@ -85,6 +85,7 @@ class Population:
 
     @property
     def organisms(self) -> list[Organism]:
+        """Every organism of the current generation, species by species."""
         return [o for s in self._species for o in s.members]
 
     def ask(self) -> list[Genome]:

@@ -80,6 +80,7 @@ def layers(genome: Genome) -> dict[int, int]:
 
 
 def input_names(genome: Genome) -> dict[int, str]:
+    """Label "<id> <input name>" per sensor node id; empty unless the genome has 16 or 2 inputs."""
     ids = genome.input_ids
     names = BEARING_INPUT_NAMES if len(ids) == 16 else NO_BEARING_INPUT_NAMES if len(ids) == 2 else []
     return {node_id: f"{node_id} {name}" for node_id, name in zip(ids, names, strict=False)}
@@ -88,6 +89,7 @@ def input_names(genome: Genome) -> dict[int, str]:
 def render_genome(
     genome: Genome, out_path: str | Path, *, title: str = "", show_disabled: bool = True
 ) -> None:
+    """Draw `genome` as a layered diagram into the PNG `out_path` (see the module docstring)."""
     import matplotlib
 
     matplotlib.use("Agg")

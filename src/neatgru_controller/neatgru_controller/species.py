@@ -27,6 +27,7 @@ class Organism:
 
     @property
     def genes(self) -> GeneIndex:
+        """The genome's GeneIndex, built on first use and cached (the genome does not change once placed)."""
         if self._genes is None:
             self._genes = GeneIndex.of(self.genome)
         return self._genes
@@ -41,6 +42,7 @@ class GeneIndex:
 
     @classmethod
     def of(cls, genome: Genome) -> GeneIndex:
+        """The index of `genome`'s connection genes (`last` = -inf when it has none)."""
         nums = {g.innovation: g.mutation_num for g in genome.connections}
         return cls(nums, max(nums, default=-math.inf))
 
@@ -117,6 +119,7 @@ class Species:
         return skim
 
     def summary(self) -> dict[str, Any]:
+        """The species' row for the generation statistics (id, size, ages, fitnesses, expected offspring)."""
         best = max((o.orig_fitness for o in self.members), default=0.0)
         return {
             "id": self.id,

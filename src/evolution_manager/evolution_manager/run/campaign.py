@@ -32,6 +32,11 @@ from evolution_manager.run.progress import CampaignProgress, available_cores, th
 
 @dataclass(frozen=True)
 class CampaignSpec:
+    """What a campaign asked for (`campaign.toml`): `runs` seeds from `first_seed` of each method.
+
+    Every run gets `template`'s RunConfig fields, so the runs differ only in method and seed.
+    """
+
     experiment: str
     methods: tuple[str, ...]
     runs: int
@@ -49,12 +54,14 @@ class CampaignSpec:
         return out
 
     def to_toml(self) -> str:
+        """The text of `campaign.toml`: the spec as a `[campaign]` table."""
         data = asdict(self)
         data["methods"] = list(self.methods)
         return tomli_w.dumps({"campaign": data})
 
     @classmethod
     def load(cls, path: Path) -> CampaignSpec:
+        """Read `campaign.toml`; ValueError naming the file when it is malformed."""
         try:
             data = tomllib.loads(Path(path).read_text(encoding="utf-8"))["campaign"]
             return cls(
@@ -178,6 +185,10 @@ def _planned_generations(run_dir: str, config_dict: dict[str, Any]) -> int:
 def make_spec(
     experiment: str, methods: list[str], runs: int, first_seed: int, **template: Any
 ) -> CampaignSpec:
+    """The spec of a new campaign: RunConfig defaults overridden by `template`, in-process runs.
+
+    ValueError when a method is listed twice (its runs would share directories).
+    """
     repeated = sorted({m for m in methods if methods.count(m) > 1})
     if repeated:  # two runs of one method would share (and corrupt) the same run directories
         raise ValueError(f"campaign: method(s) {', '.join(repeated)} listed more than once")

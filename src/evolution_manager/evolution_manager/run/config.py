@@ -50,6 +50,8 @@ _FIELD_TYPES: dict[str, type] = {
 
 @dataclass
 class RunConfig:
+    """One run's options (`[run]`), resolved NEAT parameters (`[neat]`) and their sources."""
+
     experiment: str
     method: str
     seed: int
@@ -70,6 +72,7 @@ class RunConfig:
     sources: dict[str, str] = field(default_factory=dict)  # where each resolved value came from
 
     def validate(self, source: str = "config") -> RunConfig:
+        """Check every option; returns self, or ValueError naming `source` and the field."""
         from neatgru_controller.task_io import EXPERIMENTS
 
         from evolution_manager.evaluation.evaluator import BACKENDS
@@ -96,14 +99,17 @@ class RunConfig:
 
     @property
     def preset(self) -> str:
+        """The NEAT preset name or file: `neat_config`, or the paper's preset for experiment and method."""
         return self.neat_config or DEFAULT_PRESETS[(self.experiment, self.method)]
 
     def to_toml_dict(self) -> dict[str, Any]:
+        """The `[run]`, `[neat]` (and `[sources]` when known) tables of `config.toml`."""
         run = {k: v for k, v in asdict(self).items() if k not in ("neat", "sources")}
         sources = {"sources": dict(self.sources)} if self.sources else {}
         return {"run": run, "neat": dict(self.neat), **sources}
 
     def digest(self) -> str:
+        """sha256 hex digest of everything that changes results (not NOT_IN_DIGEST nor the sources)."""
         data = self.to_toml_dict()
         data.pop("sources", None)  # provenance only: results do not depend on it
         for key in NOT_IN_DIGEST:
@@ -112,10 +118,12 @@ class RunConfig:
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
     def save(self, path: Path) -> None:
+        """Write the config as TOML to `path`, atomically (None values left out: TOML has no null)."""
         atomic_write_text(path, tomli_w.dumps(_toml_safe(self.to_toml_dict())))
 
     @classmethod
     def load(cls, path: Path) -> RunConfig:
+        """Read and validate a `config.toml`; FileNotFoundError or ValueError naming the file and field."""
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"{path}: run configuration not found (is this a neatnav run directory?)")

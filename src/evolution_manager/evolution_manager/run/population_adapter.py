@@ -22,6 +22,7 @@ def resolve_neat_params(config: RunConfig) -> dict[str, Any]:
 
 
 def new_population(config: RunConfig) -> Any:
+    """A fresh Population of the run's `[neat]` parameters and seed, from the experiment's start genome."""
     from neatgru_controller.population import Population, start_genome
 
     # Start genomes of facts §1: bias + 15 sensors (bearing) or bias + range (no-bearing), 2 wheels.
@@ -30,16 +31,19 @@ def new_population(config: RunConfig) -> Any:
 
 
 def restore_population(config: RunConfig, state: dict[str, Any]) -> Any:
+    """The Population of a checkpoint's `state` (errors name the run's method)."""
     from neatgru_controller.population import Population
 
     return Population.from_state(state, source=f"checkpoint of the {config.method} run")
 
 
 def population_state(population: Any) -> dict[str, Any]:
+    """The Population's JSON-ready state (genomes, species, counters, RNG) for a checkpoint."""
     return population.state_dict()
 
 
 def species_count(population: Any) -> int:
+    """Number of species in `population` (0 when it reports none)."""
     for name in ("species_count", "n_species"):
         value = getattr(population, name, None)
         if value is not None:

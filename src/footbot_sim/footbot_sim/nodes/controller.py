@@ -129,6 +129,10 @@ class ControllerNode(Node):
         return np.concatenate(parts) if parts else np.zeros(0)
 
     def observation(self, status: EpisodeStatus) -> Observation:
+        """The n = 1 Observation of a tick: proximity from the scans (or `status`), the rest from `status`.
+
+        Raises MessageError on a non-finite or negative reading.
+        """
         fields = observation_vector(
             proximity=self._proximity(status),
             range_cm=finite_float(status.range_cm, "status.range_cm"),

@@ -25,12 +25,14 @@ def _ibug_policy(node: Node) -> tuple[Any, str]:
 
 
 def make_ibug_controller() -> Node:
+    """The controller node running IBugPolicy on the `ibug_24` sensor preset."""
     node = ControllerNode("ibug_controller", _ibug_policy)
     node.get_logger().info("I-Bug 2 controller ready")
     return node
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`ros2 run ibug_controller ibug_node`: spin the node until shutdown; returns the exit status."""
     return common.run_node(make_ibug_controller, argv)
 
 

@@ -37,10 +37,12 @@ def genome_policy(node: Node) -> tuple[Any, str]:
 
 
 def make_genome_controller() -> Node:
+    """The controller node running the `genome` parameter's GenomePolicy."""
     return ControllerNode("genome_controller", genome_policy)
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`ros2 run neatgru_controller genome_controller_node`: spin until shutdown; returns the exit status."""
     return common.run_node(make_genome_controller, argv)
 
 
