@@ -5,6 +5,7 @@ topic) in its result JSON and as a warning, instead of saying nothing."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -19,18 +20,56 @@ PER_TICK = ("/clock", "/tf", "/bot0/proximity", "/bot0/goal", "/bot0/odom", "/bo
 UNSTAMPED = ("/bot0/goal_range", "/bot0/goal_bearing", "/bot0/collision")
 TICKS = 1100
 
-# `neatnav launch` whose recorder stalls: EpisodeRecorder.write sleeps `stall_s` once, at the `at`-th message
-# (a disk that blocks, a recorder the OS stops), and `delay_s` on every message (a recorder slower than the
-# loop). The patch is made before the launcher imports the class, so its watcher writes through it.
+# `neatnav launch` whose recorder is slow: EpisodeRecorder.write sleeps `delay_s` on every message, and at
+# the `at`-th message it stalls (a disk that blocks, a recorder the OS stops) until the simulator, polled on
+# its episode_status service, has run `ahead` ticks further (a recorder that does not hold it back loses
+# ticks: the publishers keep 1000) or has stood still for 3 s (it waits for the recorder). The patch is
+# made before the launcher imports the class, so its watcher writes through it.
 SLOW_LAUNCH = """
 import sys, time
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
 from evolution_manager.ros import bag
+from neatnav_interfaces.srv import GetEpisodeStatus
 
-stall_s, at, delay_s = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+at, ahead, delay_s = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
 write = bag.EpisodeRecorder.write
 
+def simulator_tick(executor, client):
+    future = client.call_async(GetEpisodeStatus.Request())
+    executor.spin_until_future_complete(future, timeout_sec=2.0)
+    answer = future.result() if future.done() else None
+    return int(answer.status.tick) if answer is not None and answer.available else None
+
+def stall():
+    context = Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node("stall_probe", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    client = node.create_client(GetEpisodeStatus, "bot0/episode_status")
+    try:
+        assert client.wait_for_service(timeout_sec=30.0), "no episode_status service"
+        first = last = simulator_tick(executor, client)
+        started = since = time.monotonic()
+        while time.monotonic() - since < 3.0 and time.monotonic() - started < 120.0:
+            tick = simulator_tick(executor, client)
+            if tick != last:
+                last, since = tick, time.monotonic()
+            if tick is not None and first is not None and tick >= first + ahead:
+                break
+            time.sleep(0.1)
+        took = time.monotonic() - started
+        print(f"slow recorder: stalled {took:.1f} s, simulator ticks {first} -> {last}", file=sys.stderr)
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+
 def slow_write(self, *args, **kwargs):
-    time.sleep(stall_s if self.message_count == at else delay_s)
+    if self.message_count == at:
+        stall()
+    time.sleep(delay_s)
     write(self, *args, **kwargs)
 
 bag.EpisodeRecorder.write = slow_write
@@ -95,17 +134,17 @@ def test_every_tick_of_a_lockstep_episode_is_in_the_bag(
 def test_a_stalled_recorder_still_gets_every_tick(
     tmp_path: Path, kim209_dir: Path, genomes_dir: Path
 ) -> None:
-    # A 20 s stall early in the episode: without waiting for the recorder the simulator runs the whole
-    # episode meanwhile and the publishers' 1000-message history overflows (ticks lost); waiting, it
-    # resumes where the recorder is. 20 s is below the simulator's recorder_timeout_s (60 s).
+    # A stall early in the episode: without waiting for the recorder the simulator runs 1050 ticks ahead
+    # meanwhile and the publishers' 1000-message history overflows (ticks lost); waiting, it stands still
+    # (the stall ends after 3 s, below recorder_timeout_s) and resumes where the recorder is.
     bag_path = tmp_path / "slow.mcap"
     result = subprocess.run(
         [
             sys.executable,
             "-c",
             SLOW_LAUNCH,
-            "20",
             "60",
+            "1050",
             "0.0005",
             *launch_args(bag_path, kim209_dir, genomes_dir),
         ],
@@ -116,3 +155,7 @@ def test_a_stalled_recorder_still_gets_every_tick(
         cwd=REPO,
     )
     check_complete(result, bag_path)
+    stalls = re.findall(r"slow recorder: stalled [0-9.]+ s, simulator ticks (\d+) -> (\d+)", result.stderr)
+    assert len(stalls) == 1, result.stderr[-2000:]
+    first, last = (int(t) for t in stalls[0])
+    assert last - first <= 1, stalls  # the simulator waited for the stalled recorder
