@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 from evolution_manager.evaluation import ray_cluster
 from evolution_manager.evaluation.evaluator import make_evaluator
+from evolution_manager.evaluation.ray_evaluator import BATCHES_PER_WORKER
 from evolution_manager.experiment.tasks import TEST_RADIUS_M, load_test_set, make_task
 from evolution_manager.run.campaign import make_spec, run_campaign
 from evolution_manager.run.csvlog import read_rows
@@ -128,13 +129,14 @@ def _assert_same_outcomes(got: Any, expected: Any) -> None:
 
 
 def test_fitness_is_bit_identical_to_inprocess(local_ray: str, kim209_dir: Path) -> None:
-    # 160 robots: the in-process batch runs numba's threaded kernels, each Ray batch (<= 24) the serial ones.
+    # 160 robots: the in-process batch runs numba's threaded kernels, each Ray batch (40) the serial ones.
     task, genomes = _bearing(40, 5, 20.0, trials=4)
     inprocess = make_evaluator("inprocess")
     expected = inprocess.evaluate(genomes, task, generation=3)
     with make_evaluator("ray", 2) as ray:
         got = ray.evaluate(genomes, task, generation=3)
-        assert len(ray.batch_seconds) == 8  # 4 batches per worker: a slow worker does not hold the rest
+        # More batches than workers: a slow worker does not hold the rest up.
+        assert len(ray.batch_seconds) == 2 * BATCHES_PER_WORKER > 2
         assert ray.last is not None and inprocess.last is not None
         np.testing.assert_array_equal(got, expected)
         np.testing.assert_array_equal(ray.last.per_trial, inprocess.last.per_trial)

@@ -6,15 +6,17 @@ from __future__ import annotations
 
 import json
 import re
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 from evolution_manager.ros.bag import cdr_stamp_ns, read_bag
 from evolution_manager.ros.episode_watcher import EpisodeWatcher
-from rosutil import REPO, domain_id, neatnav, ros_env
+from rosutil import REPO, call, domain_id, neatnav, node_process, ros_env, spin_until
 
 PER_TICK = ("/clock", "/tf", "/bot0/proximity", "/bot0/goal", "/bot0/odom", "/bot0/pose", "/bot0/status")
 UNSTAMPED = ("/bot0/goal_range", "/bot0/goal_bearing", "/bot0/collision")
@@ -159,3 +161,93 @@ def test_a_stalled_recorder_still_gets_every_tick(
     assert len(stalls) == 1, result.stderr[-2000:]
     first, last = (int(t) for t in stalls[0])
     assert last - first <= 1, stalls  # the simulator waited for the stalled recorder
+
+
+@pytest.mark.ros
+def test_the_simulator_steps_only_on_the_recorders_acknowledgement(
+    tmp_path: Path, kim209_dir: Path, genomes_dir: Path
+) -> None:
+    """wait_for_recorder itself: a recorder that takes every message at once but withholds its
+    acknowledgement holds the simulator; silence past recorder_timeout_s and a recorder that leaves
+    release it (with a warning), and a new acknowledgement makes it wait again."""
+    import rclpy
+    from footbot_sim.nodes.common import SENSOR_QOS
+    from std_msgs.msg import Float64MultiArray, UInt32MultiArray
+
+    from neatnav_interfaces.msg import EpisodeStatus
+    from neatnav_interfaces.srv import ResetEpisode
+
+    domain = domain_id()
+    sim_log, ctl_log = tmp_path / "sim.log", tmp_path / "ctl.log"
+    sim = node_process(
+        "footbot_sim.nodes.simulator_node",
+        {
+            "environment": str(kim209_dir / "rand_env_1.png"),
+            "lockstep": "true",
+            "autostart": "false",
+            "wait_for_recorder": "true",
+            "recorder_timeout_s": "3.0",
+        },
+        domain,
+        sim_log,
+    )
+    ctl = node_process(
+        "neatgru_controller.nodes.genome_controller_node",
+        {"genome": str(genomes_dir / "bearing_neat_gru" / "g1")},
+        domain,
+        ctl_log,
+    )
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node("recorder_probe")
+    ticks: list[int] = []
+    commands: list[list[float]] = []
+    node.create_subscription(EpisodeStatus, "bot0/status", lambda m: ticks.append(int(m.tick)), SENSOR_QOS)
+    node.create_subscription(
+        Float64MultiArray, "bot0/wheel_speeds_cm_s", lambda m: commands.append(list(m.data)), SENSOR_QOS
+    )
+    ack = node.create_publisher(UInt32MultiArray, "bot0/recorded_tick", SENSOR_QOS)
+
+    def spin(seconds: float) -> None:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.02)
+
+    try:
+        spin_until(node, lambda: ack.get_subscription_count() >= 1, 180.0, sim_log)  # cold numba cache
+        spin_until(node, lambda: node.count_publishers("bot0/wheel_speeds_cm_s") >= 1, 180.0, ctl_log)
+        call(node, node.create_client(ResetEpisode, "bot0/reset_episode"), ResetEpisode.Request())
+        spin_until(node, lambda: bool(ticks) and bool(commands), 30.0, sim_log)
+        # The controller answered tick 0, the recorder has not: no step.
+        spin(1.5)
+        assert max(ticks) == 0, ticks
+        # Each acknowledgement releases exactly one step.
+        for tick in range(5):
+            ack.publish(UInt32MultiArray(data=[0, tick]))
+            spin_until(node, lambda t=tick: max(ticks) == t + 1, 30.0, sim_log)
+            spin(0.1)
+            assert max(ticks) == tick + 1, ticks
+        # Withheld at tick 5: the frame is resent after 1 s, and after recorder_timeout_s the simulator
+        # steps on without the recorder, saying so.
+        spin(2.0)
+        assert max(ticks) == 5 and ticks.count(5) >= 2, ticks
+        spin_until(node, lambda: "no acknowledgement of tick 5" in sim_log.read_text(), 10.0, sim_log)
+        spin_until(node, lambda: max(ticks) >= 20, 30.0, sim_log)
+        # An acknowledgement turns waiting back on: the simulator holds again at the next frame.
+        ack.publish(UInt32MultiArray(data=[0, max(ticks)]))
+        spin_until(node, lambda: "waiting for it again" in sim_log.read_text(), 10.0, sim_log)
+        spin(0.5)
+        held = max(ticks)
+        spin(1.5)
+        assert max(ticks) == held, (held, max(ticks))
+        # The recorder leaves: not waited for any more.
+        node.destroy_publisher(ack)
+        spin_until(node, lambda: max(ticks) >= held + 20, 30.0, sim_log)
+        assert "the recorder left" in sim_log.read_text()
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        for process in (ctl, sim):
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        assert sim.wait(timeout=10) == 0
+        ctl.wait(timeout=10)

@@ -4,9 +4,9 @@ Per `run` (one generation, or one test-set evaluation):
 - the read-only part of the work item (task, trial source: the generation's maze recipe or an inline test
   set, simulation options) goes into Ray's object store once (`ray.put`); every batch task gets a reference
   to it, and each worker process decodes it (and rebuilds the mazes) once per generation, not per batch;
-- the genomes are split into `batches_per_worker` x workers contiguous batches (more batches than
-  workers: a worker that is slow, or on a slower node, takes fewer of them instead of holding up the
-  generation);
+- the genomes are split into `batches_per_worker` x workers contiguous batches of equal size (more
+  batches than workers: a worker that is slow, or on a slower node, takes fewer of them instead of holding
+  up the generation; see BATCHES_PER_WORKER for why 2);
 - each batch is a task of 1 CPU whose numba threads are those of a process-pool worker (the node's cores;
   `threads_per_batch` pins them): numba's threaded kernels, used from 128 robots with more than one
   thread, need about a third less CPU time than the 1-thread ones here (measured), and they wait
@@ -28,7 +28,13 @@ from evolution_manager.evaluation import ray_cluster
 from evolution_manager.evaluation.evaluator import _ChunkedEvaluator
 from evolution_manager.evaluation.work import run_work
 
-BATCHES_PER_WORKER = 4
+# Batches per worker (CPU) of a generation. Not more: every batch costs a fixed ~0.15 CPU-s whatever its
+# size (the episode loop's Python overhead for its 3000 ticks, ~50 us a tick; the slowest robot sets the
+# ticks), so each batch beyond one per worker adds about that fixed cost / W to the generation. Measured
+# on 2 cores, 150 x 10 x 300 s, one process: 8 batches 11.9 CPU-s, 2 batches 10.6 (1 thread); 4 batches
+# on 2 CPUs keep Ray within 10 % of the 2-slice process pool where 8 were 1.2-1.4x (`neatnav bench ray
+# --batches-per-worker 4`).
+BATCHES_PER_WORKER = 2
 
 # In a worker process: the shared part of the current generation's work item, by object reference.
 _shared: dict[str, dict[str, Any]] = {}
@@ -58,7 +64,7 @@ def run_batch(
 
 
 class RayEvaluator(_ChunkedEvaluator):
-    """Evaluation over Ray: `workers` CPUs to plan for (default: the cluster's), 4 batches each."""
+    """Evaluation over Ray: `workers` CPUs to plan for (default: the cluster's), `batches_per_worker` each."""
 
     name = "ray"
 

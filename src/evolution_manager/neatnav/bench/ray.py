@@ -5,7 +5,9 @@ generation by default: 150 genomes x 10 environments x 300 s):
 1. `processes` (W worker processes) and `ray` (a local Ray of W CPUs), interleaved for --rounds rounds:
    seconds per generation (median of --repeats per round, each after a warm-up generation), the ratio,
    and Ray's scheduling overhead per generation (wall time of the batches - their compute time / W:
-   dispatch, object store, result transfer and imbalance);
+   dispatch, object store, result transfer and imbalance); also the CPU time that other processes used
+   during the timed generations (Linux), which says how much the machine's other work distorted them;
+   --batches-per-worker sets Ray's cut (the backend's default: BATCHES_PER_WORKER);
 2. the per-batch cost of Ray itself: no-op batches (no genome) on the same shared work item, one at a time
    (round trip) and all at once (driver time per batch);
 3. a simulated scale-out: a local Ray of --scale-cpus CPUs (as many worker processes running 1-CPU
@@ -13,8 +15,8 @@ generation by default: 150 genomes x 10 environments x 300 s):
    by its core count;
 4. a projection to N cores from the measured parts: per generation, the driver's own work (the
    generation's mazes and A* M, overlapped with the batches; encoding, decoding and reproduction R), the
-   batches' compute C (CPU-s) and the per-batch driver cost o with 4N batches:
-   T(N) = max(M, C/N) + R + 4N·o. A campaign runs one run per CPU instead (no such limit):
+   batches' compute C (CPU-s) and the per-batch driver cost o with b·N batches (b: batches per worker):
+   T(N) = max(M, C/N) + R + b·N·o. A campaign runs one run per CPU instead (no such limit):
 5. the campaign projection: the CPU time of one run as a campaign task runs it (in-process, 1 numba
    thread): --campaign-generations x (CPU-s of a generation, mean of the early and grown states, + one
    reproduction) + a test evaluation (7 genomes x the 209 test mazes) every 25 generations; the
@@ -76,6 +78,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="K",
         help="CPUs of the scaled-out local Ray of part 3 (against 1)",
     )
+    parser.add_argument(
+        "--batches-per-worker",
+        type=positive_int,
+        default=BATCHES_PER_WORKER,
+        metavar="B",
+        help="batches per CPU of the ray backend in parts 1, 3 and 4",
+    )
     parser.add_argument("--project", default="8,32,64", help="core counts of the projection")
     parser.add_argument(
         "--state",
@@ -103,41 +112,81 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
 
 
+def _cpu_seconds() -> tuple[float, float]:
+    """(CPU-s the whole machine has been busy, CPU-s of this process and its descendants) so far (Linux;
+    elsewhere zeros). The pool's workers and a local Ray's processes descend from this process."""
+    if not os.path.exists("/proc/stat"):
+        return 0.0, 0.0
+    tick = os.sysconf("SC_CLK_TCK")
+    fields = [int(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:9]]
+    busy = sum(fields) - fields[3] - fields[4]  # all but idle and iowait
+    children: dict[int, list[int]] = {}
+    used: dict[int, int] = {}
+    for name in os.listdir("/proc"):
+        if name.isdigit():
+            try:  # a process may end while it is read
+                stat = Path(f"/proc/{name}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            children.setdefault(int(stat[1]), []).append(int(name))
+            used[int(name)] = sum(int(x) for x in stat[11:13])  # utime, stime (children's: when reaped)
+    own, todo = 0, [os.getpid()]
+    while todo:
+        pid = todo.pop()
+        own += used.get(pid, 0)
+        todo.extend(children.get(pid, []))
+    return busy / tick, own / tick
+
+
 def _generations(
-    backend: str, workers: int, genomes: list[Any], task: Any, repeats: int, threads: int
-) -> Iterator[Any]:
-    """Yield (seconds, evaluator) per timed generation, after one warm-up generation."""
+    backend: str, workers: int, genomes: list[Any], task: Any, repeats: int, threads: int, batches: int
+) -> Iterator[tuple[float, float, Any]]:
+    """Yield (seconds, CPU-s of other processes, evaluator) per timed generation, after a warm-up one."""
     from evolution_manager.evaluation.evaluator import make_evaluator
     from evolution_manager.evaluation.ray_evaluator import RayEvaluator
 
-    if backend == "ray" and threads:
-        evaluator: Any = RayEvaluator(workers, threads_per_batch=threads)
+    if backend == "ray":
+        evaluator: Any = RayEvaluator(workers, threads_per_batch=threads, batches_per_worker=batches)
     else:
         evaluator = make_evaluator(backend, workers)
     with evaluator:
         evaluator.evaluate(genomes, task, generation=1)  # kernels loaded, workers started
         for repeat in range(repeats):
+            busy, own = _cpu_seconds()
             started = time.perf_counter()
             evaluator.evaluate(genomes, task, generation=2 + repeat)
-            yield time.perf_counter() - started, evaluator
+            seconds = time.perf_counter() - started
+            busy_after, own_after = _cpu_seconds()
+            yield seconds, max(0.0, (busy_after - busy) - (own_after - own)), evaluator
 
 
 def _timed(
-    backend: str, workers: int, genomes: list[Any], task: Any, repeats: int, threads: int = 0
+    backend: str,
+    workers: int,
+    genomes: list[Any],
+    task: Any,
+    repeats: int,
+    threads: int = 0,
+    batches: int = BATCHES_PER_WORKER,
 ) -> dict[str, Any]:
-    seconds, overhead, compute, batches = [], [], [], []
-    for s, evaluator in _generations(backend, workers, genomes, task, repeats, threads):
+    seconds, others, overhead, compute, n_batches = [], [], [], [], []
+    for s, other, evaluator in _generations(backend, workers, genomes, task, repeats, threads, batches):
         seconds.append(s)
+        others.append(other)
         if backend == "ray":
             overhead.append(evaluator.overhead_s)
             compute.append(sum(evaluator.batch_cpu_seconds))
-            batches.append(len(evaluator.batch_seconds))
-    out: dict[str, Any] = {"s_per_gen": statistics.median(seconds), "seconds": [round(s, 3) for s in seconds]}
+            n_batches.append(len(evaluator.batch_seconds))
+    out: dict[str, Any] = {
+        "s_per_gen": statistics.median(seconds),
+        "seconds": [round(s, 3) for s in seconds],
+        "other_cpu_s": [round(o, 2) for o in others],
+    }
     if backend == "ray":
         out.update(
             overhead_ms=1000 * statistics.median(overhead),
             compute_s=statistics.median(compute),
-            batches=batches[0],
+            batches=n_batches[0],
         )
     return out
 
@@ -145,7 +194,8 @@ def _timed(
 def _merged(rounds: list[dict[str, Any]]) -> dict[str, Any]:
     """One backend's rounds as one: the median over every timed generation (ray: of each measure)."""
     seconds = [s for r in rounds for s in r["seconds"]]
-    out = dict(rounds[0], seconds=seconds, s_per_gen=statistics.median(seconds))
+    others = [o for r in rounds for o in r["other_cpu_s"]]
+    out = dict(rounds[0], seconds=seconds, s_per_gen=statistics.median(seconds), other_cpu_s=others)
     for key in ("overhead_ms", "compute_s"):
         if key in out:
             out[key] = statistics.median(r[key] for r in rounds)
@@ -255,10 +305,12 @@ def _run_cpu_seconds(task: Any, early: list[Any], grown: list[Any], generations:
     }
 
 
-def _projected_s(serial: dict[str, float], compute_s: float, per_batch_s: float, cores: int) -> float:
+def _projected_s(
+    serial: dict[str, float], compute_s: float, per_batch_s: float, cores: int, batches_per_worker: int
+) -> float:
     """Seconds per generation on `cores` CPUs: the driver builds the mazes (+A*) while the batches run."""
     rest = serial["serial_s"] - serial["trials_s"]  # encoding, decoding, reproduction: not overlapped
-    return max(serial["trials_s"], compute_s / cores) + rest + BATCHES_PER_WORKER * cores * per_batch_s
+    return max(serial["trials_s"], compute_s / cores) + rest + batches_per_worker * cores * per_batch_s
 
 
 def _part1(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict[str, Any]) -> None:
@@ -266,13 +318,19 @@ def _part1(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict
     runs: dict[str, list[dict[str, Any]]] = {"processes": [], "ray": []}
     for _ in range(args.rounds):
         for backend, rounds in runs.items():
-            rounds.append(_timed(backend, args.workers, genomes, task, args.repeats))
+            rounds.append(
+                _timed(backend, args.workers, genomes, task, args.repeats, batches=args.batches_per_worker)
+            )
     processes, ray = _merged(runs["processes"]), _merged(runs["ray"])
     report.update(processes=processes, ray=ray, ray_over_processes=ray["s_per_gen"] / processes["s_per_gen"])
     print(f"1. processes ({args.workers} workers): {processes['s_per_gen']:.2f} s/gen {processes['seconds']}")
     print(
         f"   ray ({args.workers} CPUs, {ray['batches']} batches): {ray['s_per_gen']:.2f} s/gen "
         f"{ray['seconds']}"
+    )
+    print(
+        f"   CPU-s of other processes per generation: processes {processes['other_cpu_s']}, "
+        f"ray {ray['other_cpu_s']}"
     )
     print(f"   ratio ray / processes {report['ray_over_processes']:.3f} (target <= 1.10)")
     print(
@@ -283,8 +341,10 @@ def _part1(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict
 
 def _part3(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict[str, Any]) -> None:
     # 1 numba thread per task: K workers of 1 CPU each against 1 (threaded tasks would use more).
-    one = _timed("ray", 1, genomes, task, args.repeats, threads=1)
-    many = _timed("ray", args.scale_cpus, genomes, task, args.repeats, threads=1)
+    one = _timed("ray", 1, genomes, task, args.repeats, threads=1, batches=args.batches_per_worker)
+    many = _timed(
+        "ray", args.scale_cpus, genomes, task, args.repeats, threads=1, batches=args.batches_per_worker
+    )
     speedup = one["s_per_gen"] / many["s_per_gen"]
     report["scale_out"] = {"cpus_1": one, f"cpus_{args.scale_cpus}": many, "speedup": speedup}
     print(
@@ -300,7 +360,7 @@ def _part4(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict
     compute, o = report["ray"]["compute_s"], report["per_batch"]["per_batch_ms"] / 1000
     projection: dict[int, dict[str, float]] = {}
     for n in [1] + [int(x) for x in args.project.split(",") if x.strip()]:
-        projection[n] = {"s_per_gen": _projected_s(serial, compute, o, n)}
+        projection[n] = {"s_per_gen": _projected_s(serial, compute, o, n, args.batches_per_worker)}
         projection[n]["speedup"] = projection[1]["s_per_gen"] / projection[n]["s_per_gen"]
     report["serial"], report["projection"] = serial, projection
     print(
