@@ -10,6 +10,7 @@ import os
 from pathlib import Path
 
 import pytest
+from fastdds_shm import remove_stale_fastdds_files
 
 REPO = Path(__file__).resolve().parent.parent
 SHARED = Path(os.environ.get("NEATNAV_SHARED", REPO.parent / "shared"))
@@ -17,10 +18,12 @@ SHARED = Path(os.environ.get("NEATNAV_SHARED", REPO.parent / "shared"))
 # Anything that starts ROS in the tests stays on loopback.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
-# ...and on UDP loopback, not Fast DDS's shared-memory transport: the tests SIGKILL nodes, and a node killed
-# while it holds a lock inside a /dev/shm port segment leaves that port locked for good, so a later process
-# that draws the same domain and port blocks forever. UDP keeps no state between processes.
-os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
+
+
+@pytest.fixture(autouse=True)
+def _no_stale_dds_shared_memory() -> None:
+    """Before each test: Fast DDS shared-memory files of killed nodes go (they can hang DDS: fastdds_shm)."""
+    remove_stale_fastdds_files()
 
 
 def shared_path(*parts: str) -> Path:

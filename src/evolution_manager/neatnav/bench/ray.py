@@ -6,7 +6,8 @@ generation by default: 150 genomes x 10 environments x 300 s):
    seconds per generation (median of --repeats per round, each after a warm-up generation), the ratio,
    and Ray's scheduling overhead per generation (wall time of the batches - their compute time / W:
    dispatch, object store, result transfer and imbalance); also the CPU time that other processes used
-   during the timed generations (Linux), which says how much the machine's other work distorted them;
+   during the timed generations (Linux), which says how much the machine's other work distorted them,
+   and the medians over the quiet generations (other processes <= QUIET_SHARE of the cores);
    --batches-per-worker sets Ray's cut (the backend's default: BATCHES_PER_WORKER);
 2. the per-batch cost of Ray itself: no-op batches (no genome) on the same shared work item, one at a time
    (round trip) and all at once (driver time per batch);
@@ -41,6 +42,9 @@ import numpy as np
 from evolution_manager.evaluation.ray_evaluator import BATCHES_PER_WORKER
 
 from neatnav.parsers import add_time_limit_s
+
+# A generation counts as quiet when other processes used at most this share of the machine's cores.
+QUIET_SHARE = 0.05
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -191,11 +195,14 @@ def _timed(
     return out
 
 
-def _merged(rounds: list[dict[str, Any]]) -> dict[str, Any]:
-    """One backend's rounds as one: the median over every timed generation (ray: of each measure)."""
+def _merged(rounds: list[dict[str, Any]], cores: int) -> dict[str, Any]:
+    """One backend's rounds as one: the median over every timed generation (ray: of each measure), and
+    over the quiet ones (other processes used at most QUIET_SHARE of the `cores`; None: none was)."""
     seconds = [s for r in rounds for s in r["seconds"]]
     others = [o for r in rounds for o in r["other_cpu_s"]]
+    quiet = [s for s, o in zip(seconds, others, strict=True) if o <= QUIET_SHARE * cores * s]
     out = dict(rounds[0], seconds=seconds, s_per_gen=statistics.median(seconds), other_cpu_s=others)
+    out.update(quiet_s_per_gen=statistics.median(quiet) if quiet else None, quiet_generations=len(quiet))
     for key in ("overhead_ms", "compute_s"):
         if key in out:
             out[key] = statistics.median(r[key] for r in rounds)
@@ -321,8 +328,13 @@ def _part1(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict
             rounds.append(
                 _timed(backend, args.workers, genomes, task, args.repeats, batches=args.batches_per_worker)
             )
-    processes, ray = _merged(runs["processes"]), _merged(runs["ray"])
+    processes, ray = (
+        _merged(runs["processes"], report["usable_cores"]),
+        _merged(runs["ray"], report["usable_cores"]),
+    )
     report.update(processes=processes, ray=ray, ray_over_processes=ray["s_per_gen"] / processes["s_per_gen"])
+    quiet = processes["quiet_s_per_gen"], ray["quiet_s_per_gen"]
+    report["quiet_ray_over_processes"] = quiet[1] / quiet[0] if None not in quiet else None
     print(f"1. processes ({args.workers} workers): {processes['s_per_gen']:.2f} s/gen {processes['seconds']}")
     print(
         f"   ray ({args.workers} CPUs, {ray['batches']} batches): {ray['s_per_gen']:.2f} s/gen "
@@ -333,6 +345,14 @@ def _part1(args: argparse.Namespace, genomes: list[Any], task: Any, report: dict
         f"ray {ray['other_cpu_s']}"
     )
     print(f"   ratio ray / processes {report['ray_over_processes']:.3f} (target <= 1.10)")
+    if report["quiet_ray_over_processes"] is not None:
+        print(
+            f"   quiet generations only (other processes <= {QUIET_SHARE:.0%} of the cores): processes "
+            f"{quiet[0]:.2f} s/gen ({processes['quiet_generations']}), ray {quiet[1]:.2f} s/gen "
+            f"({ray['quiet_generations']}), ratio {report['quiet_ray_over_processes']:.3f}"
+        )
+    else:
+        print(f"   no quiet generation of both (other processes <= {QUIET_SHARE:.0%} of the cores)")
     print(
         f"   ray scheduling overhead: {ray['overhead_ms']:.0f} ms/gen (wall of the batches - their "
         f"compute / {args.workers}; compute {ray['compute_s']:.2f} CPU-s/gen)"
