@@ -215,6 +215,9 @@ def test_the_simulator_steps_only_on_the_recorders_acknowledgement(
     try:
         spin_until(node, lambda: ack.get_subscription_count() >= 1, 180.0, sim_log)  # cold numba cache
         spin_until(node, lambda: node.count_publishers("bot0/wheel_speeds_cm_s") >= 1, 180.0, ctl_log)
+        # Our publisher sees the simulator's subscription; give the simulator's side of that match (it
+        # owes acknowledgements only to a recorder it sees) time to complete on a loaded machine.
+        spin(1.0)
         call(node, node.create_client(ResetEpisode, "bot0/reset_episode"), ResetEpisode.Request())
         spin_until(node, lambda: bool(ticks) and bool(commands), 30.0, sim_log)
         # The controller answered tick 0, the recorder has not: no step.

@@ -12,6 +12,8 @@ Synchronisation. The controller acts once per (episode, tick), when that tick's 
 with that tick have all arrived. In lockstep the simulator waits for the answer, so exactly one tick is in
 flight and the observation is exact. Tick 0 (a new episode) resets the policy and is answered with zero
 speeds, which triggers tick 1 (ARGoS moves tick 1 with zero command). Finished episodes get no answer.
+A command is held until the simulator's subscription is matched (a command sent before would be lost
+and a lockstep simulator would wait for it for good); a resent frame already answered is ignored.
 Output: `wheel_speeds_cm_s` (std_msgs/Float64MultiArray [left, right] cm/s), the original controllers'
 interface, so the loop is exact; `cmd_vel` (SI) is for teleop and other ROS drivers.
 """
@@ -69,6 +71,8 @@ class ControllerNode(Node):
             common.subscription(self, LaserScan, topic, self._scan_callback(index))
         common.subscription(self, EpisodeStatus, common.topic(robot, common.STATUS), self._on_status)
         self.pub_wheels = common.publisher(self, Float64MultiArray, common.topic(robot, common.WHEEL_SPEEDS))
+        self._held: Float64MultiArray | None = None  # the newest command, until a simulator listens
+        self._hold_timer: Any = None
 
     def _scan_callback(self, index: int) -> Callable[[LaserScan], None]:
         def on_scan(msg: LaserScan) -> None:
@@ -146,4 +150,21 @@ class ControllerNode(Node):
         return Observation(**fields)
 
     def _publish(self, wheels: np.ndarray) -> None:
-        self.pub_wheels.publish(Float64MultiArray(data=[float(wheels[0]), float(wheels[1])]))
+        message = Float64MultiArray(data=[float(wheels[0]), float(wheels[1])])
+        if self.pub_wheels.get_subscription_count() == 0:
+            # The simulator's subscription is not matched yet (discovery is still going on): the command
+            # would be lost (volatile QoS), and a lockstep simulator would wait for it forever. Hold it.
+            self._held = message
+            if self._hold_timer is None:
+                self._hold_timer = self.create_timer(0.02, self._send_held)
+            return
+        self.pub_wheels.publish(message)
+
+    def _send_held(self) -> None:
+        if self._held is None or self.pub_wheels.get_subscription_count() == 0:
+            return
+        self.pub_wheels.publish(self._held)
+        self._held = None
+        self._hold_timer.cancel()
+        self.destroy_timer(self._hold_timer)
+        self._hold_timer = None

@@ -13,7 +13,9 @@ Each tick publishes /clock first, then /tf (odom -> <robot>/base_link), the prox
 (m), goal_bearing, goal, odom, pose, collision and, last, status; /tf_static (map -> odom, base_link ->
 proximity) and /map are latched. Stamps are the sim time of the tick; a reset restarts it at 0. Tick 1
 moves with zero wheel speeds whatever was commanded (as in ARGoS); in lockstep a controller answers the
-tick-0 frame with any command (zeros) to trigger it. Bad messages are rejected with a warning.
+tick-0 frame with any command (zeros) to trigger it; a lockstep frame no command answers is resent
+after 1, 3, 9, 27 s (a controller whose subscriptions matched after it went out gets the tick's messages;
+one that answered ignores it). Bad messages are rejected with a warning.
 
 Recording in lockstep (`wait_for_recorder`, set by `neatnav launch --record`): a recorder acknowledges each
 tick on `<robot>/recorded_tick` (std_msgs/UInt32MultiArray [episode, tick]) once it has written all of the
@@ -69,7 +71,7 @@ from neatnav_interfaces.srv import GetEpisodeStatus, LoadEnvironment, ResetEpiso
 
 # Parameters that may change while the node runs (the others shape the episode and are read once).
 RUNTIME_PARAMETERS = ("environment", "use_sim_time")
-FIRST_RESEND_S = 1.0  # a frame the recorder has not acknowledged is resent after 1 s, then 3, 9, 27 s
+FIRST_RESEND_S = 1.0  # a frame not answered (or not acknowledged) is resent after 1 s, then 3, 9, 27 s
 
 
 def load_or_generate(path: str, seed: int) -> Environment:
@@ -125,6 +127,8 @@ class SimulatorNode(Node):
         self._resend_at = 0.0
         self._step_waiting = False  # a command came while the acknowledgement was owed: step on its arrival
         self._recorder_lost = False  # timed out: not waited for until it acknowledges again
+        self._frame_since = 0.0  # steady time the lockstep frame now waiting for its command went out
+        self._command_resend_at = math.inf
         self.env = load_or_generate(str(value("environment")), int(value("seed")))
         self.worlds = WorldBatch.from_environments([self.env])
         self.pending_env: Environment | None = None
@@ -277,6 +281,21 @@ class SimulatorNode(Node):
             self._republish(refresh=True)
         if self._ack_due is not None:
             self._check_recorder()
+        elif self.lockstep and time.monotonic() >= self._command_resend_at:
+            self._resend_unanswered()
+
+    def _resend_unanswered(self) -> None:
+        """Lockstep, no command yet for the frame: send it again (1, 3, 9, 27 s after it first went out).
+
+        A controller whose scan subscription matched after the frame went out never got the tick's scans
+        and waits for them; the resent frame completes it. One that already answered ignores the frame.
+        """
+        if self.state is None or bool(self.state.done[0]):
+            self._command_resend_at = math.inf
+            return
+        now = time.monotonic()
+        self._command_resend_at = now + 2.0 * (now - self._frame_since)
+        self._republish(refresh=True)
 
     # ------------------------------------------------------------------------------------------ recorder
     def _recorder_present(self) -> bool:
@@ -448,6 +467,9 @@ class SimulatorNode(Node):
         ]
         self._built = {}
         self._republish(refresh)
+        if self.lockstep:
+            self._frame_since = time.monotonic()
+            self._command_resend_at = self._frame_since + FIRST_RESEND_S
         if not bool(state.done[0]):  # a finished episode steps no further: nothing to hold back
             self._owe_ack(tick)
 
