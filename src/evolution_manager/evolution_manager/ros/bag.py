@@ -84,6 +84,7 @@ def _share_dirs() -> list[Path]:
 
 
 def msg_file(package: str, name: str) -> Path:
+    """The installed `<package>/msg/<name>.msg` definition file (FileNotFoundError naming it if none)."""
     for share in _share_dirs():
         candidate = share / package / "msg" / f"{name}.msg"
         if candidate.is_file():
@@ -187,6 +188,7 @@ class SimTimeLog:
         self.now_ns = 0
 
     def log_time(self, datatype: str, cdr: bytes) -> int:
+        """Log time (ns) of a message: its own header stamp, else the newest /clock seen."""
         stamp = cdr_stamp_ns(datatype, cdr)
         if stamp is None:
             return self.now_ns
@@ -288,6 +290,7 @@ class EpisodeRecorder:
         self._writer.add_metadata(EPISODE_METADATA, {k: str(v) for k, v in episode_meta.items()})
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """An MCAP metadata record `name` (values as strings)."""
         self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
 
     def write(
@@ -321,6 +324,7 @@ class EpisodeRecorder:
         self.message_count += 1
 
     def close(self) -> None:
+        """Finish the file (summary and footer) and close it; a second call does nothing."""
         if self._file.closed:
             return
         self._writer.finish()
@@ -336,6 +340,8 @@ class EpisodeRecorder:
 # ---------------------------------------------------------------------------------------------- reading
 @dataclass
 class BagMessage:
+    """One recorded message: topic, type, log time, the decoded message and its raw CDR bytes."""
+
     topic: str
     datatype: str  # pkg/msg/Type
     log_time_ns: int
@@ -345,6 +351,8 @@ class BagMessage:
 
 @dataclass
 class EpisodeBag:
+    """An episode bag read back: metadata, attachments, messages in log-time order, truncation flag."""
+
     path: Path
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     attachments: dict[str, bytes] = field(default_factory=dict)
@@ -358,9 +366,11 @@ class EpisodeBag:
 
     @property
     def episode(self) -> dict[str, str]:
+        """The episode's metadata record (environment, controller, ...; empty if none)."""
         return self.metadata.get(EPISODE_METADATA, {})
 
     def topic(self, name: str) -> list[BagMessage]:
+        """Messages of a topic, by full name or by its last part (`pose` matches `/bot0/pose`)."""
         return [m for m in self.messages if m.topic == name or m.topic.endswith("/" + name.lstrip("/"))]
 
 

@@ -67,10 +67,12 @@ LATCHED_QOS = QoSProfile(
 
 
 def base_frame(robot: str) -> str:
+    """The robot's body frame, `<robot>/base_link`."""
     return topic(robot, "base_link")
 
 
 def scan_frame(robot: str) -> str:
+    """The proximity sensor frame, `<robot>/proximity`."""
     return topic(robot, "proximity")
 
 
@@ -87,18 +89,22 @@ def quiet_pub() -> PublisherEventCallbacks:
 
 
 def quiet_sub() -> SubscriptionEventCallbacks:
+    """Subscription event callbacks without rclpy's default QoS-incompatibility log lines."""
     return SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
 def publisher(node: Node, msg_type: Any, name: str, qos: QoSProfile = SENSOR_QOS) -> Any:
+    """A publisher with our QoS (default SENSOR_QOS) and quiet event callbacks."""
     return node.create_publisher(msg_type, name, qos, event_callbacks=quiet_pub())
 
 
 def subscription(node: Node, msg_type: Any, name: str, callback: Callable[[Any], None]) -> Any:
+    """A SENSOR_QOS subscription with quiet event callbacks."""
     return node.create_subscription(msg_type, name, callback, SENSOR_QOS, event_callbacks=quiet_sub())
 
 
 def sensor_preset(name: str) -> SensorConfig:
+    """The sensor preset of a `sensors` parameter (ValueError listing the presets for an unknown name)."""
     try:
         return SENSOR_PRESETS[name]
     except KeyError:
@@ -108,6 +114,7 @@ def sensor_preset(name: str) -> SensorConfig:
 
 
 def topic(robot: str, name: str) -> str:
+    """`<robot>/<name>` (relative, so a node namespace applies); `name` alone for an empty robot."""
     return f"{robot.strip('/')}/{name}" if robot.strip("/") else name
 
 

@@ -75,6 +75,7 @@ FIRST_RESEND_S = 1.0  # a frame not answered (or not acknowledged) is resent aft
 
 
 def load_or_generate(path: str, seed: int) -> Environment:
+    """The environment file at `path`, or the generated environment of `seed` when `path` is empty."""
     if path:
         if not Path(path).is_file():
             raise FileNotFoundError(f"parameter 'environment': {path}: no such file")
@@ -83,6 +84,8 @@ def load_or_generate(path: str, seed: int) -> Environment:
 
 
 class SimulatorNode(Node):
+    """One robot in one environment over ROS 2 (see the module docstring)."""
+
     def __init__(self) -> None:
         super().__init__("simulator")
         declare = self.declare_parameter
@@ -218,6 +221,7 @@ class SimulatorNode(Node):
 
     # ------------------------------------------------------------------------------------------ episodes
     def start_episode(self) -> None:
+        """Reset the robot to the start and publish tick 0 (a new episode number)."""
         self.episode += 1
         self.state, self.obs = engine.reset(self.worlds, self.sensors, np.zeros(1, dtype=np.int32))
         self.command = np.zeros((1, 2), dtype=np.float64)
@@ -225,6 +229,7 @@ class SimulatorNode(Node):
         self.publish_frame(refresh=True)  # listeners that joined since the last check hear tick 0
 
     def advance(self) -> None:
+        """One engine tick with the current command, then its frame (nothing once the episode is done)."""
         if self.state is None or bool(self.state.done[0]):
             return
         # ARGoS applies the previous step's speeds, 0 on tick 1.
@@ -485,6 +490,7 @@ class SimulatorNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
+    """`ros2 run footbot_sim simulator_node` / `python -m footbot_sim.nodes.simulator_node`."""
     return common.run_node(SimulatorNode, argv)
 
 
