@@ -31,9 +31,8 @@ from evolution_manager.evaluation.work import run_work
 # Batches per worker (CPU) of a generation. Not more: every batch costs a fixed ~0.15 CPU-s whatever its
 # size (the episode loop's Python overhead for its 3000 ticks, ~50 us a tick; the slowest robot sets the
 # ticks), so each batch beyond one per worker adds about that fixed cost / W to the generation. Measured
-# on 2 cores, 150 x 10 x 300 s, one process: 8 batches 11.9 CPU-s, 2 batches 10.6 (1 thread); 4 batches
-# on 2 CPUs keep Ray within 10 % of the 2-slice process pool where 8 were 1.2-1.4x (`neatnav bench ray
-# --batches-per-worker 4`).
+# on 2 cores, 150 x 10 x 300 s, one process: 8 batches 11.9 CPU-s, 2 batches 10.6 (1 thread). `neatnav
+# bench ray` on 2 CPUs, quiet generations: 4 batches 1.06x the 2-slice process pool, 8 batches 1.26x.
 BATCHES_PER_WORKER = 2
 
 # In a worker process: the shared part of the current generation's work item, by object reference.
