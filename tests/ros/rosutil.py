@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import itertools
 import os
+import signal
 import subprocess
 import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -57,6 +59,23 @@ def node_process(module: str, params: dict[str, str], domain: int, log: Path) ->
     for key, value in params.items():
         args += ["-p", f"{key}:={value}"]
     return subprocess.Popen(args, env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT)
+
+
+def stop_nodes(*processes: subprocess.Popen[Any], timeout_s: float = 15.0) -> list[int | None]:
+    """SIGINT every process, then each one's exit code; one still running after `timeout_s` is SIGKILLed
+    (code None), so a test never leaves a node behind, whatever it asserts afterwards."""
+    for process in processes:
+        if process.poll() is None:
+            process.send_signal(signal.SIGINT)
+    codes: list[int | None] = []
+    for process in processes:
+        try:
+            codes.append(process.wait(timeout=timeout_s))
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+            codes.append(None)
+    return codes
 
 
 def spin_until(

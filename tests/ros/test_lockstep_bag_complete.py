@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import json
 import re
-import signal
 import subprocess
 import sys
 import time
@@ -16,7 +15,7 @@ from types import SimpleNamespace
 import pytest
 from evolution_manager.ros.bag import cdr_stamp_ns, read_bag
 from evolution_manager.ros.episode_watcher import EpisodeWatcher
-from rosutil import REPO, call, domain_id, neatnav, node_process, ros_env, spin_until
+from rosutil import REPO, call, domain_id, neatnav, node_process, ros_env, spin_until, stop_nodes
 
 PER_TICK = ("/clock", "/tf", "/bot0/proximity", "/bot0/goal", "/bot0/odom", "/bot0/pose", "/bot0/status")
 UNSTAMPED = ("/bot0/goal_range", "/bot0/goal_bearing", "/bot0/collision")
@@ -249,8 +248,4 @@ def test_the_simulator_steps_only_on_the_recorders_acknowledgement(
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-        for process in (ctl, sim):
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-        assert sim.wait(timeout=10) == 0
-        ctl.wait(timeout=10)
+        assert stop_nodes(ctl, sim)[1] == 0  # the simulator exits cleanly on SIGINT

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import signal
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from rosutil import call, domain_id, node_process, spin_until
+from rosutil import call, domain_id, node_process, spin_until, stop_nodes
 
 pytestmark = pytest.mark.ros
 SIMULATOR = "footbot_sim.nodes.simulator_node"
@@ -79,9 +78,7 @@ class LockstepProbe:
 
 
 def _stop(process: Any) -> None:
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-    assert process.wait(timeout=15) == 0  # a clean exit on SIGINT
+    assert stop_nodes(process) == [0]  # a clean exit on SIGINT
 
 
 def test_twist_in_si_units_drives_at_that_speed_and_bad_commands_are_rejected(tmp_path: Path) -> None:

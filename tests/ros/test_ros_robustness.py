@@ -8,7 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from rosutil import call, domain_id, node_process
+from rosutil import call, domain_id, node_process, stop_nodes
 
 pytestmark = pytest.mark.ros
 
@@ -100,11 +100,7 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-        for process in (ctl, sim):
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-        assert sim.wait(timeout=10) == 0  # a clean exit on SIGINT
-        ctl.wait(timeout=10)
+        assert stop_nodes(ctl, sim)[1] == 0  # a clean exit on SIGINT
 
 
 def _spin(node: object) -> None:

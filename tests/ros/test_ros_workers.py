@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from evolution_manager.ros.protocol import BatchScheduler
-from rosutil import domain_id, ros_env
+from rosutil import domain_id, ros_env, stop_nodes
 
 
 def test_scheduler_times_out_and_redispatches_to_a_live_worker() -> None:
@@ -144,8 +144,7 @@ def test_manager_node_typed_services(genomes_dir: Path, tmp_path: Path) -> None:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-        manager.send_signal(signal.SIGINT)
-        assert manager.wait(timeout=30) == 0
+        assert stop_nodes(manager, timeout_s=30.0) == [0]
     task = make_task("bearing", seed=2, n_trials=1, time_limit_s=10.0)
     expected = make_evaluator("inprocess").evaluate([load_genome(p) for p in paths], task, generation=3)
     np.testing.assert_array_equal(got, expected)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -142,7 +144,27 @@ def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None) -
         if node is not None:
             close = getattr(node, "close", None)
             if callable(close):
-                close()
+                close()  # the node's own work (a manager's run, a worker's batch) is not hurried
+        _exit_if_cleanup_hangs(CLEANUP_LIMIT_S)
+        if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+# Seen once in the tests: a node stopped by SIGINT spun for good inside destroy_node (in the DDS
+# participant's teardown), at one core's full load. Only the ROS teardown is left by then: exit anyway.
+CLEANUP_LIMIT_S = 10.0
+
+
+def _exit_if_cleanup_hangs(limit_s: float) -> None:
+    def watchdog() -> None:
+        time.sleep(limit_s)
+        print(
+            f"warning: node clean-up took over {limit_s:g} s (DDS teardown); exiting without it",
+            file=sys.stderr,
+        )
+        sys.stderr.flush()
+        os._exit(0)
+
+    threading.Thread(target=watchdog, name="cleanup-watchdog", daemon=True).start()
