@@ -61,6 +61,20 @@ def node_process(module: str, params: dict[str, str], domain: int, log: Path) ->
     return subprocess.Popen(args, env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT)
 
 
+def simulator_and_controller(
+    logs: Path, environment: Path, genome: Path, domain: int, **simulator: str
+) -> tuple[subprocess.Popen[bytes], subprocess.Popen[bytes], Path, Path]:
+    """A lockstep simulator node on `environment` (more of its parameters in `simulator`) and a genome
+    controller on `domain`; their logs are `logs`/sim.log and `logs`/ctl.log."""
+    sim_log, ctl_log = logs / "sim.log", logs / "ctl.log"
+    params = {"environment": str(environment), "lockstep": "true", **simulator}
+    sim = node_process("footbot_sim.nodes.simulator_node", params, domain, sim_log)
+    ctl = node_process(
+        "neatgru_controller.nodes.genome_controller_node", {"genome": str(genome)}, domain, ctl_log
+    )
+    return sim, ctl, sim_log, ctl_log
+
+
 def stop_nodes(*processes: subprocess.Popen[Any], timeout_s: float = 15.0) -> list[int | None]:
     """SIGINT every process, then each one's exit code; one still running after `timeout_s` is SIGKILLed
     (code None), so a test never leaves a node behind, whatever it asserts afterwards."""

@@ -15,7 +15,7 @@ from types import SimpleNamespace
 import pytest
 from evolution_manager.ros.bag import cdr_stamp_ns, read_bag
 from evolution_manager.ros.episode_watcher import EpisodeWatcher
-from rosutil import REPO, call, domain_id, neatnav, node_process, ros_env, spin_until, stop_nodes
+from rosutil import REPO, call, domain_id, neatnav, ros_env, simulator_and_controller, spin_until, stop_nodes
 
 PER_TICK = ("/clock", "/tf", "/bot0/proximity", "/bot0/goal", "/bot0/odom", "/bot0/pose", "/bot0/status")
 UNSTAMPED = ("/bot0/goal_range", "/bot0/goal_bearing", "/bot0/collision")
@@ -177,24 +177,14 @@ def test_the_simulator_steps_only_on_the_recorders_acknowledgement(
     from neatnav_interfaces.srv import ResetEpisode
 
     domain = domain_id()
-    sim_log, ctl_log = tmp_path / "sim.log", tmp_path / "ctl.log"
-    sim = node_process(
-        "footbot_sim.nodes.simulator_node",
-        {
-            "environment": str(kim209_dir / "rand_env_1.png"),
-            "lockstep": "true",
-            "autostart": "false",
-            "wait_for_recorder": "true",
-            "recorder_timeout_s": "3.0",
-        },
+    sim, ctl, sim_log, ctl_log = simulator_and_controller(
+        tmp_path,
+        kim209_dir / "rand_env_1.png",
+        genomes_dir / "bearing_neat_gru" / "g1",
         domain,
-        sim_log,
-    )
-    ctl = node_process(
-        "neatgru_controller.nodes.genome_controller_node",
-        {"genome": str(genomes_dir / "bearing_neat_gru" / "g1")},
-        domain,
-        ctl_log,
+        autostart="false",
+        wait_for_recorder="true",
+        recorder_timeout_s="3.0",
     )
     rclpy.init(domain_id=domain)
     node = rclpy.create_node("recorder_probe")

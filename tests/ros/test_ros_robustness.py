@@ -8,7 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from rosutil import call, domain_id, node_process, stop_nodes
+from rosutil import call, domain_id, simulator_and_controller, stop_nodes
 
 pytestmark = pytest.mark.ros
 
@@ -26,18 +26,8 @@ def test_bad_messages_and_a_killed_controller_leave_the_simulator_running(
     from neatnav_interfaces.srv import LoadEnvironment, ResetEpisode
 
     domain = domain_id()
-    sim_log, ctl_log = tmp_path / "sim.log", tmp_path / "ctl.log"
-    sim = node_process(
-        "footbot_sim.nodes.simulator_node",
-        {"environment": str(kim209_dir / "rand_env_1.png"), "lockstep": "true"},
-        domain,
-        sim_log,
-    )
-    ctl = node_process(
-        "neatgru_controller.nodes.genome_controller_node",
-        {"genome": str(genomes_dir / "bearing_neat_gru" / "g1")},
-        domain,
-        ctl_log,
+    sim, ctl, sim_log, ctl_log = simulator_and_controller(
+        tmp_path, kim209_dir / "rand_env_1.png", genomes_dir / "bearing_neat_gru" / "g1", domain
     )
     rclpy.init(domain_id=domain)
     node = rclpy.create_node("robustness_probe")
