@@ -126,12 +126,12 @@ class SimulatorNode(Node):
         if not (math.isfinite(self.recorder_timeout_s) and self.recorder_timeout_s > 0):
             raise ValueError(f"parameter 'recorder_timeout_s': must be > 0, got {self.recorder_timeout_s}")
         self._ack_due: tuple[int, int] | None = None  # (episode, tick) the recorder has yet to acknowledge
-        self._ack_since = 0.0  # steady time the owed frame went out
-        self._resend_at = 0.0
         self._step_waiting = False  # a command came while the acknowledgement was owed: step on its arrival
         self._recorder_lost = False  # timed out: not waited for until it acknowledges again
-        self._frame_since = 0.0  # steady time the lockstep frame now waiting for its command went out
-        self._command_resend_at = math.inf
+        # Lockstep: steady time the current frame went out, and when to resend it while it is still awaited
+        # (by the controller's command or the recorder's acknowledgement).
+        self._frame_since = 0.0
+        self._resend_at = math.inf
         self.env = load_or_generate(str(value("environment")), int(value("seed")))
         self.worlds = WorldBatch.from_environments([self.env])
         self.pending_env: Environment | None = None
@@ -286,20 +286,21 @@ class SimulatorNode(Node):
             self._republish(refresh=True)
         if self._ack_due is not None:
             self._check_recorder()
-        elif self.lockstep and time.monotonic() >= self._command_resend_at:
-            self._resend_unanswered()
+        if self.lockstep and time.monotonic() >= self._resend_at:
+            self._resend_awaited()
 
-    def _resend_unanswered(self) -> None:
-        """Lockstep, no command yet for the frame: send it again (1, 3, 9, 27 s after it first went out).
+    def _resend_awaited(self) -> None:
+        """Lockstep, the frame still awaited: send it again (1, 3, 9, 27 s after it first went out).
 
         A controller whose scan subscription matched after the frame went out never got the tick's scans
-        and waits for them; the resent frame completes it. One that already answered ignores the frame.
+        and waits for them, and a recorder matched late gets the frame; a controller that already answered
+        ignores it. Few duplicates in a stalled recording.
         """
         if self.state is None or bool(self.state.done[0]):
-            self._command_resend_at = math.inf
+            self._resend_at = math.inf
             return
         now = time.monotonic()
-        self._command_resend_at = now + 2.0 * (now - self._frame_since)
+        self._resend_at = now + 2.0 * (now - self._frame_since)
         self._republish(refresh=True)
 
     # ------------------------------------------------------------------------------------------ recorder
@@ -311,8 +312,6 @@ class SimulatorNode(Node):
         if not self.wait_for_recorder or self._recorder_lost or not self._recorder_present():
             return
         self._ack_due = (self.episode, tick)
-        self._ack_since = time.monotonic()
-        self._resend_at = self._ack_since + FIRST_RESEND_S
 
     def _stop_waiting(self, why: str) -> None:
         assert self._ack_due is not None
@@ -330,16 +329,12 @@ class SimulatorNode(Node):
             self.advance()
 
     def _check_recorder(self) -> None:
-        """Timer side of an owed acknowledgement: resend the frame, or give up on a gone/silent recorder."""
-        now = time.monotonic()
-        waited = now - self._ack_since
+        """Timer side of an owed acknowledgement: give up on a recorder that left or stays silent."""
+        waited = time.monotonic() - self._frame_since
         if not self._recorder_present():
             self._stop_waiting("the recorder left")
         elif waited > self.recorder_timeout_s:
             self._stop_waiting(f"silent for {waited:.0f} s (recorder_timeout_s {self.recorder_timeout_s:g})")
-        elif now >= self._resend_at:
-            self._resend_at = now + 2.0 * waited  # 1, 3, 9, 27 s: few duplicates in a stalled recording
-            self._republish(refresh=True)
 
     def _on_recorded(self, msg: UInt32MultiArray) -> None:
         if len(msg.data) != 2:
@@ -474,7 +469,7 @@ class SimulatorNode(Node):
         self._republish(refresh)
         if self.lockstep:
             self._frame_since = time.monotonic()
-            self._command_resend_at = self._frame_since + FIRST_RESEND_S
+            self._resend_at = self._frame_since + FIRST_RESEND_S
         if not bool(state.done[0]):  # a finished episode steps no further: nothing to hold back
             self._owe_ack(tick)
 
