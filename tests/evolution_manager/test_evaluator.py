@@ -38,9 +38,10 @@ def test_inprocess_and_processes_give_identical_fitness() -> None:
     with ProcessEvaluator(workers=2) as evaluator:
         parallel = evaluator.evaluate(genomes, task, generation=5)
         again = evaluator.evaluate(genomes, task, generation=6)
-        assert evaluator.last is not None and evaluator.last.per_trial.shape == (9, 4)
-    np.testing.assert_array_equal(parallel, inprocess)
-    assert not np.array_equal(again, inprocess)  # a new generation brings new trials
+        assert parallel.per_trial.shape == (9, 4) and evaluator.last is again
+    np.testing.assert_array_equal(parallel.fitness, inprocess.fitness)
+    np.testing.assert_array_equal(parallel.per_trial, inprocess.per_trial)
+    assert not np.array_equal(again.fitness, inprocess.fitness)  # a new generation brings new trials
 
 
 def test_unknown_backend_and_bad_work_items() -> None:

@@ -137,11 +137,10 @@ def test_fitness_is_bit_identical_to_inprocess(local_ray: str, kim209_dir: Path)
         got = ray.evaluate(genomes, task, generation=3)
         # More batches than workers: a slow worker does not hold the rest up.
         assert len(ray.batch_seconds) == 2 * BATCHES_PER_WORKER > 2
-        assert ray.last is not None and inprocess.last is not None
-        np.testing.assert_array_equal(got, expected)
-        np.testing.assert_array_equal(ray.last.per_trial, inprocess.last.per_trial)
-        _assert_same_outcomes(ray.last.outcomes, inprocess.last.outcomes)
-        assert np.unique(ray.last.outcomes.final_distance_m).size > 1  # not trivially equal
+        np.testing.assert_array_equal(got.fitness, expected.fitness)
+        np.testing.assert_array_equal(got.per_trial, expected.per_trial)
+        _assert_same_outcomes(got.outcomes, expected.outcomes)
+        assert np.unique(got.outcomes.final_distance_m).size > 1  # not trivially equal
         # A test-set evaluation: inline trials (209-env sets travel this way) and the option overrides.
         test_set = load_test_set(kim209_dir, 3)
         options = {"success_radius_m": TEST_RADIUS_M, "time_limit_ticks": 200}

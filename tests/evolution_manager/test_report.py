@@ -165,9 +165,11 @@ def test_report_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert main(["report", str(root), "--out", str(tmp_path / "mine")]) == 2
     assert "not a neatnav report" in capsys.readouterr().err and (tmp_path / "mine" / "notes.txt").exists()
     assert main(["report", str(root), "--out", str(tmp_path / "rep"), "--render-envs", "0"]) == 0
-    (tmp_path / "rep" / "stale.png").write_text("old")
     assert main(["report", str(root), "--out", str(tmp_path / "rep"), "--render-envs", "0"]) == 0
-    assert not (tmp_path / "rep" / "stale.png").exists()
+    # a file the previous report did not write is never removed (issue 24): refused, the report kept
+    (tmp_path / "rep" / "stale.png").write_text("old")
+    assert main(["report", str(root), "--out", str(tmp_path / "rep"), "--render-envs", "0"]) == 2
+    assert "stale.png" in capsys.readouterr().err and (tmp_path / "rep" / "index.html").exists()
     (tmp_path / "ibug").mkdir()
     (tmp_path / "ibug" / "summary.json").write_text(json.dumps({"success_rate": 0.9}))
     with pytest.raises(ValueError, match="traj_astar_mean"):

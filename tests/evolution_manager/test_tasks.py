@@ -67,16 +67,16 @@ def test_winner_scores_and_backends_agree(genomes_dir: Path, kim209_dir: Path) -
     genomes = [*_random_starts(genomes_dir, 3, 0), load_genome(genomes_dir / "bearing_neat_gru" / "g1")]
     task = make_task("bearing", seed=2, n_trials=2, time_limit_s=30.0)
     inprocess = make_evaluator("inprocess")
-    fitness = inprocess.evaluate(genomes, task, generation=1)
-    info = inprocess.last
-    assert info is not None and info.outcomes.steps.max() <= 300
+    info = inprocess.evaluate(genomes, task, generation=1)
+    fitness = info.fitness
+    assert info.outcomes.steps.max() <= 300 and info.robot_steps == info.outcomes.steps.sum()
     trials = task.trials(1)
     expected = bearing_fitness(
         info.outcomes.success, info.outcomes.collided, info.outcomes.path_length_m, trials.astar_m[None, :]
     ).mean(axis=1)
     np.testing.assert_array_equal(fitness, expected)
     with ProcessEvaluator(workers=2) as processes:
-        np.testing.assert_array_equal(processes.evaluate(genomes, task, generation=1), fitness)
+        np.testing.assert_array_equal(processes.evaluate(genomes, task, generation=1).fitness, fitness)
     # The paper's winner g1 on the first test environments, radius 1 m: reaches some targets.
     test_set = load_test_set(kim209_dir, limit=4)
     outcomes = inprocess.run(genomes[-1:], make_task("bearing", seed=2), test_set, success_radius_m=1.0)

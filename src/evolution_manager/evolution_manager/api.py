@@ -27,19 +27,10 @@ from typing import Any
 
 import numpy as np
 
+from evolution_manager.run.rows import GenerationRow
+
 # Each row of `EvolveResult.rows` and of `Reporter.generation` has these keys (the run loop's columns).
-ROW_KEYS = (
-    "generation",
-    "best",
-    "mean",
-    "median",
-    "min",
-    "best_genome_id",
-    "species",
-    "eval_s",
-    "robot_steps_per_s",
-    "generation_s",
-)
+ROW_KEYS = GenerationRow.columns_where("api")
 
 
 @dataclass
@@ -106,8 +97,8 @@ def _fitness_caller(fitness: Any, config: Any) -> Callable[[list[Any], int], tup
         evaluator = make_evaluator("inprocess")
 
         def run_task(genomes: list[Any], generation: int) -> tuple[np.ndarray, float]:
-            values = np.asarray(evaluator.evaluate(genomes, fitness, generation), dtype=np.float64)
-            return values, evaluator.last.robot_steps_per_s if evaluator.last is not None else 0.0
+            evaluation = evaluator.evaluate(genomes, fitness, generation)
+            return np.asarray(evaluation.fitness, dtype=np.float64), evaluation.robot_steps_per_s
 
         return run_task
     if not callable(fitness):
@@ -162,11 +153,9 @@ def evolve(
         raise ValueError(f"evolve: generations must be an integer >= 1, got {generations!r}")
     neat = _neat_config(config)
     if start is None and hasattr(fitness, "trials") and hasattr(fitness, "experiment"):  # a Task
-        from neatgru_controller.population import start_genome
-        from neatgru_controller.task_io import task_io
+        from evolution_manager.experiment.registry import get_experiment
 
-        io = task_io(fitness.experiment)
-        start = start_genome(io.n_inputs - 1, io.n_outputs)  # the bias is not an input of start_genome
+        start = get_experiment(fitness.experiment).start_genome()  # the experiment's (facts §1 for the paper)
     population = Population(neat, int(seed), start=start)
     evaluate = _fitness_caller(fitness, neat)
     reporters = list(reporters)

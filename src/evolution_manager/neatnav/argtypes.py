@@ -54,6 +54,35 @@ def positive_float(text: str) -> float:
     return value
 
 
+MAX_TIME_LIMIT_S = 3600.0  # = evolution_manager.experiment.bounds.MAX_TIME_LIMIT_S (checked by a test)
+MAX_TIMEOUT_S = 7 * 86400.0
+MAX_DOMAIN_ID = 232  # ROS 2 (Fast DDS' port arithmetic) accepts domain ids 0..232
+
+
+def _at_most(text: str, value: float, high: float, unit: str) -> float:
+    if value > high:
+        raise argparse.ArgumentTypeError(f"must be a finite number in (0, {high:g}] {unit}, got {text!r}")
+    return value
+
+
+def time_limit_s(text: str) -> float:
+    """An episode limit in seconds: a finite number in (0, MAX_TIME_LIMIT_S] (one hour of sim time)."""
+    return _at_most(text, positive_float(text), MAX_TIME_LIMIT_S, "s")
+
+
+def timeout_s(text: str) -> float:
+    """A wall-clock timeout in seconds: a finite number in (0, one week]."""
+    return _at_most(text, positive_float(text), MAX_TIMEOUT_S, "s")
+
+
+def domain_id(text: str) -> int:
+    """A ROS_DOMAIN_ID: an integer in 0..232."""
+    value = _integer(text)
+    if not 0 <= value <= MAX_DOMAIN_ID:
+        raise argparse.ArgumentTypeError(f"must be an integer in 0..{MAX_DOMAIN_ID} (ROS 2), got {text!r}")
+    return value
+
+
 def non_negative_float(text: str) -> float:
     """A finite number >= 0."""
     value = _finite(text)
@@ -96,3 +125,19 @@ def ros_name(text: str) -> str:
             f"must be letters, digits and underscores, not starting with a digit, got {text!r}"
         )
     return text
+
+
+def experiment_names() -> tuple[str, ...]:
+    """The `--experiment` choices: every registered experiment (`evolution_manager.experiment.registry`:
+    the paper's two, plus the modules named in $NEATNAV_EXPERIMENTS and installed plugins)."""
+    from evolution_manager.experiment.registry import experiment_names as registered
+
+    return registered()
+
+
+def objective_names() -> tuple[str, ...]:
+    """The `--objective` choices: `fitness` and the objectives of $NEATNAV_OBJECTIVES and plugins
+    (`evolution_manager.evaluation.objective`)."""
+    from evolution_manager.evaluation.objective import objective_names as registered
+
+    return registered()

@@ -40,9 +40,9 @@ def add_time_limit_s(
     default: float | None = 300.0,
     help_text: str = "episode limit in seconds",
 ) -> None:
-    """`--time-limit-s S` into `args.time_limit`: an episode limit in seconds, positive and finite."""
-    from neatnav.argtypes import positive_float
+    """`--time-limit-s S` into `args.time_limit`: an episode limit in seconds, in (0, 3600]."""
+    from neatnav.argtypes import time_limit_s
 
     parser.add_argument(
-        "--time-limit-s", dest="time_limit", type=positive_float, default=default, metavar="S", help=help_text
+        "--time-limit-s", dest="time_limit", type=time_limit_s, default=default, metavar="S", help=help_text
     )

@@ -48,6 +48,15 @@ MIN_PUSH_M = 1e-13  # pushes below this are rounding noise; stop iterating
 # normal would drift a robot pressed against a flat wall sideways.
 SEAM_SNAP_M = 1e-12
 MAX_SUBSTEP_M = 0.02  # kinematic model: longest unresolved move, well under the radius and the 0.1 m wall
+# Every wheel command is clamped to this whatever `max_wheel` says (10 m/s, 30 times the Foot-bot's top
+# speed): it bounds the contact search (cells within one tick's travel) and the kinematic substeps, so no
+# command, however large, makes a tick run long. Nothing physical comes near it (I-Bug's arcs need 37 cm/s).
+HARD_WHEEL_LIMIT_CM_S = 1000.0
+# Rows of the contact scratch that drivers pass to `move_robot`: the cells within one tick's reach of a
+# disc at the clamped speeds (5 x 5 at 0.1 m cells); `wall_cells` allocates only beyond it.
+CONTACT_SCRATCH_CELLS = 36
+# Robots per prange iteration in the batch kernels: they share one contact scratch.
+ROBOTS_PER_CHUNK = 16
 PHYSICS_ARGOS = 0
 PHYSICS_KINEMATIC = 1
 
@@ -269,15 +278,25 @@ def cast_ray_boxes(
 
 @njit(cache=True)
 def wall_cells(
-    solid: np.ndarray, world: int, left_x: float, low_y: float, cell: float, x: float, y: float, reach: float
+    solid: np.ndarray,
+    world: int,
+    left_x: float,
+    low_y: float,
+    cell: float,
+    x: float,
+    y: float,
+    reach: float,
+    scratch: np.ndarray,
 ) -> tuple[np.ndarray, int, float]:
     """The solid cells within `reach` of (x, y): (rows [x0, x1, y0, y1, i, j], count, distance from (x, y)
-    to the nearest of them, inf if none)."""
+    to the nearest of them, inf if none). The rows are written into `scratch` [M, 6] when the search
+    window fits it (no allocation per tick), else into a new array."""
     i0 = int(math.floor((x - reach - left_x) / cell))
     i1 = int(math.floor((x + reach - left_x) / cell))
     j0 = int(math.floor((y - reach - low_y) / cell))
     j1 = int(math.floor((y + reach - low_y) / cell))
-    cells = np.empty(((i1 - i0 + 1) * (j1 - j0 + 1), 6))
+    window = (i1 - i0 + 1) * (j1 - j0 + 1)
+    cells = scratch if window <= scratch.shape[0] else np.empty((window, 6))
     count = 0
     nearest = math.inf
     for i in range(i0, i1 + 1):
@@ -413,6 +432,7 @@ def drive_argos(
     left: float,
     right: float,
     radius: float,
+    scratch: np.ndarray,
 ) -> tuple[float, float, float, float, float, float, bool]:
     """One tick of the ARGoS dynamics2d drive: (x, y, yaw, vx, vy, omega, touched) after it.
 
@@ -439,7 +459,7 @@ def drive_argos(
     reach = radius + 2.0 * CONTACT_EPS_M + DT_S * speed_max
     touched = False
     if wall_margin(clearance, world, left_x, low_y, cell, x, y) <= reach:
-        cells, count, nearest = wall_cells(solid, world, left_x, low_y, cell, x, y, reach)
+        cells, count, nearest = wall_cells(solid, world, left_x, low_y, cell, x, y, reach, scratch)
         gap = nearest - radius - 2.0 * CONTACT_EPS_M
         first_query = ARGOS_SUBSTEPS + 1
         if gap <= DT_S * speed_max:
@@ -665,9 +685,19 @@ def drive_kinematic(
 
 @njit(cache=True)
 def move_robot(
-    k: int, geometry: Geometry, poses: Poses, drive: Drive, status: Status, wheels: np.ndarray, motion: Motion
+    k: int,
+    geometry: Geometry,
+    poses: Poses,
+    drive: Drive,
+    status: Status,
+    wheels: np.ndarray,
+    motion: Motion,
+    scratch: np.ndarray,
 ) -> None:
-    """One tick of robot k, in place: drive, contact, crash flag, termination. Done robots stay put."""
+    """One tick of robot k, in place: drive, contact, crash flag, termination. Done robots stay put.
+
+    `scratch` (float64 [CONTACT_SCRATCH_CELLS, 6]) holds the contact cells; a driver passes one per thread.
+    """
     solid, clearance, boxes, box_cells, lower_left, goal, cell = geometry
     world, x, y, yaw = poses
     vx, vy, omega = drive
@@ -683,8 +713,9 @@ def move_robot(
         left = 0.0
     if not math.isfinite(right):
         right = 0.0
-    left = min(max(left, -max_wheel), max_wheel)
-    right = min(max(right, -max_wheel), max_wheel)
+    limit = min(max_wheel, HARD_WHEEL_LIMIT_CM_S)
+    left = min(max(left, -limit), limit)
+    right = min(max(right, -limit), limit)
     if physics == PHYSICS_KINEMATIC:
         px, py, new_yaw, vx[k], vy[k], omega[k], touched = drive_kinematic(
             solid,
@@ -717,6 +748,7 @@ def move_robot(
             left,
             right,
             radius,
+            scratch,
         )
     path_length[k] += math.sqrt((px - x[k]) ** 2 + (py - y[k]) ** 2)
     x[k] = px
@@ -751,9 +783,12 @@ def _step_all(
     readings: Readings,
 ) -> None:
     """One tick for every robot, in place: move, then sense."""
-    for k in prange(poses[1].shape[0]):
-        move_robot(k, geometry, poses, drive, status, wheels, motion)
-        sense_robot(k, geometry, poses, sensing, readings)
+    n = poses[1].shape[0]
+    for chunk in prange((n + ROBOTS_PER_CHUNK - 1) // ROBOTS_PER_CHUNK):
+        scratch = np.empty((CONTACT_SCRATCH_CELLS, 6))
+        for k in range(chunk * ROBOTS_PER_CHUNK, min(n, (chunk + 1) * ROBOTS_PER_CHUNK)):
+            move_robot(k, geometry, poses, drive, status, wheels, motion, scratch)
+            sense_robot(k, geometry, poses, sensing, readings)
 
 
 def _advance_all(
@@ -772,13 +807,16 @@ def _advance_all(
     what sensing would give again: only robots still running are sensed.
     """
     done = status[1]
+    n = poses[1].shape[0]
     n_done = 0
-    for k in prange(poses[1].shape[0]):
-        if not done[k]:
-            move_robot(k, geometry, poses, drive, status, wheels, motion)
-            sense_robot(k, geometry, poses, sensing, readings)
-        if done[k]:
-            n_done += 1
+    for chunk in prange((n + ROBOTS_PER_CHUNK - 1) // ROBOTS_PER_CHUNK):
+        scratch = np.empty((CONTACT_SCRATCH_CELLS, 6))
+        for k in range(chunk * ROBOTS_PER_CHUNK, min(n, (chunk + 1) * ROBOTS_PER_CHUNK)):
+            if not done[k]:
+                move_robot(k, geometry, poses, drive, status, wheels, motion, scratch)
+                sense_robot(k, geometry, poses, sensing, readings)
+            if done[k]:
+                n_done += 1
     return n_done
 
 

@@ -365,6 +365,41 @@ def step(
     return nxt, obs
 
 
+class KernelArguments(NamedTuple):
+    """The argument groups of the engine's per-robot kernels (`footbot_sim._kernels.move_robot` and
+    `sense_robot`) for one state advanced in place: what another driver of the same physics passes them
+    (the whole-episode kernel of `neatgru_controller.episode_kernel`)."""
+
+    geometry: tuple[Any, ...]
+    poses: tuple[np.ndarray, ...]
+    drive: tuple[np.ndarray, ...]
+    status: tuple[np.ndarray, ...]
+    motion: tuple[float | int, ...]
+    sensing: tuple[Any, ...]
+    readings: tuple[np.ndarray, ...]
+
+
+def kernel_arguments(
+    worlds: WorldBatch, sensors: SensorConfig, params: EpisodeParams, state: RobotState
+) -> KernelArguments:
+    """The kernels' argument groups over `state` (checked against `worlds`; no robot may be done yet).
+
+    The kernels write the state's arrays in place and the readings into fresh buffers.
+    """
+    _check_state(worlds, state)
+    if state.done.any():
+        raise ValueError("kernel_arguments: the state must start with no robot done")
+    return KernelArguments(
+        _geometry(worlds),
+        _poses(state),
+        _drive(state),
+        _status(state),
+        _motion(params),
+        _sensing(sensors),
+        _readings(_empty_observation(state, sensors.n_rays)),
+    )
+
+
 class EpisodeStepper:
     """`run_episodes`' engine: one state advanced in place, every piece of the kernel call built once.
 
@@ -378,18 +413,19 @@ class EpisodeStepper:
     def __init__(
         self, worlds: WorldBatch, sensors: SensorConfig, params: EpisodeParams, state: RobotState
     ) -> None:
-        _check_state(worlds, state)
-        if state.done.any():
-            raise ValueError("EpisodeStepper: the state must start with no robot done")
+        try:
+            arguments = kernel_arguments(worlds, sensors, params, state)
+        except ValueError as exc:
+            raise ValueError(str(exc).replace("kernel_arguments", "EpisodeStepper")) from None
         self.state = state
         self.n_done = 0
         # Every robot is sensed on the first tick (none is done), so the buffers start empty.
-        self._readings = _readings(_empty_observation(state, sensors.n_rays))
+        self._readings = arguments.readings
         kernels = _kernels()
         self._advance = kernels.advance_batch if _threaded(state.n) else kernels.advance_serial
-        self._fixed = (_geometry(worlds), _poses(state), _drive(state), _status(state))
-        self._motion = _motion(params)
-        self._sensing = _sensing(sensors)
+        self._fixed = (arguments.geometry, arguments.poses, arguments.drive, arguments.status)
+        self._motion = arguments.motion
+        self._sensing = arguments.sensing
 
     def step(self, wheel_cm_s: Any) -> int:
         """One tick with the wheel commands (checked as in `step`); returns how many robots are done."""

@@ -199,6 +199,12 @@ def fill_laser_scan(
 
 
 # ---------------------------------------------------------------------------------------------- commands
+# The accepted command range (a physically meaningful order for a 34.35 cm/s robot, with room for the
+# unclamped I-Bug set-up): faster commands are refused (the node keeps running), never simulated.
+MAX_COMMAND_CM_S = 1000.0  # wheel speed, cm/s (10 m/s)
+MAX_TWIST_RAD_S = 2 * MAX_COMMAND_CM_S / 100.0 / WHEEL_BASE_M  # the spin of two opposite 10 m/s wheels
+
+
 def wheel_speeds_from_data(data: Sequence[float]) -> np.ndarray:
     """std_msgs/Float64MultiArray.data on `wheel_speeds_cm_s` -> float64[2] (left, right) cm/s, validated."""
     values = np.asarray(list(data), dtype=np.float64)
@@ -206,6 +212,10 @@ def wheel_speeds_from_data(data: Sequence[float]) -> np.ndarray:
         raise MessageError(f"wheel_speeds_cm_s: expected 2 values [left, right] in cm/s, got {values.size}")
     if not np.isfinite(values).all():
         raise MessageError(f"wheel_speeds_cm_s: values must be finite, got {values.tolist()}")
+    if float(np.abs(values).max()) > MAX_COMMAND_CM_S:
+        raise MessageError(
+            f"wheel_speeds_cm_s: values must be within ±{MAX_COMMAND_CM_S:g} cm/s, got {values.tolist()}"
+        )
     return values
 
 
@@ -220,6 +230,11 @@ def twist_to_wheels(
     if not (math.isfinite(linear_m_s) and math.isfinite(angular_rad_s)):
         raise MessageError(
             f"cmd_vel: linear.x and angular.z must be finite, got {linear_m_s}, {angular_rad_s}"
+        )
+    if abs(linear_m_s) > MAX_COMMAND_CM_S / 100.0 or abs(angular_rad_s) > MAX_TWIST_RAD_S:
+        raise MessageError(
+            f"cmd_vel: linear.x must be within ±{MAX_COMMAND_CM_S / 100.0:g} m/s and angular.z within "
+            f"±{MAX_TWIST_RAD_S:g} rad/s, got {linear_m_s}, {angular_rad_s}"
         )
     turn = WHEEL_BASE_M / 2.0 * angular_rad_s
     wheels = np.array([linear_m_s - turn, linear_m_s + turn]) * 100.0

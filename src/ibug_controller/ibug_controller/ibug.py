@@ -101,12 +101,14 @@ def twist_to_wheels(v: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True)
-def _no_return(r: float) -> float:
+def no_return(r: float) -> float:
+    """A raw reading (0 = nothing hit) as the bug code sees it: 0 becomes NO_RETURN (1000)."""
     return NO_RETURN if r <= 0.0 else r
 
 
 @njit(cache=True)
-def _wrap(angle: float) -> float:
+def wrap(angle: float) -> float:
+    """`angle` wrapped to [-pi, pi]."""
     return math.atan2(math.sin(angle), math.cos(angle))
 
 
@@ -119,8 +121,14 @@ def _reset_row(mem: np.ndarray, i: int) -> None:
 
 
 @njit(cache=True)
-def _goal_vector(mem: np.ndarray, i: int, range_cm: float, bearing: float, psi: float) -> tuple[float, float]:
-    """Odometry update, then (rho m, beta rad) of the goal in the body frame (facts §2)."""
+def goal_vector(
+    mem: np.ndarray, i: int, range_cm: float, bearing: float, psi: float, odo_dev: float = 0.0
+) -> tuple[float, float]:
+    """Odometry update, then (rho m, beta rad) of the goal in the body frame (facts §2).
+
+    `odo_dev` is added to this tick's dead-reckoning step (the odometry noise of bug-zoo-facts A1: the step
+    is drawn from N(0.035 v, sigma)); at 0 the step is exactly the noise-free one.
+    """
     if mem[i, STARTED] == 0.0:
         # First tick: the goal offset is taken from ground truth (RAB range and bearing at the start).
         dist = range_cm / 100.0
@@ -129,12 +137,12 @@ def _goal_vector(mem: np.ndarray, i: int, range_cm: float, bearing: float, psi: 
         mem[i, R1] = range_cm
         mem[i, STARTED] = 1.0
         return NO_RETURN, 2.0 * NO_RETURN
-    step = ODOM_M_PER_V * mem[i, V_PREV]  # integrates commands even when the robot is blocked
+    step = ODOM_M_PER_V * mem[i, V_PREV] + odo_dev  # integrates commands even when the robot is blocked
     mem[i, ODOM_X] += step * math.cos(psi)
     mem[i, ODOM_Y] += step * math.sin(psi)
     dx = mem[i, GOAL_DX] - mem[i, ODOM_X]
     dy = mem[i, GOAL_DY] - mem[i, ODOM_Y]
-    return math.hypot(dx, dy), _wrap(math.atan2(dy, dx) - psi)
+    return math.hypot(dx, dy), wrap(math.atan2(dy, dx) - psi)
 
 
 @njit(cache=True)
@@ -150,16 +158,23 @@ def ibug_tick(
     d: float,
     d_wf: float,
     c90: float,
+    odo_dev: float = 0.0,
+    rho_dev: float = 0.0,
 ) -> tuple[float, float]:
-    """One I-Bug 2 tick of robot i: transitions, then the action of the state just entered -> (v, w)."""
+    """One I-Bug 2 tick of robot i: transitions, then the action of the state just entered -> (v, w).
+
+    `odo_dev` (m, this tick's odometry step error) and `rho_dev` (m, added to the goal distance) are the
+    noise hooks of the bug zoo (ibug_controller.bugs); at 0 the tick is the noise-free I-Bug 2.
+    """
     t = mem[i, TICK] + 1.0
     mem[i, TICK] = t
-    rho, beta = _goal_vector(mem, i, range_cm, bearing, psi)
-    s = _no_return(prox[SIDE_BEAM])
-    f = _no_return(prox[FRONT_LEFT_BEAM])
+    rho, beta = goal_vector(mem, i, range_cm, bearing, psi, odo_dev)
+    rho += rho_dev
+    s = no_return(prox[SIDE_BEAM])
+    f = no_return(prox[FRONT_LEFT_BEAM])
     m = NO_RETURN
     for k in range(WEDGE_FIRST, N_BEAMS):
-        m = min(m, _no_return(prox[k]))
+        m = min(m, no_return(prox[k]))
     state = int(mem[i, STATE])
     # d_wall only matters outside wall following; skipping the fit there saves most of its cost.
     d_wall = NO_RETURN

@@ -76,7 +76,30 @@ def _parallel(s: float, f: float) -> bool:
 def follow_tick(
     mem: np.ndarray, i: int, s: float, f: float, m: float, psi: float, t: float, d_wf: float, c90: float
 ) -> tuple[float, float]:
-    """One tick of robot i: transitions (a later check overrides an earlier one), then the action."""
+    """One tick of robot i, wall on the left (I-Bug's only side): `follow_tick_side` with direction +1."""
+    return follow_tick_side(mem, i, s, f, m, psi, t, d_wf, c90, 1.0)
+
+
+@njit(cache=True)
+def follow_tick_side(
+    mem: np.ndarray,
+    i: int,
+    s: float,
+    f: float,
+    m: float,
+    psi: float,
+    t: float,
+    d_wf: float,
+    c90: float,
+    direction: float,
+) -> tuple[float, float]:
+    """One tick of robot i: transitions (a later check overrides an earlier one), then the action.
+
+    `direction` +1 keeps the wall on the left, -1 on the right (bug-zoo-facts A1: the caller passes the
+    side range and front ray of that side; in-place turns are -direction * 2.5, away from the wall, and
+    arcs +direction / r, toward it). Every angle test is mirrored by `direction` (inferred: the facts give
+    the left-hand form); with +1 the arithmetic is exactly the left-hand follower's.
+    """
     state = int(mem[i, STATE])
     # --- transitions: only the current state's branch runs; every transition stamps t_state
     if state == START:
@@ -90,9 +113,11 @@ def follow_tick(
         if f > LOST_RANGE_M:
             mem[i, S_LOST] = mem[i, S_PREV] - 0.2
             mem[i, PSI_LOST] = mem[i, PSI_PREV]
-            mem[i, PSI_TURN] = psi + 1.5
+            mem[i, PSI_TURN] = psi + direction * 1.5
             mem[i, ALIGNED] = 0.0
-            mem[i, CORNER_DIST] = mem[i, S_LOST] * math.sin(mem[i, PSI_TURN] - mem[i, PSI_LOST] - 0.52)
+            mem[i, CORNER_DIST] = mem[i, S_LOST] * math.sin(
+                direction * (mem[i, PSI_TURN] - mem[i, PSI_LOST]) - 0.52
+            )
             state = CORNER
             mem[i, T_STATE] = t
     elif state == FOLLOW:
@@ -104,7 +129,7 @@ def follow_tick(
         if f > LOST_RANGE_M:  # the wall ended: an outer corner
             mem[i, S_LOST] = mem[i, S_PREV]
             mem[i, PSI_LOST] = mem[i, PSI_PREV]
-            mem[i, PSI_TURN] = psi + 1.5
+            mem[i, PSI_TURN] = psi + direction * 1.5
             mem[i, CORNER_DIST] = c90
             mem[i, ALIGNED] = 1.0
             state = CORNER
@@ -116,12 +141,14 @@ def follow_tick(
         if m < d_wf + BAND_M:
             mem[i, S_LOST] = mem[i, S_PREV]
             mem[i, PSI_LOST] = mem[i, PSI_PREV]
-            mem[i, CORNER_DIST] = mem[i, S_LOST] * math.sin(mem[i, PSI_TURN] - mem[i, PSI_LOST] - 0.52)
+            mem[i, CORNER_DIST] = mem[i, S_LOST] * math.sin(
+                direction * (mem[i, PSI_TURN] - mem[i, PSI_LOST]) - 0.52
+            )
             state = ALIGN
             mem[i, T_STATE] = t
     mem[i, STATE] = state
 
-    # --- action in the state just entered
+    # --- action in the state just entered (w > 0 below = toward the wall side, multiplied by direction)
     v = 0.0
     w = 0.0
     if state == ALIGN:
@@ -137,7 +164,7 @@ def follow_tick(
             w = -STEER_W if f < 1.8 else STEER_W
     elif state == CORNER:
         if mem[i, ALIGNED] == 0.0:
-            if psi - mem[i, PSI_TURN] > -1.5:
+            if direction * (psi - mem[i, PSI_TURN]) > -1.5:
                 w = -TURN_W
             else:
                 mem[i, ALIGNED] = 1.0
@@ -155,7 +182,7 @@ def follow_tick(
     mem[i, F_PREV] = f
     mem[i, S_PREV] = s
     mem[i, PSI_PREV] = psi
-    return v, w
+    return v, direction * w
 
 
 @njit(cache=True)

@@ -206,7 +206,15 @@ def _settled_tick(
     return n_pass
 
 
-def _activate_all(topology: Topology, program: Program, state: State, tick: Tick) -> None:
+@njit(**_JIT)
+def activate_robot(
+    r: int, topology: Topology, program: Program, state: State, inputs_r: np.ndarray, sums: np.ndarray
+) -> None:
+    """One control tick of robot r: load `inputs_r`, run its passes; its outputs are then in act[r].
+
+    The one per-robot step that both drivers call: `_activate_all` (the per-tick batch) and the
+    whole-episode kernel (`neatgru_controller.episode_kernel`). `sums` is scratch of at least max_nodes.
+    """
     (
         node_start,
         n_nodes,
@@ -237,9 +245,74 @@ def _activate_all(topology: Topology, program: Program, state: State, tick: Tick
         settled_passes,
     ) = program
     net_index, act, count, active, passes, settled = state
+    n_in = input_nodes.shape[1]
+    g = net_index[r]
+    act_r = act[r]
+    count_r = count[r]
+    active_r = active[r]
+    input_nodes_g = input_nodes[g]
+    for k in range(n_in):
+        j = input_nodes_g[k]
+        act_r[j] = np.float64(np.float32(inputs_r[k]))  # the controller stores inputs as float
+        count_r[j] += 1
+    if settled[r]:
+        passes[r] = _settled_tick(
+            g,
+            op_start,
+            op_node,
+            op_kind,
+            op_gru,
+            op_link_start,
+            op_link_end,
+            neuron_source,
+            neuron_weight,
+            gru_source,
+            gru_coef,
+            fire_start,
+            fire_node,
+            fire_is_neuron,
+            settled_passes,
+            gru_params,
+            act_r,
+            count_r,
+            sums,
+        )
+    else:
+        for k in range(n_in):
+            active_r[input_nodes[g, k]] = True
+        base = node_start[g]
+        n = n_nodes[g]
+        n_pass, fixed = _general_tick(
+            g,
+            base,
+            n,
+            node_kind,
+            node_gru,
+            link_start,
+            link_source,
+            link_coef,
+            gru_params,
+            output_nodes,
+            act_r,
+            count_r,
+            active_r,
+            sums,
+        )
+        passes[r] = n_pass
+        if fixed:  # the flags reached their fixed point; check it is the precomputed one
+            same = True
+            for j in range(n):
+                if active_r[j] != settled_active[base + j]:
+                    same = False
+            settled[r] = same
+
+
+def _activate_all(topology: Topology, program: Program, state: State, tick: Tick) -> None:
+    """One control tick for every robot not skipped (skipped robots output 0.5)."""
+    output_nodes = topology[8]
+    net_index, act, count = state[0], state[1], state[2]
     inputs, skip, outputs = tick
     n_robots = net_index.shape[0]
-    n_in = input_nodes.shape[1]
     n_out = output_nodes.shape[1]
     n_chunks = (n_robots + ROBOTS_PER_CHUNK - 1) // ROBOTS_PER_CHUNK
     for chunk in prange(n_chunks):
@@ -248,70 +321,12 @@ def _activate_all(topology: Topology, program: Program, state: State, tick: Tick
             if skip[r]:
                 for o in range(n_out):
                     outputs[r, o] = 0.5
-                passes[r] = 0
+                state[4][r] = 0
                 continue
+            activate_robot(r, topology, program, state, inputs[r], sums)
             g = net_index[r]
-            act_r = act[r]
-            count_r = count[r]
-            active_r = active[r]
-            inputs_r = inputs[r]
-            input_nodes_g = input_nodes[g]
-            for k in range(n_in):
-                j = input_nodes_g[k]
-                act_r[j] = np.float64(np.float32(inputs_r[k]))  # the controller stores inputs as float
-                count_r[j] += 1
-            if settled[r]:
-                passes[r] = _settled_tick(
-                    g,
-                    op_start,
-                    op_node,
-                    op_kind,
-                    op_gru,
-                    op_link_start,
-                    op_link_end,
-                    neuron_source,
-                    neuron_weight,
-                    gru_source,
-                    gru_coef,
-                    fire_start,
-                    fire_node,
-                    fire_is_neuron,
-                    settled_passes,
-                    gru_params,
-                    act_r,
-                    count_r,
-                    sums,
-                )
-            else:
-                for k in range(n_in):
-                    active_r[input_nodes[g, k]] = True
-                base = node_start[g]
-                n = n_nodes[g]
-                n_pass, fixed = _general_tick(
-                    g,
-                    base,
-                    n,
-                    node_kind,
-                    node_gru,
-                    link_start,
-                    link_source,
-                    link_coef,
-                    gru_params,
-                    output_nodes,
-                    act_r,
-                    count_r,
-                    active_r,
-                    sums,
-                )
-                passes[r] = n_pass
-                if fixed:  # the flags reached their fixed point; check it is the precomputed one
-                    same = True
-                    for j in range(n):
-                        if active_r[j] != settled_active[base + j]:
-                            same = False
-                    settled[r] = same
             for o in range(n_out):
-                outputs[r, o] = act_r[output_nodes[g, o]]
+                outputs[r, o] = act[r, output_nodes[g, o]]
 
 
 def _compiled(body: Callable[..., None], name: str, *, parallel: bool) -> Any:

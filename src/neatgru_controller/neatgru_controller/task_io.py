@@ -44,8 +44,19 @@ class TaskIO:
 
 BEARING = TaskIO("bearing", "evolved_12", N_BEARING_INPUTS + sensors.EVOLVED_12.n_rays)
 NO_BEARING = TaskIO("no-bearing", "range_only", 2)
+# The I/O of every known experiment by name: the paper's two, then those registered (register_task_io).
 TASK_IOS: dict[str, TaskIO] = {io.experiment: io for io in (BEARING, NO_BEARING)}
-EXPERIMENTS: tuple[str, ...] = tuple(TASK_IOS)
+EXPERIMENTS: tuple[str, ...] = tuple(TASK_IOS)  # the paper's experiments
+
+
+def register_task_io(io: TaskIO) -> TaskIO:
+    """Make `io` known by its experiment name (evolution_manager's experiment registry calls this);
+    another I/O under a taken name is a ValueError."""
+    known = TASK_IOS.get(io.experiment)
+    if known is not None and known != io:
+        raise ValueError(f"experiment {io.experiment!r}: another I/O has that name")
+    TASK_IOS[io.experiment] = io
+    return io
 
 
 def task_io(experiment: str) -> TaskIO:
@@ -54,7 +65,7 @@ def task_io(experiment: str) -> TaskIO:
         return TASK_IOS[experiment]
     except KeyError:
         raise ValueError(
-            f"experiment: unknown value {experiment!r} (expected one of {', '.join(EXPERIMENTS)})"
+            f"experiment: unknown value {experiment!r} (expected one of {', '.join(TASK_IOS)})"
         ) from None
 
 

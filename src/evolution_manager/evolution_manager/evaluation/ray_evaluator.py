@@ -13,8 +13,8 @@ Per `run` (one generation, or one test-set evaluation):
   passively, so the oversubscription costs little; a batch whose worker or node dies is resubmitted
   with a logged warning (`ray_cluster.submit_tasks`), so the outcomes, which depend only on (genome,
   trial), are unchanged.
-The work items are those of the other chunked backends (`_ChunkedEvaluator`: this process builds its own
-copy of a generation's mazes, with the A* lengths scoring needs, while the batches run). Results are
+The work items are those of the other chunked backends (`chunked.ChunkedEvaluator`: this process builds
+its own copy of a generation's mazes, with the A* lengths scoring needs, while the batches run). Results are
 bit-identical to the in-process backend (work items carry floats exactly).
 """
 
@@ -25,7 +25,7 @@ from collections.abc import Callable
 from typing import Any
 
 from evolution_manager.evaluation import ray_cluster
-from evolution_manager.evaluation.evaluator import _ChunkedEvaluator
+from evolution_manager.evaluation.chunked import ChunkedEvaluator
 from evolution_manager.evaluation.work import run_work
 
 # Batches per worker (CPU) of a generation. Not more: every batch costs a fixed ~0.15 CPU-s whatever its
@@ -62,7 +62,7 @@ def run_batch(
     return reply, time.perf_counter() - started, time.process_time() - cpu
 
 
-class RayEvaluator(_ChunkedEvaluator):
+class RayEvaluator(ChunkedEvaluator):
     """Evaluation over Ray: `workers` CPUs to plan for (default: the cluster's), `batches_per_worker` each."""
 
     name = "ray"

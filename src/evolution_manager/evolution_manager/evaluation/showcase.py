@@ -13,18 +13,20 @@ from typing import Any
 import numpy as np
 from neatgru_controller.genome import Genome
 
-from evolution_manager.experiment.tasks import BEARING_TICKS, TEST_RADIUS_M, TrialSet
+from evolution_manager.experiment.base import Experiment
+from evolution_manager.experiment.registry import get_experiment
+from evolution_manager.experiment.tasks import TEST_RADIUS_M, TEST_TIME_LIMIT_TICKS, TrialSet
 
 
 def run_genome(
     genome: Any,
-    experiment: str,
+    experiment: str | Experiment,
     trials: TrialSet,
     out_dir: Path,
     *,
     label: str,
     success_radius_m: float = TEST_RADIUS_M,
-    time_limit_ticks: int = BEARING_TICKS,
+    time_limit_ticks: int = TEST_TIME_LIMIT_TICKS,
     render: bool = True,
     write_trajectories: bool = True,
     grid_title: str | None = None,
@@ -32,17 +34,16 @@ def run_genome(
     """`genome` on one environment per trial; `render`/`write_trajectories` off = summary and per_env only."""
     from footbot_sim.engine import EpisodeParams
     from footbot_sim.experiment import run_experiment
-    from neatgru_controller.policy import GenomePolicy
-    from neatgru_controller.task_io import task_io
 
     envs = _per_trial_environments(trials)
-    io = task_io(experiment)
+    spec = get_experiment(experiment)
+    io = spec.io
     params = EpisodeParams(
         success_radius_m=success_radius_m, time_limit_ticks=time_limit_ticks, max_wheel_cm_s=io.max_wheel_cm_s
     )
 
     def make_policy(n: int) -> Any:
-        return GenomePolicy.from_genomes([genome], np.zeros(n, dtype=np.int32), experiment)
+        return spec.make_policy([genome], np.zeros(n, dtype=np.int32))
 
     return run_experiment(
         envs,
@@ -69,7 +70,7 @@ def run_ibug(
         _per_trial_environments(trials),
         out_dir,
         success_radius_m=TEST_RADIUS_M,
-        time_limit_ticks=BEARING_TICKS,
+        time_limit_ticks=TEST_TIME_LIMIT_TICKS,
         astar_lengths_m=list(trials.astar_m),
         render=render,
         write_trajectories=write_trajectories,
@@ -104,7 +105,7 @@ def run_genomes(
     genomes: Sequence[Genome],
     names: list[str],
     sources: list[str],
-    experiment: str,
+    experiment: str | Experiment,
     envs: list[Any],
     out_dir: Path,
     *,
@@ -118,24 +119,22 @@ def run_genomes(
     """Every genome on every environment as one batch (robot r = g * n_envs + e): `neatnav evaluate`.
 
     Each genome writes its experiment files into `out_dir/<name>/`, however many there are (with several,
-    the batch's wall time in s is `batch_wall_s`). The no-bearing experiment adds its fitness per
-    trial. Returns (name, summary) per genome, in order.
+    the batch's wall time in s is `batch_wall_s`), plus what the experiment adds
+    (`Experiment.evaluation_summary`: the no-bearing fitness per trial). Returns (name, summary) per
+    genome, in order.
     """
     from footbot_sim.engine import EpisodeParams
     from footbot_sim.experiment import run_experiment, write_experiment_files
-    from neatgru_controller.policy import GenomePolicy
-    from neatgru_controller.task_io import task_io
 
-    from evolution_manager.experiment.fitness import no_bearing_fitness
-
-    io = task_io(experiment)
+    spec = get_experiment(experiment)
+    io = spec.io
     params = EpisodeParams(
         success_radius_m=success_radius_m, time_limit_ticks=time_limit_ticks, max_wheel_cm_s=io.max_wheel_cm_s
     )
     n_envs = len(envs)
-    policy = GenomePolicy.from_genomes(genomes, np.repeat(np.arange(len(genomes)), n_envs), experiment)
+    policy = spec.make_policy(genomes, np.repeat(np.arange(len(genomes), dtype=np.int32), n_envs))
     single = len(genomes) == 1
-    extra = {"experiment": experiment, "sensors": io.sensors.upper()}
+    extra = {"experiment": spec.name, "sensors": io.sensors.upper()}
     batch = run_experiment(
         envs * len(genomes),
         policy,
@@ -153,11 +152,8 @@ def run_genomes(
         robots = slice(g * n_envs, (g + 1) * n_envs)
         rows, final = batch["per_env"][robots], batch["final_distance_m"][robots]
         info: dict[str, Any] = {"genome": sources[g], "final_distance_m": final}
-        if experiment == "no-bearing":
-            collided = np.array([bool(r["collided"]) for r in rows])
-            fitness = no_bearing_fitness(np.asarray(final, dtype=np.float64), collided)
-            info["no_bearing_fitness"] = [float(f) for f in fitness]
-            info["no_bearing_fitness_mean"] = float(np.mean(fitness))
+        collided = np.array([bool(r["collided"]) for r in rows])
+        info.update(spec.evaluation_summary(np.asarray(final, dtype=np.float64), collided))
         if not single:
             info["batch_wall_s"] = batch["wall_s"]  # the whole batch's time, all genomes together
         trajectories = batch["trajectories"]

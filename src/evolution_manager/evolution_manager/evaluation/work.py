@@ -24,10 +24,21 @@ from typing import Any
 import numpy as np
 
 from evolution_manager.evaluation.genome_columns import genome_from_columns, genome_to_columns
+from evolution_manager.experiment.bounds import (
+    MAX_GENERATION,
+    MAX_GENOMES,
+    MAX_SEED,
+    MAX_TIME_LIMIT_TICKS,
+    MAX_TRIALS,
+    check_int,
+    check_number,
+)
 from evolution_manager.experiment.tasks import Outcomes, SimOptions, Task, TrialSet
 
 WORK_FORMAT = "neatnav-eval-work"
 REPLY_FORMAT = "neatnav-eval-reply"
+MAX_RADIUS_M = 100.0  # a goal radius larger than any arena
+MAX_WHEEL_LIMIT_CM_S = 1000.0  # a wheel clamp (the Foot-bot's is 34.35 cm/s; < 0 = none)
 OUTCOME_FIELDS = ("success", "collided", "steps", "path_length_m", "final_distance_m")
 
 
@@ -103,8 +114,13 @@ def decode_trials(data: Mapping[str, Any], *, raw_environments: bool = False) ->
     )
 
 
-def _task_class(name: str) -> type[Task]:
+def _task_class(name: str, trusted: bool = True) -> type[Task]:
     module_name, _, qualname = name.partition(":")
+    if not trusted and not (
+        module_name == "evolution_manager" or module_name.startswith("evolution_manager.")
+    ):
+        # A work item from the network never makes a worker import a module outside neatnav's tasks.
+        raise ValueError(f"work item: field 'task_class' {name!r:.100} is not a neatnav Task")
     # Only task classes may be named: a work item never makes a worker import arbitrary code paths.
     cls = getattr(importlib.import_module(module_name), qualname, None)
     if not (isinstance(cls, type) and issubclass(cls, Task)):
@@ -128,12 +144,40 @@ def _trials(task: Task, source: Mapping[str, Any]) -> TrialSet:
     return trials
 
 
-def run_work(request: Mapping[str, Any]) -> dict[str, Any]:
-    """Run one work item (in a worker process or a ROS worker node) and answer with the outcomes."""
+def check_work_numbers(request: Mapping[str, Any]) -> None:
+    """Every number of a work item within `experiment.bounds` (ValueError naming the field): a work
+    item from a peer can neither overflow the engine (time limits of 1e300 ticks) nor feed it NaN."""
+    task, options, trials = request["task"], request["options"], request["trials"]
+    check_int("task.seed", task["seed"], 0, MAX_SEED)
+    check_int("task.n_trials", task["n_trials"], 1, MAX_TRIALS)
+    check_int("task.time_limit_ticks", task["time_limit_ticks"], 1, MAX_TIME_LIMIT_TICKS)
+    check_number("task.success_radius_m", task.get("success_radius_m", 1.0), 0.0, MAX_RADIUS_M, low_open=True)
+    if task.get("max_wheel_cm_s") is not None:
+        check_number("task.max_wheel_cm_s", task["max_wheel_cm_s"], -1.0, MAX_WHEEL_LIMIT_CM_S)
+    if options.get("time_limit_ticks") is not None:
+        check_int("options.time_limit_ticks", options["time_limit_ticks"], 1, MAX_TIME_LIMIT_TICKS)
+    if options.get("success_radius_m") is not None:
+        check_number(
+            "options.success_radius_m", options["success_radius_m"], 0.0, MAX_RADIUS_M, low_open=True
+        )
+    if "generation" in trials:
+        check_int("trials.generation", trials["generation"], 0, MAX_GENERATION)
+    if len(request["genomes"]) > MAX_GENOMES:
+        raise ValueError(f"genomes: {len(request['genomes'])} genomes, at most {MAX_GENOMES} per work item")
+
+
+def run_work(request: Mapping[str, Any], *, trusted: bool = True) -> dict[str, Any]:
+    """Run one work item (in a worker process or a ROS worker node) and answer with the outcomes.
+
+    `trusted=False` (a ROS worker: any peer may send work) also bounds every number
+    (`check_work_numbers`) and names only neatnav's own task classes.
+    """
     try:
         if request.get("format") != WORK_FORMAT:
             raise ValueError(f"field 'format' is not {WORK_FORMAT!r}")
-        task = _task_class(str(request["task_class"]))(**request["task"])
+        if not trusted:
+            check_work_numbers(request)
+        task = _task_class(str(request["task_class"]), trusted)(**request["task"])
         trials = _trials(task, request["trials"])
         # Structure only here: compiling the networks validates each genome (once).
         genomes = [

@@ -1,92 +1,65 @@
-"""The two experiments of the paper as tasks: which trials a generation runs and how they are scored.
+"""An experiment's training set-up as a task: which trials a generation runs and how they are scored.
 
 A task is plain data (its fields travel in work items; a worker rebuilds a generation's trials from the
 seed): `trials(generation)` gives the `TrialSet` that every genome of that generation runs,
 `simulate(genomes, trials)` runs one robot per (genome, trial) pair in one batch, and
-`score(outcomes, trials)` turns the outcomes into per-trial fitness. Simulator and network imports are
-lazy: building a task costs nothing.
+`score(outcomes, trials)` turns the outcomes into per-trial fitness. What differs between experiments
+(trials, fitness, I/O, controller) is the experiment object's (`experiment.base.Experiment`, found by
+name in `experiment.registry`): the task only names it. Simulator and network imports are lazy:
+building a task costs nothing.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
 from pathlib import Path
-from typing import Any, TypedDict
+from typing import Any
 
 import numpy as np
 from footbot_sim.constants import MAX_WHEEL_CM_S, TICKS_PER_S
 from footbot_sim.metrics import traj_astar_ratio
 from neatgru_controller.genome import Genome
-from neatgru_controller.task_io import TaskIO, task_io
+from neatgru_controller.task_io import TaskIO
 
-from evolution_manager.experiment.fitness import aggregate_trials, bearing_fitness, no_bearing_fitness
+from evolution_manager.experiment.base import Experiment
+from evolution_manager.experiment.bearing import BEARING_TICKS, BEARING_TRIALS
+from evolution_manager.experiment.fitness import aggregate_trials, bearing_fitness
+from evolution_manager.experiment.no_bearing import (
+    NO_BEARING_ARENA_M,
+    NO_BEARING_TICKS,
+    NO_BEARING_YAWS,
+    no_bearing_environments,
+)
+from evolution_manager.experiment.registry import get_experiment
+from evolution_manager.experiment.trials import Outcomes, SimOptions, TrialSet, trial_seed
 
 TRAINING_RADIUS_M = 0.32  # facts §7
 TEST_RADIUS_M = 1.0
-BEARING_TRIALS = 10
-BEARING_TICKS = 3000  # 300 s at 10 Hz
-NO_BEARING_TICKS = 800  # 80 s
-NO_BEARING_YAWS = (0.0, math.pi / 2, math.pi, 3 * math.pi / 2, 5 * math.pi / 4)  # facts §4, runs use 5
-NO_BEARING_ARENA_M = 10.0
+TEST_TIME_LIMIT_TICKS = BEARING_TICKS  # the test protocol: 1 m and 300 s whatever the training set-up
 
-
-class SimOptions(TypedDict):
-    """The keyword options of `Task.simulate` (None = the task's own radius / time limit)."""
-
-    success_radius_m: float | None
-    time_limit_ticks: int | None
-    record_trajectories: bool
-
-
-@dataclass(frozen=True, eq=False)
-class TrialSet:
-    """What each genome runs: trial t uses world `world_index[t]` from `start[t]`."""
-
-    environments: list[Any]  # footbot_sim.environment.Environment, one per distinct world
-    world_index: np.ndarray  # int32 [n_trials]
-    start: np.ndarray  # float64 [n_trials, 3]
-    astar_m: np.ndarray  # float64 [n_trials], original A* convention (NaN where unused)
-
-    @property
-    def n_trials(self) -> int:
-        """Number of trials."""
-        return int(self.world_index.shape[0])
-
-    @property
-    def names(self) -> list[str]:
-        """Environment name of each trial."""
-        return [self.environments[int(w)].name for w in self.world_index]
-
-
-@dataclass
-class Outcomes:
-    """Episode results shaped [n_genomes, n_trials]."""
-
-    success: np.ndarray
-    collided: np.ndarray
-    steps: np.ndarray
-    path_length_m: np.ndarray
-    final_distance_m: np.ndarray
-    trajectories: list[list[np.ndarray]] | None = None  # [genome][trial] -> float64 [T+1, 2]
-
-    @property
-    def robot_steps(self) -> int:
-        """Robot-steps (ticks) simulated over all episodes."""
-        return int(np.asarray(self.steps, dtype=np.int64).sum())
-
-    @staticmethod
-    def concatenate(parts: list[Outcomes]) -> Outcomes:
-        """Join outcomes of consecutive genome slices (the multi-process backend)."""
-        keys = ("success", "collided", "steps", "path_length_m", "final_distance_m")
-        joined = {k: np.concatenate([getattr(p, k) for p in parts], axis=0) for k in keys}
-        trajectories = None
-        if all(p.trajectories is not None for p in parts):
-            trajectories = [row for p in parts for row in p.trajectories]  # type: ignore[union-attr]
-        return Outcomes(**joined, trajectories=trajectories)
+__all__ = [  # the names of the former one-module tasks that callers import from here
+    "BEARING_TICKS",
+    "BEARING_TRIALS",
+    "NO_BEARING_ARENA_M",
+    "NO_BEARING_TICKS",
+    "NO_BEARING_YAWS",
+    "Outcomes",
+    "SimOptions",
+    "TEST_RADIUS_M",
+    "TEST_TIME_LIMIT_TICKS",
+    "TRAINING_RADIUS_M",
+    "Task",
+    "TrialSet",
+    "default_test_envs_dir",
+    "default_time_limit_ticks",
+    "ibug_metrics",
+    "load_test_set",
+    "make_task",
+    "no_bearing_environments",
+    "shared_dir",
+    "simulate_genomes",
+]
 
 
 @dataclass(frozen=True)
@@ -108,55 +81,26 @@ class Task:
     rebuilds_trials = True
 
     @property
+    def spec(self) -> Experiment:
+        """The experiment object this task names (experiment.registry)."""
+        return get_experiment(self.experiment)
+
+    @property
     def io(self) -> TaskIO:
         """The controller I/O of the experiment (sensors, inputs, outputs)."""
-        return task_io(self.experiment)
+        return self.spec.io
 
     # ---- trials --------------------------------------------------------------------------------------
     def environment_seed(self, generation: int, trial: int) -> int:
         """Seed of trial `trial` of `generation`: derived from the run seed only (deterministic)."""
-        sequence = np.random.SeedSequence([int(self.seed), int(generation), int(trial), 0x6E6176])
-        return int(sequence.generate_state(1, dtype=np.uint32)[0])
+        return trial_seed(self.seed, generation, trial)
 
     def trials(self, generation: int, *, with_astar: bool = True) -> TrialSet:
         """The trials every genome of `generation` runs (deterministic given seed and generation).
 
         `with_astar=False` skips the A* lengths (NaN), which only scoring needs: what a worker rebuilds.
         """
-        if self.experiment == "bearing":
-            return self._bearing_trials(generation, with_astar)
-        return self._no_bearing_trials
-
-    def _bearing_trials(self, generation: int, with_astar: bool) -> TrialSet:
-        from footbot_sim.astar import astar_original_m
-        from footbot_sim.environment import generate_environment
-
-        envs = [generate_environment(self.environment_seed(generation, t)) for t in range(self.n_trials)]
-        # Only the original convention is needed (the fitness and the test metrics use it).
-        if with_astar:
-            astar = np.array([astar_original_m(env) for env in envs], dtype=np.float64)
-        else:
-            astar = np.full(self.n_trials, np.nan)
-        return TrialSet(
-            environments=envs,
-            world_index=np.arange(self.n_trials, dtype=np.int32),
-            start=np.array([env.start for env in envs], dtype=np.float64),
-            astar_m=astar,
-        )
-
-    @cached_property
-    def _no_bearing_trials(self) -> TrialSet:
-        from footbot_sim.environment import empty_arena
-
-        arena = empty_arena(NO_BEARING_ARENA_M)
-        x, y, _ = arena.start
-        yaws = [NO_BEARING_YAWS[t % len(NO_BEARING_YAWS)] for t in range(self.n_trials)]
-        return TrialSet(
-            environments=[arena],
-            world_index=np.zeros(self.n_trials, dtype=np.int32),
-            start=np.array([(x, y, yaw) for yaw in yaws], dtype=np.float64),
-            astar_m=np.full(self.n_trials, np.nan),
-        )
+        return self.spec.trials(self, generation, with_astar=with_astar)
 
     # ---- simulation and scoring ----------------------------------------------------------------------
     def simulate(
@@ -193,50 +137,30 @@ class Task:
 
     def score(self, outcomes: Outcomes, trials: TrialSet) -> np.ndarray:
         """Per-trial fitness [n_genomes, n_trials]."""
-        if self.experiment == "bearing":
-            return bearing_fitness(
-                outcomes.success, outcomes.collided, outcomes.path_length_m, trials.astar_m[None, :]
-            )
-        return no_bearing_fitness(outcomes.final_distance_m, outcomes.collided)
+        return self.spec.score(outcomes, trials)
 
     def aggregate(self, per_trial: np.ndarray) -> np.ndarray:
         """One fitness per genome from the per-trial fitness (the task's aggregation)."""
         return aggregate_trials(per_trial, self.aggregation)
 
 
-def no_bearing_environments() -> list[Any]:
-    """The no-bearing trials as environments: the 10 m arena, one per start yaw (named yaw_<degrees>)."""
-    from footbot_sim.environment import empty_arena
-
-    arena = empty_arena(NO_BEARING_ARENA_M)
-    x, y, _ = arena.start
-    return [
-        dataclasses.replace(arena, start=(x, y, yaw), name=f"yaw_{round(math.degrees(yaw))}")
-        for yaw in NO_BEARING_YAWS
-    ]
-
-
-def default_time_limit_ticks(experiment: str) -> int:
+def default_time_limit_ticks(experiment: str | Experiment) -> int:
     """The experiment's episode limit: 3000 ticks (300 s) bearing, 800 (80 s) no-bearing."""
-    task_io(experiment)  # validates the name
-    return BEARING_TICKS if experiment == "bearing" else NO_BEARING_TICKS
+    return get_experiment(experiment).time_limit_ticks
 
 
 def make_task(
-    experiment: str,
+    experiment: str | Experiment,
     seed: int,
     *,
     aggregation: str = "mean",
     n_trials: int | None = None,
     time_limit_s: float | None = None,
 ) -> Task:
-    """The training set-up of an experiment (defaults: 10 trials x 300 s bearing, 5 x 80 s no-bearing)."""
-    task_io(experiment)  # validates the name
-    default_trials, default_ticks = (
-        (BEARING_TRIALS, BEARING_TICKS)
-        if experiment == "bearing"
-        else (len(NO_BEARING_YAWS), NO_BEARING_TICKS)
-    )
+    """The training set-up of an experiment (defaults: its own, 10 trials x 300 s bearing, 5 x 80 s
+    no-bearing); `experiment` is a registered name or an Experiment (registered by this call)."""
+    spec = get_experiment(experiment)
+    default_trials, default_ticks = spec.trials_per_generation, spec.time_limit_ticks
     trials = default_trials if n_trials is None else int(n_trials)
     if trials < 1:
         raise ValueError(f"trials: must be >= 1, got {trials}")
@@ -245,7 +169,7 @@ def make_task(
         raise ValueError(f"time_limit_s: must be > 0, got {time_limit_s}")
     aggregate_trials(np.zeros((1, 1)), aggregation)  # validates the name
     return Task(
-        experiment=experiment,
+        experiment=spec.name,
         seed=int(seed),
         n_trials=trials,
         time_limit_ticks=ticks,
@@ -257,18 +181,24 @@ def simulate_genomes(
     genomes: Sequence[Genome],
     trials: TrialSet,
     *,
-    experiment: str,
+    experiment: str | Experiment,
     success_radius_m: float,
     time_limit_ticks: int,
     max_wheel_cm_s: float | None = MAX_WHEEL_CM_S,
     record_trajectories: bool = False,
+    path: str | None = None,
 ) -> Outcomes:
-    """All (genome, trial) pairs as one batch: robot r = g * n_trials + t."""
+    """All (genome, trial) pairs as one batch: robot r = g * n_trials + t, driven by the experiment's
+    controller (`Experiment.make_policy`) through its sensors.
+
+    `path` picks the episode driver (`neatgru_controller.episodes`: "episode", the whole-episode kernel,
+    or "per-tick"; None = `default_episode_path()`): both give the same outcomes, bit for bit.
+    """
     from footbot_sim.engine import EpisodeParams
-    from footbot_sim.episode import run_episodes
     from footbot_sim.world import WorldBatch
-    from neatgru_controller.batched import compile_networks
-    from neatgru_controller.policy import GenomePolicy
+    from neatgru_controller.episodes import run_genome_episodes
+
+    spec = get_experiment(experiment)
 
     n_genomes, n_trials = len(genomes), trials.n_trials
     if n_genomes == 0:
@@ -281,15 +211,16 @@ def simulate_genomes(
     net_index = np.repeat(np.arange(n_genomes, dtype=np.int32), n_trials)
     world_index = np.tile(trials.world_index.astype(np.int32), n_genomes)
     start = np.tile(trials.start, (n_genomes, 1))
-    policy = GenomePolicy(compile_networks(list(genomes)), net_index, experiment)
-    results = run_episodes(
+    policy = spec.make_policy(list(genomes), net_index)
+    results = run_genome_episodes(
         worlds,
-        task_io(experiment).sensor_config,
+        spec.io.sensor_config,
         params,
         policy,
         world_index,
         start=start,
         record_trajectories=record_trajectories,
+        path=path,
     )
     shape = (n_genomes, n_trials)
     trajectories = None

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from evolution_manager.experiment.bounds import MAX_TIME_LIMIT_S
 from evolution_manager.experiment.fitness import bearing_fitness, no_bearing_fitness
 from evolution_manager.experiment.tasks import (
     NO_BEARING_ARENA_M,
@@ -162,6 +163,11 @@ def make_settings(
     )
     limit_s = default_limit if time_limit_s is None else time_limit_s
     limit_s = _finite_number(name, "time_limit_s", limit_s, minimum=0.0, strict=True)
+    if limit_s > MAX_TIME_LIMIT_S:  # 1e300 s would overflow the tick count
+        raise EnvOptionError(
+            f"{name}: option 'time_limit_s' must be a finite number in (0, {MAX_TIME_LIMIT_S:g}], "
+            f"got {limit_s!r}"
+        )
     ticks = max(1, round(limit_s * TICKS_PER_S))
     radius = default_radius if success_radius_m is None else success_radius_m
     radius = _finite_number(name, "success_radius_m", radius, minimum=0.0, strict=True)
@@ -190,6 +196,8 @@ def make_settings(
 def check_actions(action: Any, n: int, single: bool) -> np.ndarray:
     """Normalised actions as float64 [n, 2] clipped to [−1, 1]; ValueError for a wrong shape or NaN/inf."""
     expected = (2,) if single else (n, 2)
+    if np.iscomplexobj(action):  # float64 conversion would silently drop the imaginary part
+        raise ValueError(f"action: expected real numbers, got a complex array of shape {np.shape(action)}")
     try:
         values = np.asarray(action, dtype=np.float64)
     except (TypeError, ValueError):

@@ -1,11 +1,15 @@
 """evolution_manager node: evaluate genomes through ROS workers, and start / monitor / stop evolution runs.
 
 Services (neatnav_interfaces/srv, typed: see the .srv files for every field and unit):
-- `~/evaluate` (Evaluate): the request's genome files on generation `generation` of the task
+Nothing a caller sends is trusted (evaluation.requests; docs/interfaces.md, "Trust model"): genomes
+come as text or JSON, or as paths under the `genome_root` parameter; runs go only under `runs_root`;
+every number is bounded; an error never quotes a file.
+- `~/evaluate` (Evaluate): the request's genomes on generation `generation` of the task
   (`experiment`, `seed`, `trials`, `time_limit_s`; 0 = the experiment's default), through `workers`
   sim_worker_node processes (node parameter; spawned here unless `spawn_workers` is false) -> `fitness`
   (one per genome, exactly the in-process evaluator's numbers) and `seconds`.
-- `~/start_run` (StartRun): `neatnav evolve --out <run_dir> <args...>` as a child process (for example
+- `~/start_run` (StartRun): `neatnav evolve --out <runs_root>/<run_dir> <args...>` as a child process that
+  dies with the node (for example
   args ["--experiment", "bearing", "--method", "neat-gru", "--seed", "1", "--backend", "ros"]);
 - `~/run_status` (RunStatus): started, running, finished + returncode, run_dir, generations_logged;
 - `~/stop_run` (StopRun): SIGINT to the run (it checkpoints and stops).
@@ -14,6 +18,9 @@ Failures answer `success = false` with a one-line `message`; the node keeps serv
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import functools
 import os
 import signal
 import subprocess
@@ -35,6 +42,10 @@ class ManagerNode(Node):
         super().__init__("evolution_manager")
         self.declare_parameter("workers", 2)
         self.declare_parameter("spawn_workers", True)
+        # Where callers may point: genome paths only under genome_root, runs only under runs_root
+        # ("" = genome paths refused (send genome text) / start_run refused). See evaluation.requests.
+        self.declare_parameter("genome_root", "")
+        self.declare_parameter("runs_root", "")
         self.run: subprocess.Popen[bytes] | None = None
         self.run_dir = ""
         self.evaluator: Any = None
@@ -48,33 +59,37 @@ class ManagerNode(Node):
         return self.get_parameter(name).value
 
     def _on_evaluate(self, request: Evaluate.Request, response: Evaluate.Response) -> Evaluate.Response:
-        from neatgru_controller.formats import load_genome
-
         from evolution_manager.evaluation.evaluator import RosEvaluator
+        from evolution_manager.evaluation.requests import RequestError, check_evaluate
         from evolution_manager.experiment.tasks import make_task
 
         try:
-            paths = [p for p in request.genomes if p]
-            if not paths:
-                raise ValueError("evaluate: 'genomes' lists no genome file")
-            genomes = [load_genome(p) for p in paths]
-            limit = float(request.time_limit_s) or None
+            asked = check_evaluate(
+                request.genomes,
+                request.experiment,
+                request.seed,
+                request.generation,
+                request.trials,
+                request.time_limit_s,
+                str(self._value("genome_root")),
+            )
             task = make_task(
-                request.experiment or "bearing",
-                int(request.seed),
-                n_trials=int(request.trials) or None,
-                time_limit_s=limit,
+                asked.experiment, asked.seed, n_trials=asked.trials, time_limit_s=asked.time_limit_s
             )
             if self.evaluator is None:
                 os.environ["NEATNAV_ROS_SPAWN_WORKERS"] = "1" if self._value("spawn_workers") else "0"
                 self.evaluator = RosEvaluator(int(self._value("workers")))
             started = time.perf_counter()
-            fitness = self.evaluator.evaluate(genomes, task, int(request.generation))
-        except (ValueError, FileNotFoundError, OSError) as exc:
-            self.get_logger().warning(f"evaluate: {exc}")
+            fitness = self.evaluator.evaluate(asked.genomes, task, asked.generation)
+        except RequestError as exc:
+            self.get_logger().warning(f"evaluate: refused: {exc}")
             response.success, response.message = False, str(exc)
             return response
-        response.success, response.message = True, f"{len(paths)} genomes evaluated"
+        except Exception as exc:  # the node keeps serving whatever goes wrong; no detail reaches the peer
+            self.get_logger().error(f"evaluate: {type(exc).__name__}: {exc}")
+            response.success, response.message = False, f"evaluate failed ({type(exc).__name__})"
+            return response
+        response.success, response.message = True, f"{len(asked.genomes)} genomes evaluated"
         response.fitness = [float(f) for f in fitness]
         response.seconds = time.perf_counter() - started
         return response
@@ -83,15 +98,25 @@ class ManagerNode(Node):
         return self.run is not None and self.run.poll() is None
 
     def _on_start(self, request: StartRun.Request, response: StartRun.Response) -> StartRun.Response:
+        from evolution_manager.evaluation.requests import RequestError, check_start_run
+
         if self._running():
             response.success, response.message = False, "a run is already going"
-        elif not request.run_dir:
-            response.success, response.message = False, "start_run: 'run_dir' is empty"
-        else:
-            args = [sys.executable, "-m", "neatnav.cli", "evolve", "--out", request.run_dir, *request.args]
-            self.run, self.run_dir = subprocess.Popen(args), request.run_dir
-            response.success, response.pid = True, self.run.pid
-            response.message = " ".join(args)
+            return response
+        try:
+            run_dir, evolve_args = check_start_run(
+                request.run_dir, request.args, str(self._value("runs_root"))
+            )
+        except RequestError as exc:
+            self.get_logger().warning(f"start_run: refused: {exc}")
+            response.success, response.message = False, str(exc)
+            return response
+        args = [sys.executable, "-m", "neatnav.cli", "evolve", "--out", str(run_dir), *evolve_args]
+        # The run dies with this node, however the node dies (SIGKILL included): no orphan keeps writing.
+        self.run = subprocess.Popen(args, preexec_fn=functools.partial(_die_with_node, os.getpid()))
+        self.run_dir = str(run_dir)
+        response.success, response.pid = True, self.run.pid
+        response.message = " ".join(args)
         return response
 
     def _on_status(self, request: RunStatus.Request, response: RunStatus.Response) -> RunStatus.Response:
@@ -121,6 +146,18 @@ class ManagerNode(Node):
             assert self.run is not None
             self.run.send_signal(signal.SIGINT)
             self.run.wait(timeout=30)
+
+
+def _die_with_node(node_pid: int) -> None:
+    """preexec_fn of the evolve child: SIGKILL when the node's (main, spinning) thread ends; exit at
+    once if the node died before the request took effect."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL))
+    if os.getppid() != node_pid:
+        os._exit(1)
+
+
+PR_SET_PDEATHSIG = 1
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -58,10 +58,14 @@ class SimWorkerNode(Node):
             return
         if job["worker"] != self.worker:
             return
-        if not isinstance(job["request"], dict):
-            self.get_logger().warning(f"ignored work message: batch {job['batch']}: request not an object")
+        batch = job["batch"]
+        if isinstance(batch, bool) or not isinstance(batch, int) or not 0 <= batch < 2**63:
+            self.get_logger().warning(f"ignored work message: batch {batch!r:.40} is not an integer id")
             return
-        self.jobs.put((int(job["batch"]), str(job.get("client", "")), job["request"]))
+        if not isinstance(job["request"], dict):
+            self.get_logger().warning(f"ignored work message: batch {batch}: request not an object")
+            return
+        self.jobs.put((batch, str(job.get("client", ""))[:200], job["request"]))
 
     def _work_loop(self) -> None:
         import numba
@@ -76,9 +80,9 @@ class SimWorkerNode(Node):
             self.busy = True
             result: dict[str, object] = {"batch": batch, "worker": self.worker, "client": client}
             try:
-                result.update(ok=True, reply=run_work(request))
-            except (ValueError, FileNotFoundError, KeyError, TypeError) as exc:
-                result.update(ok=False, error=f"{type(exc).__name__}: {exc}")
+                result.update(ok=True, reply=run_work(request, trusted=False))  # any peer may send work
+            except Exception as exc:  # whatever a work item does, the thread lives on and answers
+                result.update(ok=False, error=f"{type(exc).__name__}: {exc!s:.300}")
             self.busy = False
             self.batches_done += 1
             self.pub_result.publish(String(data=json.dumps(result)))

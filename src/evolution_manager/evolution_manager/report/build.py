@@ -22,11 +22,13 @@ each figure that includes them says so under its title.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import time
 from pathlib import Path
 from typing import Any
 
+from evolution_manager.experiment.registry import get_experiment
 from evolution_manager.report import figures as fig
 from evolution_manager.report.controllers import (
     Controller,
@@ -38,7 +40,15 @@ from evolution_manager.report.controllers import (
     slug,
     test_set_of,
 )
-from evolution_manager.report.discovery import PAPER_IBUG, RunData, best_genome_path, find_runs, load_ibug
+from evolution_manager.report.discovery import (
+    MARKER,
+    PAPER_IBUG,
+    RunData,
+    best_genome_path,
+    find_runs,
+    load_ibug,
+    printable,
+)
 from evolution_manager.report.page import H2, Block, Figure, Para, Pre, TableBlock, write_html, write_markdown
 from evolution_manager.report.provenance import commands, neat_configs, version
 from evolution_manager.report.series import by_method, test_success
@@ -50,9 +60,9 @@ from evolution_manager.report.tables import (
     test_success_table,
     winners_table,
 )
+from evolution_manager.run.rundir import hidden_sibling
 
 TITLE = "neatnav replication report"
-MARKER = ".neatnav-report"
 
 
 class _Writer:
@@ -84,14 +94,61 @@ class _Writer:
         self.blocks.append(Para(text))
 
 
-def _prepare_output(out: Path) -> None:
-    """A previous report (marked by MARKER) is replaced whole; any other non-empty directory is refused."""
+MARKER_HEAD = "written by `neatnav report`; the next report here replaces these files:"
+RUN_FILES = ("config.toml", "generations.csv", "campaign.toml", "DONE", "checkpoints")
+
+
+def _check_output(out: Path) -> None:
+    """`out` may be replaced: missing, empty, or a previous report (MARKER) that holds no run data and
+    (when its marker lists them) only the files that report wrote. Anything else is refused, before any
+    work: `neatnav report` never deletes what it did not write."""
+    if not out.exists():
+        return
+    if out.is_symlink() or not out.is_dir():
+        raise ValueError(f"{out}: not a directory (choose another --out)")
+    if not any(out.iterdir()):
+        return
+    marker = out / MARKER
+    if marker.is_symlink() or not marker.is_file():
+        raise ValueError(f"{out}: not empty and not a neatnav report (choose another --out)")
+    for path in sorted(out.rglob("*")):
+        if path.name in RUN_FILES:
+            raise ValueError(
+                f"{out}: holds run data ({path.relative_to(out)}); a report never replaces it "
+                "(choose another --out)"
+            )
+    lines = marker.read_text(encoding="utf-8", errors="replace").splitlines()
+    if lines and lines[0] == MARKER_HEAD:  # older reports listed nothing: the run-data check alone
+        listed = {MARKER, *lines[1:]}
+        extra = [
+            p.relative_to(out).as_posix()
+            for p in sorted(out.rglob("*"))
+            if not p.is_dir() and p.relative_to(out).as_posix() not in listed
+        ]
+        if extra:
+            raise ValueError(
+                f"{out}: holds files the previous report did not write ({', '.join(extra[:3])}"
+                f"{' ...' if len(extra) > 3 else ''}); remove them or choose another --out"
+            )
+
+
+def _replace_output(out: Path, new: Path) -> None:
+    """Put the finished report `new` in place of `out` (checked by `_check_output`)."""
+    old = None
     if out.exists() and any(out.iterdir()):
-        if not (out / MARKER).exists():
-            raise ValueError(f"{out}: not empty and not a neatnav report (choose another --out)")
-        shutil.rmtree(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / MARKER).write_text("written by `neatnav report`; the next report here replaces this directory\n")
+        old = hidden_sibling(out, "old")
+        os.rename(out, old)
+    elif out.exists():
+        out.rmdir()
+    os.rename(new, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)  # rmtree follows no link
+
+
+def _write_marker(out: Path) -> None:
+    """MARKER, listing every file of the finished report (all that a later report may replace)."""
+    names = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
+    (out / MARKER).write_text("\n".join([MARKER_HEAD, *names]) + "\n", encoding="utf-8")
 
 
 def _incomplete_note(runs: list[RunData]) -> str:
@@ -113,12 +170,48 @@ def build_report(
     command: str | None = None,
     intro: list[str] | None = None,
 ) -> list[Path]:
-    """Write the report of every run under `root` into `out`; returns the files written."""
-    started = time.perf_counter()
+    """Write the report of every run under `root` into `out`; returns the files written.
+
+    The report is built in a hidden sibling of `out` and replaces the previous one only once it is
+    complete (a failure leaves the previous report as it was); see `_check_output` for what is replaced.
+    """
     root, out = Path(root), Path(out)
     runs = find_runs(root)
     paper_files = paper_genome_files(paper_genomes)
-    _prepare_output(out)
+    _check_output(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = hidden_sibling(out)
+    shutil.rmtree(tmp, ignore_errors=True)  # our own pid: a leftover of this very process
+    tmp.mkdir()
+    try:
+        files = _write_report(root, tmp, runs, paper_files, ibug_dir, test_envs, render_envs, command, intro)
+        _write_marker(tmp)
+        _check_output(out)  # again: nothing may have appeared there meanwhile
+        _replace_output(out, tmp)
+    except OSError as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        name = f"{out} (writing the report)"
+        if exc.filename:
+            name = str(exc.filename).replace(str(tmp), str(out))
+        raise OSError(exc.errno, exc.strerror or str(exc), name) from None
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return [out / p.relative_to(tmp) for p in files]
+
+
+def _write_report(
+    root: Path,
+    out: Path,
+    runs: list[RunData],
+    paper_files: list[Path],
+    ibug_dir: Path | None,
+    test_envs: Path | None,
+    render_envs: int,
+    command: str | None,
+    intro: list[str] | None,
+) -> list[Path]:
+    started = time.perf_counter()
     w = _Writer(out)
     for line in intro or []:
         w.say(line)
@@ -146,7 +239,7 @@ def build_report(
         w.figure(
             fig.species_figure(subset, experiment, out, note), "Species per generation, median and IQR.", note
         )
-        if experiment == "bearing":
+        if get_experiment(experiment).test_set:  # test-set tables and the controllers on the test mazes
             reference = _bearing(
                 w,
                 subset,
@@ -157,7 +250,7 @@ def build_report(
                 paper_files=paper_files,
             )
         else:
-            _no_bearing(w, subset, out, render_envs=render_envs)
+            _no_bearing(w, subset, out, experiment, render_envs=render_envs)
     if w.headlines:
         w.blocks[summary_at:summary_at] = [H2("Summary"), *(Para(line) for line in w.headlines)]
     w.blocks.append(H2("Every run"))
@@ -290,26 +383,27 @@ def _bearing_headlines(success: Table, winners: Table, reference: dict[str, Any]
     return lines
 
 
-def _no_bearing(w: _Writer, runs: list[RunData], out: Path, *, render_envs: int) -> None:
+def _no_bearing(w: _Writer, runs: list[RunData], out: Path, experiment: str, *, render_envs: int) -> None:
+    """An experiment without a test set (no-bearing): maximum fitness so far and the solved runs."""
     note = _incomplete_note(runs)
     w.figure(
-        fig.max_so_far_figure(runs, out, note),
+        fig.max_so_far_figure(runs, out, note, experiment),
         "Maximum fitness so far of every run (a star where a run first solved the task: one genome "
         "reached the goal in all 5 trials of a generation).",
         note,
     )
-    solved = solved_table(by_method([r for r in runs if r.complete]))
+    solved = solved_table(by_method([r for r in runs if r.complete]), experiment)
     w.table(solved)
     w.headlines.append(
-        "no-bearing: "
+        f"{experiment}: "
         + ", ".join(f"{row[0]} solved {row[2]} of {row[1]} runs" for row in solved.rows if row[1] != "")
         + (f" (Fisher p = {solved.rows[-1][2]:.3g})" if solved.rows and solved.rows[-1][1] == "" else "")
         + "."
     )
     if render_envs > 0:
-        for method, genome, grid in render_no_bearing(runs, out / "renders"):
+        for method, genome, grid in render_no_bearing(runs, out / "renders", experiment):
             w.figure([grid], f"Trajectories of the {method} best genome ({genome.name}) on the 5 trials.")
-    _networks(w, runs, out, "no-bearing")
+    _networks(w, runs, out, experiment)
 
 
 def _networks(w: _Writer, runs: list[RunData], out: Path, experiment: str) -> None:
@@ -321,7 +415,7 @@ def _networks(w: _Writer, runs: list[RunData], out: Path, experiment: str) -> No
         png = fig.network_figure(path, title, out / f"network_{slug(experiment)}_{slug(method)}.png")
         w.figure(
             [png],
-            f"Network of the {experiment} {method} best genome ({path}); inputs left, wheels "
+            f"Network of the {experiment} {method} best genome ({printable(str(path))}); inputs left, wheels "
             "right; orange squares are GRU nodes.",
         )
 
@@ -331,8 +425,8 @@ def _copy_best_genomes(runs: list[RunData], out: Path) -> list[Path]:
     target = out / "genomes"
     written = []
     for run in runs:
-        source = run.path / "genomes" / "best.json"
-        if source.exists():
+        source = run.best_file  # a genome file inside the run (discovery.inside_run), never a link
+        if source is not None:
             target.mkdir(exist_ok=True)
             path = target / f"{slug(run.name.replace('/', '__'))}_best.json"
             shutil.copyfile(source, path)

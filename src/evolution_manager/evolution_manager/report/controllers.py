@@ -16,8 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from evolution_manager.experiment.registry import get_experiment
 from evolution_manager.experiment.tasks import TrialSet, default_test_envs_dir, load_test_set, make_task
-from evolution_manager.report.discovery import RunData, best_genome_path
+from evolution_manager.report.discovery import RunData, best_genome_path, printable
 
 
 @dataclass
@@ -62,6 +63,7 @@ class TestSet:
     trials: TrialSet
     description: str  # e.g. "48 mazes of kim209/envs"
     note: str = ""  # runs that disagree on the test set
+    experiment: str = "bearing"  # the tested runs' experiment: the controller I/O of the genomes run on it
 
 
 def slug(text: str) -> str:
@@ -73,7 +75,11 @@ def test_set_of(runs: list[RunData], override: Path | None) -> TestSet | None:
     """The bearing runs' test set (None when no run was tested or its mazes are not on this machine)."""
     from footbot_sim.experiment import maze_set
 
-    tested = [r for r in runs if r.config.experiment == "bearing" and r.config.test_envs.lower() != "none"]
+    tested = [
+        r
+        for r in runs
+        if get_experiment(r.config.experiment).test_set and r.config.test_envs.lower() != "none"
+    ]
     if not tested:
         return None
     sets = {(r.config.test_envs, r.config.test_limit) for r in tested}
@@ -85,7 +91,8 @@ def test_set_of(runs: list[RunData], override: Path | None) -> TestSet | None:
     if not directory.is_dir():
         return None
     trials = load_test_set(directory, first.test_limit or None)
-    return TestSet(directory, first.test_limit or None, trials, maze_set(trials.environments), note)
+    description = maze_set(trials.environments)
+    return TestSet(directory, first.test_limit or None, trials, description, note, first.experiment)
 
 
 def ibug_on(test: TestSet, ibug_dir: Path | None, out: Path) -> Controller:
@@ -116,7 +123,13 @@ def genome_on(path: Path, label: str, kind: str, test: TestSet, out: Path, metho
     from evolution_manager.evaluation.showcase import run_genome
 
     summary = run_genome(
-        load_genome(path), "bearing", test.trials, out, label=label, render=False, write_trajectories=False
+        load_genome(path),
+        test.experiment,
+        test.trials,
+        out,
+        label=label,
+        render=False,
+        write_trajectories=False,
     )
     return Controller(label, kind, str(path), summary["per_env"], method)
 
@@ -124,7 +137,7 @@ def genome_on(path: Path, label: str, kind: str, test: TestSet, out: Path, metho
 def best_label(method: str, path: Path) -> str:
     """'neat-gru best (seed_003/g75_r1)': the run and the genome file."""
     run_dir = path.parent.parent.parent if path.parent.name == "tested" else path.parent.parent
-    return f"{method} best ({run_dir.name}/{path.stem})"
+    return printable(f"{method} best ({run_dir.name}/{path.stem})")  # a name may hold non-UTF-8 bytes
 
 
 def compare_on_test_set(
@@ -139,7 +152,7 @@ def compare_on_test_set(
     controllers = [ibug_on(test, ibug_dir, out / "ibug")]
     groups: dict[str, list[RunData]] = {}
     for run in runs:
-        if run.config.experiment == "bearing":
+        if run.config.experiment == test.experiment:
             groups.setdefault(run.config.method, []).append(run)
     for method, group in sorted(groups.items()):
         path = best_genome_path(group)
@@ -171,7 +184,7 @@ def render_controllers(controllers: list[Controller], test: TestSet, out: Path, 
             source = Path(controller.source)
             run_genome(
                 load_genome(source),
-                "bearing",
+                test.experiment,
                 subset,
                 target,
                 label=controller.label,
@@ -182,8 +195,11 @@ def render_controllers(controllers: list[Controller], test: TestSet, out: Path, 
     return written
 
 
-def render_no_bearing(runs: list[RunData], out: Path) -> list[tuple[str, Path, Path]]:
-    """Each no-bearing method's best genome on the task's 5 trials: (method, genome file, grid.png)."""
+def render_no_bearing(
+    runs: list[RunData], out: Path, experiment: str = "no-bearing"
+) -> list[tuple[str, Path, Path]]:
+    """Each method's best genome of an experiment without a test set (no-bearing) on the task's trials
+    (generation 1's): (method, genome file, grid.png)."""
     from neatgru_controller.formats import load_genome
 
     from evolution_manager.evaluation.showcase import run_genome
@@ -191,25 +207,26 @@ def render_no_bearing(runs: list[RunData], out: Path) -> list[tuple[str, Path, P
     written = []
     groups: dict[str, list[RunData]] = {}
     for run in runs:
-        if run.config.experiment == "no-bearing":
+        if run.config.experiment == experiment:
             groups.setdefault(run.config.method, []).append(run)
     for method, group in sorted(groups.items()):
         path = best_genome_path(group)
         if path is None:
             continue
-        task = make_task("no-bearing", group[0].config.seed)
+        task = make_task(experiment, group[0].config.seed)
         label = f"{method} best ({path.parent.parent.name}/{path.stem})"
-        target = out / slug(f"no-bearing {label}")
+        target = out / slug(f"{experiment} {label}")
+        trials = get_experiment(experiment).trials_description
         run_genome(
             load_genome(path),
-            "no-bearing",
+            experiment,
             task.trials(1),
             target,
             label=label,
             success_radius_m=task.success_radius_m,
             time_limit_ticks=task.time_limit_ticks,
             write_trajectories=False,
-            grid_title=f"no-bearing, {label}: genome {path.name}, on the 5 start headings of the 10 m arena",
+            grid_title=f"{experiment}, {label}: genome {path.name}, on {trials}",
         )
         written.append((method, path, target / "grid.png"))
     return written

@@ -29,6 +29,7 @@ PAPER_IBUG = {
     "traj_astar_median": 1.69,
     "label": "I-Bug 2, paper (ARGoS, 209 mazes)",
 }
+MARKER = ".neatnav-report"  # the file that marks a directory as a report (report.build writes it)
 # Columns a report reads; each must parse as a number in every row used.
 GENERATION_NUMERIC = ("generation", "best", "mean", "species", "solved")
 TEST_NUMERIC = ("generation", "success_rate", "traj_astar_mean", "traj_astar_median")
@@ -44,6 +45,7 @@ class RunData:
     tests: list[dict[str, str]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)  # why the run is incomplete (empty = complete)
     name: str = ""  # the path relative to the report root, e.g. "neat-gru/seed_003"
+    best_file: Path | None = None  # genomes/best.json when it is a genome file of the run
 
     @property
     def key(self) -> tuple[str, str]:
@@ -138,25 +140,101 @@ def load_run(run_dir: Path, root: Path) -> RunData:
         notes += test_notes
         last = int(generations[-1]["generation"]) if generations else 0
         tests = [t for t in tests if int(float(t["generation"])) <= last]  # never ahead of the table
+    tests, test_notes = _tests_inside(run_dir, tests)
+    notes += test_notes
+    best_file, best_notes = _best_genome_file(run_dir)
+    notes += best_notes
     done = len(generations)
     if not (run_dir / "DONE").exists():
         notes.insert(0, f"in progress or stopped: {done} of {config.generations} generations")
     elif done < config.generations:
         notes.insert(0, f"DONE, but only {done} of {config.generations} generations readable")
     rel = run_dir.relative_to(root).as_posix() if run_dir != root else run_dir.name
-    return RunData(run_dir, config, generations, tests, notes, rel)
+    return RunData(run_dir, config, generations, tests, notes, printable(rel), best_file)
+
+
+def printable(text: str) -> str:
+    """A file name as text that can be written anywhere: bytes that are not UTF-8 (kept by Python as
+    surrogates) become U+FFFD."""
+    return text.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+
+
+def _leads_outside(run_dir: Path, relative: str) -> bool:
+    """A path read from a run file that is empty, absolute, climbs out ('..') or passes through a link."""
+    path = Path(relative)
+    if not relative or path.is_absolute() or ".." in path.parts:
+        return True
+    target = run_dir
+    for part in path.parts:
+        target = target / part
+        if target.is_symlink():
+            return True
+    return False
+
+
+def inside_run(run_dir: Path, relative: str) -> Path | None:
+    """`run_dir/relative` when it is a regular file inside the run reached through no link, else None:
+    paths read from run files never lead out of the run."""
+    if _leads_outside(run_dir, relative):
+        return None
+    target = run_dir / relative
+    return target if target.is_file() else None
+
+
+def _tests_inside(run_dir: Path, tests: list[dict[str, str]]) -> tuple[list[dict[str, str]], list[str]]:
+    """Test rows up to the first whose genome_file leads out of the run (that row marks the run)."""
+    for index, test in enumerate(tests):
+        if _leads_outside(run_dir, test.get("genome_file") or ""):
+            line = index + 2
+            return tests[:index], [
+                f"test_evals.csv: line {line}: genome_file leads out of the run (this and later rows ignored)"
+            ]
+    return tests, []
+
+
+def _best_genome_file(run_dir: Path) -> tuple[Path | None, list[str]]:
+    """genomes/best.json when it is a readable genome of the run; else None and a note (no content
+    of the file is repeated)."""
+    from neatgru_controller.formats import load_genome
+
+    if (
+        not (run_dir / "genomes" / "best.json").exists()
+        and not (run_dir / "genomes" / "best.json").is_symlink()
+    ):
+        return None, []
+    path = inside_run(run_dir, "genomes/best.json")
+    if path is None:
+        return None, ["genomes/best.json: not a regular file of the run (not used)"]
+    try:
+        load_genome(path)
+    except (ValueError, OSError, RecursionError) as exc:
+        return None, [f"genomes/best.json: not a genome ({type(exc).__name__}; not used)"]
+    return path, []
+
+
+def _in_report(run_dir: Path, root: Path) -> bool:
+    """A directory inside a hidden one (a half-made run `.seed_001.tmp-PID`, a report being written) or
+    inside a report (a directory holding the report marker)."""
+    rel = run_dir.relative_to(root)
+    if any(part.startswith(".") for part in rel.parts):
+        return True
+    return any((root / Path(*rel.parts[:i]) / MARKER).exists() for i in range(1, len(rel.parts) + 1))
 
 
 def find_runs(root: Path) -> list[RunData]:
-    """Every run under `root` (or `root` itself), in path order; ValueError when there is none."""
+    """Every run under `root` (or `root` itself), in path order; ValueError when there is none.
+
+    Hidden directories (half-made runs, reports being written) and reports (the report marker) are
+    not searched; a directory of any other name, `report` included, is.
+    """
     root = Path(root)
     if not root.is_dir():
         raise FileNotFoundError(f"report: {root} is not a directory")
     runs = []
     for config_path in sorted(root.rglob("config.toml")):
         run_dir = config_path.parent
-        if "report" in run_dir.relative_to(root).parts:
-            continue  # a report written inside the campaign
+        if run_dir != root and _in_report(run_dir, root):
+            continue
         runs.append(load_run(run_dir, root))
     if not runs:
         raise ValueError(f"report: no run directories (config.toml + generations.csv) under {root}")
@@ -186,13 +264,28 @@ def test_key(test: dict[str, str]) -> tuple[float, float]:
 
 
 def best_genome_path(group: list[RunData]) -> Path | None:
-    """The method's best tested genome (see `test_key`), else the best trained one."""
-    tested = [(r, t) for r in group for t in r.tests if (r.path / t["genome_file"]).exists()]
-    if tested:
-        run, test = max(tested, key=lambda rt: test_key(rt[1]))
-        return run.path / test["genome_file"]
-    trained = [r for r in group if r.generations and (r.path / "genomes" / "best.json").exists()]
+    """The method's best tested genome (see `test_key`), else the best trained one.
+
+    Only genome files inside their run are candidates; one that does not read as a genome is skipped
+    (its run is marked) and the next best is taken.
+    """
+    from neatgru_controller.formats import load_genome
+
+    tested = [(r, t) for r in group for t in r.tests]
+    for run, test in sorted(tested, key=lambda rt: test_key(rt[1]), reverse=True):
+        path = inside_run(run.path, test["genome_file"])
+        if path is None:
+            continue
+        try:
+            load_genome(path)
+        except (ValueError, OSError, RecursionError) as exc:
+            note = f"{test['genome_file']}: not a genome ({type(exc).__name__}; not used)"
+            if note not in run.notes:
+                run.notes.append(printable(note))
+            continue
+        return path
+    trained = [r for r in group if r.generations and r.best_file is not None]
     if not trained:
         return None
     best = max(trained, key=lambda r: float(r.column("best").max()) if r.generations else -math.inf)
-    return best.path / "genomes" / "best.json"
+    return best.best_file

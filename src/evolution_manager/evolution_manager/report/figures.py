@@ -20,10 +20,15 @@ from evolution_manager.report.tables import beats, write_csv
 METHOD_COLORS = {"neat": "tab:blue", "neat-gru": "tab:orange"}
 METHOD_MARKERS = {"neat": "o", "neat-gru": "^"}
 WINNER_COLORS = {0: "#b0b0b0", 2: "tab:green", 3: "tab:purple"}  # not a winner / 2-metric / 3-metric
-FITNESS_UNITS = {
-    "bearing": "fitness (1/√(traj/A*), trial mean; dimensionless)",
-    "no-bearing": "fitness ((L − d)³, m³)",
-}
+
+
+def fitness_units(experiment: str) -> str:
+    """The fitness axis label of an experiment (`Experiment.fitness_units`)."""
+    from evolution_manager.experiment.registry import get_experiment
+
+    return get_experiment(experiment).fitness_units
+
+
 RATIO_LABEL = "trajectory length / A* length (ratio, 1 = A*)"
 
 
@@ -89,7 +94,7 @@ def fitness_figure(runs: list[RunData], experiment: str, out: Path, note: str = 
     mean_rows = _band_plot(right, runs, "mean")
     for ax, what in ((left, "best genome of the generation"), (right, "population mean")):
         ax.set_xlabel("generation")
-        ax.set_ylabel(FITNESS_UNITS.get(experiment, "fitness"))
+        ax.set_ylabel(fitness_units(experiment))
         ax.set_title(what, fontsize=10)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
@@ -126,8 +131,11 @@ def species_figure(runs: list[RunData], experiment: str, out: Path, note: str = 
     return [png, csv_path]
 
 
-def max_so_far_figure(runs: list[RunData], out: Path, note: str = "") -> list[Path]:
-    """No-bearing: each run's maximum fitness so far (one line per run), solved runs marked."""
+def max_so_far_figure(
+    runs: list[RunData], out: Path, note: str = "", experiment: str = "no-bearing"
+) -> list[Path]:
+    """An experiment without a test set (no-bearing): each run's maximum fitness so far (one line per
+    run), solved runs marked."""
     figure = _figure()
     ax = figure.subplots()
     rows = []
@@ -154,13 +162,13 @@ def max_so_far_figure(runs: list[RunData], out: Path, note: str = "") -> list[Pa
         [], [], marker="*", ms=11, color="white", mec="k", ls="", label="first generation solved (5/5 trials)"
     )
     ax.set_xlabel("generation")
-    ax.set_ylabel(FITNESS_UNITS["no-bearing"].replace("fitness", "maximum fitness so far"))
+    ax.set_ylabel(fitness_units(experiment).replace("fitness", "maximum fitness so far"))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     png = _save(
-        figure, out / "max_so_far_no-bearing.png", "no-bearing: maximum fitness so far, per run", note
+        figure, out / f"max_so_far_{experiment}.png", f"{experiment}: maximum fitness so far, per run", note
     )
-    csv_path = out / "max_so_far_no-bearing.csv"
+    csv_path = out / f"max_so_far_{experiment}.csv"
     write_csv(csv_path, ["run", "method", "generation", "max_fitness_so_far"], rows)
     return [png, csv_path]
 

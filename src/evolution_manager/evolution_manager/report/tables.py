@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from evolution_manager.experiment.registry import get_experiment
 from evolution_manager.report.discovery import RunData, test_key
 from evolution_manager.report.series import quartiles
 from evolution_manager.report.stats import fisher_exact, mann_whitney_u, wilson_interval
@@ -211,7 +212,7 @@ def runs_table(runs: list[RunData], reference: dict[str, Any] | None) -> Table:
         best = float(run.column("best").max()) if run.generations else math.nan
         solved = next((int(g["generation"]) for g in run.generations if g.get("solved") == "1"), None)
         top = max(run.tests, key=test_key, default=None)
-        bearing = run.config.experiment == "bearing"
+        bearing = get_experiment(run.config.experiment).test_set  # winners against the reference
         rows.append(
             [
                 run.name,
@@ -234,7 +235,7 @@ def runs_table(runs: list[RunData], reference: dict[str, Any] | None) -> Table:
     return Table("runs", "Every run", header, rows)
 
 
-def solved_table(groups: dict[str, list[RunData]]) -> Table:
+def solved_table(groups: dict[str, list[RunData]], experiment: str = "no-bearing") -> Table:
     """No-bearing: runs that solved the task (all 5 trials reached in one generation), per method."""
     header = [
         "method",
@@ -272,4 +273,5 @@ def solved_table(groups: dict[str, list[RunData]]) -> Table:
         p = fisher_exact([[k1, n1 - k1], [k2, n2 - k2]])
         rows.append([f"Fisher exact test {m1} vs {m2}: two-sided p", "", p, "", "", "", "", ""])
         note += " Last row: Fisher's exact test (p-value in the count column)."
-    return Table("solved_no-bearing", "No-bearing: solved runs per method", header, rows, note)
+    title = f"{experiment[:1].upper()}{experiment[1:]}: solved runs per method"
+    return Table(f"solved_{experiment}", title, header, rows, note)

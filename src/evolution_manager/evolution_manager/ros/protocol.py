@@ -48,6 +48,8 @@ def decode_message(text: str, required: tuple[str, ...], topic: str) -> dict[str
         payload = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{topic}: not JSON ({exc.msg} at char {exc.pos})") from exc
+    except (ValueError, RecursionError) as exc:  # an integer of 5000 digits, 100k nested '[': any peer
+        raise ValueError(f"{topic}: not acceptable JSON ({type(exc).__name__})") from None
     if not isinstance(payload, dict):
         raise ValueError(f"{topic}: expected a JSON object")
     missing = [key for key in required if key not in payload]

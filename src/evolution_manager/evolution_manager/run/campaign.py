@@ -25,7 +25,7 @@ import tomli_w
 
 from evolution_manager.evaluation.lifeline import die_with_parent
 from evolution_manager.run.atomic import atomic_write_text
-from evolution_manager.run.config import RunConfig
+from evolution_manager.run.config import OMITTED_WHEN_DEFAULT, RunConfig
 from evolution_manager.run.extend import extended_spec
 from evolution_manager.run.progress import CampaignProgress, available_cores, thread_budget
 
@@ -196,7 +196,9 @@ def make_spec(
     fields = {
         k: v
         for k, v in asdict(replace(base, **template)).items()
-        if k not in ("experiment", "method", "seed", "neat", "sources") and v is not None  # TOML has no null
+        if k not in ("experiment", "method", "seed", "neat", "sources")
+        and v is not None  # TOML has no null
+        and not (k in OMITTED_WHEN_DEFAULT and v == OMITTED_WHEN_DEFAULT[k])  # campaign.toml as before
     }
     fields["backend"] = "inprocess"  # one core per run: the pool already uses every core
     fields["workers"] = 0

@@ -19,13 +19,6 @@ import tomli_w
 from evolution_manager.run.atomic import atomic_write_text
 
 METHODS = ("neat", "neat-gru")
-DEFAULT_PRESETS = {
-    ("bearing", "neat-gru"): "ap_35",
-    ("bearing", "neat"): "ap_39",
-    ("no-bearing", "neat-gru"): "ap_4_nb",
-    ("no-bearing", "neat"): "ap_5_nb",
-}
-DEFAULT_GENERATIONS = {"bearing": 1000, "no-bearing": 5000}
 # Left out of the digest: results do not depend on them (backend, workers), or a run may be extended
 # (generations: nothing before the last generation depends on the count; `evolve --resume --generations`).
 NOT_IN_DIGEST = ("backend", "workers", "generations")
@@ -45,7 +38,11 @@ _FIELD_TYPES: dict[str, type] = {
     "test_every": int,
     "test_envs": str,
     "test_limit": int,
+    "objective": str,
 }
+# Written to config.toml (and so in the digest) only when set to another value: the files and digests of
+# runs made before the option existed stay as they were.
+OMITTED_WHEN_DEFAULT = {"objective": "fitness"}
 
 
 @dataclass
@@ -68,18 +65,22 @@ class RunConfig:
     test_every: int = 25
     test_envs: str = ""  # "" = ../shared/datasets/kim209/envs; "none" = no test evaluations
     test_limit: int = 0  # 0 = every test environment
+    objective: str = "fitness"  # what the search maximises (evaluation.objective): the task's fitness
     neat: dict[str, Any] = field(default_factory=dict)  # resolved NEAT parameters (filled at start)
     sources: dict[str, str] = field(default_factory=dict)  # where each resolved value came from
 
     def validate(self, source: str = "config") -> RunConfig:
         """Check every option; returns self, or ValueError naming `source` and the field."""
-        from neatgru_controller.task_io import EXPERIMENTS
-
         from evolution_manager.evaluation.evaluator import BACKENDS
+        from evolution_manager.evaluation.objective import objective_names
+        from evolution_manager.experiment.bounds import MAX_TIME_LIMIT_S
         from evolution_manager.experiment.fitness import AGGREGATIONS
+        from evolution_manager.experiment.registry import experiment_names
 
+        experiments, objectives = experiment_names(), objective_names()
         checks = [
-            ("experiment", self.experiment in EXPERIMENTS, f"one of {', '.join(EXPERIMENTS)}"),
+            ("experiment", self.experiment in experiments, f"one of {', '.join(experiments)}"),
+            ("objective", self.objective in objectives, f"one of {', '.join(objectives)}"),
             ("method", self.method in METHODS, f"one of {', '.join(METHODS)}"),
             ("backend", self.backend in BACKENDS, f"one of {', '.join(BACKENDS)}"),
             ("aggregation", self.aggregation in AGGREGATIONS, f"one of {', '.join(AGGREGATIONS)}"),
@@ -88,7 +89,7 @@ class RunConfig:
             ("checkpoint_every", self.checkpoint_every >= 1, ">= 1"),
             ("test_every", self.test_every >= 1, ">= 1"),
             ("trials", self.trials >= 0, ">= 0"),
-            ("time_limit_s", self.time_limit_s >= 0, ">= 0"),
+            ("time_limit_s", 0 <= self.time_limit_s <= MAX_TIME_LIMIT_S, f"in 0..{MAX_TIME_LIMIT_S:g} s"),
             ("workers", self.workers >= 0, ">= 0"),
             ("test_limit", self.test_limit >= 0, ">= 0"),
         ]
@@ -99,12 +100,24 @@ class RunConfig:
 
     @property
     def preset(self) -> str:
-        """The NEAT preset name or file: `neat_config`, or the paper's preset for experiment and method."""
-        return self.neat_config or DEFAULT_PRESETS[(self.experiment, self.method)]
+        """The NEAT preset name or file: `neat_config`, or the experiment's preset for the method."""
+        return self.neat_config or self.default_preset
+
+    @property
+    def default_preset(self) -> str:
+        """The experiment's NEAT preset for the run's method (the paper's: ap_35, ap_39, ap_4_nb, ap_5_nb)."""
+        from evolution_manager.experiment.registry import get_experiment
+
+        return get_experiment(self.experiment).preset(self.method)
 
     def to_toml_dict(self) -> dict[str, Any]:
         """The `[run]`, `[neat]` (and `[sources]` when known) tables of `config.toml`."""
-        run = {k: v for k, v in asdict(self).items() if k not in ("neat", "sources")}
+        run = {
+            k: v
+            for k, v in asdict(self).items()
+            if k not in ("neat", "sources")
+            and (k not in OMITTED_WHEN_DEFAULT or v != OMITTED_WHEN_DEFAULT[k])
+        }
         sources = {"sources": dict(self.sources)} if self.sources else {}
         return {"run": run, "neat": dict(self.neat), **sources}
 

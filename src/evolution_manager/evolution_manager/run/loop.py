@@ -18,14 +18,16 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol, TextIO
 
 import numpy as np
 from neatgru_controller.genome import Genome
 
-from evolution_manager.evaluation.evaluator import EvaluationInfo, Evaluator, make_evaluator
+from evolution_manager.evaluation.evaluator import Evaluation, Evaluator, make_evaluator
+from evolution_manager.evaluation.objective import make_objective
+from evolution_manager.experiment.registry import get_experiment
 from evolution_manager.experiment.tasks import (
     BEARING_TICKS,
     TEST_RADIUS_M,
@@ -38,7 +40,7 @@ from evolution_manager.experiment.tasks import (
 )
 from evolution_manager.run import population_adapter as popa
 from evolution_manager.run.atomic import atomic_write_text
-from evolution_manager.run.checkpoint import load_latest_checkpoint
+from evolution_manager.run.checkpoint import check_loop_state, load_latest_checkpoint
 from evolution_manager.run.config import RunConfig
 from evolution_manager.run.csvlog import rewrite, truncated_text
 from evolution_manager.run.genome_codec import genome_from_dict, genome_to_dict, write_genome_files
@@ -49,53 +51,19 @@ from evolution_manager.run.reporters import (
     RunLogReporter,
     StdoutReporter,
 )
+from evolution_manager.run.rows import FITNESS_COLUMNS as FITNESS_COLUMNS  # re-exported (tests, callers)
+from evolution_manager.run.rows import GENERATION_COLUMNS, TEST_COLUMNS, GenerationRow, TestRow
 from evolution_manager.run.rundir import (
     RunDirError,
     check_new_run_dir,
     create_run_dir,
     lock_run_dir,
+    refuse_links,
     remove_stale_temporaries,
 )
 from evolution_manager.run.runlog import RunLog
 from evolution_manager.run.stopping import RunStopped, stop_on_signals, stop_requested
 
-GENERATION_COLUMNS = [
-    "generation",
-    "best",
-    "mean",
-    "median",
-    "min",
-    "best_genome_id",
-    "max_successes",
-    "mean_successes",
-    "solved",
-    "species",
-    "mean_nodes",
-    "mean_hidden_nodes",
-    "mean_gru_nodes",
-    "mean_connections",
-    "eval_s",
-    "robot_steps",
-    "robot_steps_per_s",
-    "generation_s",
-]
-FITNESS_COLUMNS = GENERATION_COLUMNS[: GENERATION_COLUMNS.index("eval_s")]  # identical after a resume
-TEST_COLUMNS = [
-    "generation",
-    "label",
-    "source_generation",
-    "rank",
-    "genome_id",
-    "train_fitness",
-    "finishes",
-    "n_envs",
-    "success_rate",
-    "traj_astar_mean",
-    "traj_astar_median",
-    "mean_fitness",
-    "crashes",
-    "genome_file",
-]
 WARM_UP_TICKS = 3  # ticks of the warm-up episodes: tick 1, then the controllers act (see _warm_up)
 TOPS_KEPT = (3, 2, 1)  # test picks: top 3 of this generation, top 2 of the previous, top 1 two back
 
@@ -203,6 +171,7 @@ def resume_run(out_dir: Path, **options: Any) -> Path:
     out_dir = Path(out_dir)
     if not out_dir.is_dir():
         raise FileNotFoundError(f"{out_dir}: run directory does not exist")
+    refuse_links(out_dir)  # a planted link is refused, never followed (the lock is opened O_NOFOLLOW)
     with lock_run_dir(out_dir), stop_on_signals():
         remove_stale_temporaries(out_dir)
         return _resume_run(out_dir, **options)
@@ -285,6 +254,7 @@ class Evolution:
         self.runlog = RunLog(out_dir / "runlog.mcap")
         self._test_set: TrialSet | None = None
         self._evaluator: Evaluator | None = None
+        self.objective = make_objective(config.objective)  # what the search is told, from each Evaluation
         self._reporters: list[Reporter] = []
         self._user_reporters = list(reporters)
 
@@ -313,8 +283,11 @@ class Evolution:
         """Load the newest checkpoint and cut every file back to it (validating all before rewriting)."""
         self._check_test_envs()
         digest = self.config.digest()
-        found = load_latest_checkpoint(self.dir, digest)
+        found = load_latest_checkpoint(self.dir, digest, say=self.out.say)
         generation = found[0] if found else 0
+        if found:  # every loop field against the checkpoint and config.toml, before any file is touched
+            where = f"{self.dir}/checkpoints"
+            check_loop_state(found[1].get("loop"), generation, self.config.generations, where)
         # Validate every file first; only then rewrite anything (a corrupt run dir stays untouched).
         generations_text = truncated_text(
             self.dir / "generations.csv", GENERATION_COLUMNS, generation, required=generation
@@ -326,8 +299,10 @@ class Evolution:
             try:
                 population = self.hooks.restore_population(self.config, state["population"])
                 loop = LoopState(**state["loop"])
-            except (KeyError, TypeError) as exc:
-                raise RunDirError(f"{self.dir}/checkpoints: incompatible checkpoint state ({exc})") from None
+                self.objective.load_state_dict(state.get("objective", {}))
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError, RecursionError) as exc:
+                problem = f"incompatible checkpoint state ({exc!s:.200})"
+                raise RunDirError(f"{self.dir}/checkpoints: {problem}") from None
         else:
             population, loop = self.hooks.new_population(self.config), LoopState()
         if (self.dir / "DONE").exists() and loop.generation >= self.config.generations:
@@ -407,24 +382,27 @@ class Evolution:
 
     @property
     def _tests_enabled(self) -> bool:
-        return self.config.experiment == "bearing" and self.config.test_envs.lower() != "none"
+        return get_experiment(self.config.experiment).test_set and self.config.test_envs.lower() != "none"
 
     def _one_generation(self, generation: int) -> None:
         started = time.perf_counter()
         assert self.population is not None and self._evaluator is not None
         genomes = list(self.population.ask())
-        fitness = np.asarray(self._evaluator.evaluate(genomes, self.task, generation), dtype=np.float64)
-        info = self._evaluator.last
+        evaluation = self._evaluator.evaluate(genomes, self.task, generation)
+        # The objective plugs in after the evaluation (the task's fitness by default): backends never see it.
+        evaluation = replace(evaluation, fitness=self.objective.scores(evaluation, genomes, generation))
+        fitness = np.asarray(evaluation.fitness, dtype=np.float64)
         order = np.argsort(-fitness, kind="stable")  # ties keep population order: deterministic
         # Record the evaluated genomes (and their species count) before tell() breeds the next generation.
         self._remember(generation, genomes, fitness, order)
-        row = self._generation_row(generation, genomes, fitness, order, info)
+        species = popa.species_count(self.population)
         self.population.tell(fitness)
         if self._tests_enabled and generation % self.config.test_every == 0:
             self._test_evaluation(generation)
-        row["generation_s"] = time.perf_counter() - started
+        seconds = time.perf_counter() - started
+        row = generation_row(generation, genomes, evaluation, order, species, seconds)
         self.state.generation = generation
-        self.state.elapsed_s += row["generation_s"]
+        self.state.elapsed_s += row.generation_s
         for reporter in self._reporters:
             reporter.generation(row)
 
@@ -441,34 +419,6 @@ class Evolution:
         if self.state.best is None or float(fitness[champion]) > float(self.state.best[1]):
             self.state.best = [generation, float(fitness[champion]), genome_to_dict(genomes[champion])]
             write_genome_files(genomes[champion], self.dir / "genomes" / "best")
-
-    def _generation_row(
-        self,
-        generation: int,
-        genomes: list[Genome],
-        fitness: np.ndarray,
-        order: np.ndarray,
-        info: EvaluationInfo | None,
-    ) -> dict[str, Any]:
-        successes = info.outcomes.success.sum(axis=1) if info is not None else np.zeros(len(genomes))
-        n_trials = info.outcomes.success.shape[1] if info is not None else 0
-        sizes = _genome_sizes(genomes)
-        return {
-            "generation": generation,
-            "best": float(fitness[order[0]]),
-            "mean": float(fitness.mean()),
-            "median": float(np.median(fitness)),
-            "min": float(fitness.min()),
-            "best_genome_id": getattr(genomes[int(order[0])], "id", int(order[0])),
-            "max_successes": int(successes.max()),
-            "mean_successes": float(successes.mean()),
-            "solved": int(n_trials > 0 and bool((successes == n_trials).any())),
-            "species": popa.species_count(self.population),
-            **sizes,
-            "eval_s": float(info.seconds) if info else 0.0,
-            "robot_steps": int(info.robot_steps) if info else 0,
-            "robot_steps_per_s": float(info.robot_steps_per_s) if info else 0.0,
-        }
 
     # ---- test-set evaluation ------------------------------------------------------------------------------
     def _test_picks(self, generation: int) -> list[TestPick]:
@@ -511,22 +461,22 @@ class Evolution:
         for i, pick in enumerate(picks):
             write_genome_files(genomes[i], self.dir / "genomes" / "tested" / pick.label)
             rows.append(
-                {
-                    "generation": generation,
-                    "label": pick.label,
-                    "source_generation": pick.source_generation,
-                    "rank": pick.rank,
-                    "genome_id": getattr(genomes[i], "id", -1),
-                    "train_fitness": pick.train_fitness,
-                    "finishes": int(metrics["finishes"][i]),
-                    "n_envs": trials.n_trials,
-                    "success_rate": float(metrics["success_rate"][i]),
-                    "traj_astar_mean": float(metrics["traj_astar_mean"][i]),
-                    "traj_astar_median": float(metrics["traj_astar_median"][i]),
-                    "mean_fitness": float(metrics["mean_fitness"][i]),
-                    "crashes": int(metrics["crashes"][i]),
-                    "genome_file": f"genomes/tested/{pick.label}.json",
-                }
+                TestRow(
+                    generation=generation,
+                    label=pick.label,
+                    source_generation=pick.source_generation,
+                    rank=pick.rank,
+                    genome_id=getattr(genomes[i], "id", -1),
+                    train_fitness=pick.train_fitness,
+                    finishes=int(metrics["finishes"][i]),
+                    n_envs=trials.n_trials,
+                    success_rate=float(metrics["success_rate"][i]),
+                    traj_astar_mean=float(metrics["traj_astar_mean"][i]),
+                    traj_astar_median=float(metrics["traj_astar_median"][i]),
+                    mean_fitness=float(metrics["mean_fitness"][i]),
+                    crashes=int(metrics["crashes"][i]),
+                    genome_file=f"genomes/tested/{pick.label}.json",
+                )
             )
         seconds = time.perf_counter() - started
         for reporter in self._reporters:
@@ -534,11 +484,47 @@ class Evolution:
 
     # ---- checkpoint ----------------------------------------------------------------------------------------
     def _checkpoint_state(self) -> dict[str, Any]:
-        return {"population": popa.population_state(self.population), "loop": vars(self.state).copy()}
+        objective = self.objective.state_dict()  # only an objective with state adds its key
+        return {
+            "population": popa.population_state(self.population),
+            "loop": vars(self.state).copy(),
+            **({"objective": objective} if objective else {}),
+        }
 
     def _checkpoint(self) -> None:
         for reporter in self._reporters:
             reporter.checkpoint(self.state.generation)
+
+
+def generation_row(
+    generation: int,
+    genomes: list[Genome],
+    evaluation: Evaluation,
+    order: np.ndarray,
+    species: int,
+    seconds: float,
+) -> GenerationRow:
+    """The generations.csv row of an evaluated generation (`order`: genomes by fitness, best first)."""
+    fitness = evaluation.fitness
+    successes = evaluation.successes
+    n_trials = evaluation.outcomes.success.shape[1]
+    return GenerationRow(
+        generation=generation,
+        best=float(fitness[order[0]]),
+        mean=float(fitness.mean()),
+        median=float(np.median(fitness)),
+        min=float(fitness.min()),
+        best_genome_id=getattr(genomes[int(order[0])], "id", int(order[0])),
+        max_successes=int(successes.max()),
+        mean_successes=float(successes.mean()),
+        solved=int(n_trials > 0 and bool((successes == n_trials).any())),
+        species=species,
+        **_genome_sizes(genomes),
+        eval_s=float(evaluation.seconds),
+        robot_steps=int(evaluation.robot_steps),
+        robot_steps_per_s=float(evaluation.robot_steps_per_s),
+        generation_s=seconds,
+    )
 
 
 def _genome_sizes(genomes: Sequence[Genome]) -> dict[str, float]:

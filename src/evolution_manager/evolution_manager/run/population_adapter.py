@@ -23,10 +23,12 @@ def resolve_neat_params(config: RunConfig) -> dict[str, Any]:
 
 def new_population(config: RunConfig) -> Any:
     """A fresh Population of the run's `[neat]` parameters and seed, from the experiment's start genome."""
-    from neatgru_controller.population import Population, start_genome
+    from neatgru_controller.population import Population
 
-    # Start genomes of facts §1: bias + 15 sensors (bearing) or bias + range (no-bearing), 2 wheels.
-    start = start_genome(15, 2) if config.experiment == "bearing" else start_genome(1, 2)
+    from evolution_manager.experiment.registry import get_experiment
+
+    # Facts §1: bias + 15 sensors (bearing) or bias + range (no-bearing), each to the 2 wheels.
+    start = get_experiment(config.experiment).start_genome()
     return Population(_neat_from_dict(config.neat), int(config.seed), start=start)
 
 

@@ -17,20 +17,12 @@ from typing import Any, TextIO
 
 from evolution_manager.run.checkpoint import save_checkpoint
 from evolution_manager.run.csvlog import CsvLog
+from evolution_manager.run.rows import GenerationRow, TestRow
 from evolution_manager.run.runlog import RunLog
 
 # The run log keeps a summary of each generation and test row (the CSV files have every column).
-GENERATION_LOG_FIELDS = (
-    "generation",
-    "best",
-    "mean",
-    "species",
-    "mean_nodes",
-    "mean_gru_nodes",
-    "eval_s",
-    "robot_steps_per_s",
-)
-TEST_LOG_FIELDS = ("generation", "label", "success_rate", "traj_astar_mean", "traj_astar_median")
+GENERATION_LOG_FIELDS = GenerationRow.columns_where("log")
+TEST_LOG_FIELDS = TestRow.columns_where("log")
 
 
 class Reporter:

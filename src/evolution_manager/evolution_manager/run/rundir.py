@@ -6,7 +6,10 @@
 - `create_run_dir(DIR, write)`: a new run is built in a hidden sibling `.DIR.tmp-PID` (locked first), its
   first files written by `write(tmp)`, then renamed to DIR in one step. A failure (a full disk, say)
   removes the sibling and leaves no half-made run behind; a kill leaves only the hidden sibling, which
-  the next start ignores. The rename also settles two starts that race for the same DIR: one wins.
+  the next start of the same DIR removes (once its pid is gone and its lock free). The rename also
+  settles two starts that race for the same DIR: one wins.
+- `refuse_links(DIR)`: a resumed run directory holds only directories and regular files: a planted
+  symbolic link (or FIFO) is refused, never followed; the lock file is opened with O_NOFOLLOW.
 - `remove_stale_temporaries(DIR)`: the `.NAME.tmp-PID` files that a killed writer of atomic files
   (run.atomic) left behind, removed on resume (the lock guarantees no live writer owns them).
 """
@@ -16,9 +19,11 @@ from __future__ import annotations
 import contextlib
 import errno
 import fcntl
+import hashlib
 import os
 import re
 import shutil
+import stat
 from collections.abc import Callable
 from pathlib import Path
 
@@ -69,7 +74,15 @@ def lock_run_dir(run_dir: Path, *, shown_as: Path | None = None) -> RunDirLock:
     run_dir = Path(run_dir)
     shown = shown_as or run_dir
     path = run_dir / LOCK_NAME
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:  # never through a link: a planted `.lock -> FILE` would be truncated below
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise RunDirError(f"{shown / LOCK_NAME}: is a symbolic link (remove it)") from None
+        raise
+    if not stat.S_ISREG(os.fstat(fd).st_mode):
+        os.close(fd)
+        raise RunDirError(f"{shown / LOCK_NAME}: not a regular file (remove it)")
     try:
         fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except BlockingIOError:
@@ -99,7 +112,8 @@ def create_run_dir(out_dir: Path, write_first_files: Callable[[Path], None]) -> 
     out_dir = Path(out_dir)
     check_new_run_dir(out_dir)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out_dir.with_name(f".{out_dir.name}.tmp-{os.getpid()}")
+    remove_dead_creations(out_dir)
+    tmp = hidden_sibling(out_dir)
     shutil.rmtree(tmp, ignore_errors=True)  # our own pid: a leftover of this very process
     tmp.mkdir()
     lock = lock_run_dir(tmp, shown_as=out_dir)
@@ -123,6 +137,73 @@ def create_run_dir(out_dir: Path, write_first_files: Callable[[Path], None]) -> 
         raise
     lock.path = out_dir / LOCK_NAME
     return lock
+
+
+NAME_MAX = 255
+
+
+def _hidden_stem(name: str) -> str:
+    """`.NAME`, shortened (with a digest of the whole name) when `.NAME.tmp-PID` would not fit NAME_MAX."""
+    if len(os.fsencode(name)) <= NAME_MAX - 40:
+        return f".{name}"
+    digest = hashlib.sha256(os.fsencode(name)).hexdigest()[:12]
+    return f".{os.fsdecode(os.fsencode(name)[:150]).rstrip()}-{digest}"
+
+
+def hidden_sibling(path: Path, tag: str = "tmp") -> Path:
+    """The hidden `.NAME.TAG-PID` sibling a directory is built in (or moved to) before a rename; a legal
+    NAME of up to 255 bytes gets a legal sibling."""
+    path = Path(path)
+    return path.with_name(f"{_hidden_stem(path.name)}.{tag}-{os.getpid()}")
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # EPERM: it exists, owned by someone else
+        return True
+    return True
+
+
+def remove_dead_creations(out_dir: Path) -> list[Path]:
+    """Remove the hidden `.DIR.tmp-PID` siblings of `out_dir` that a killed `create_run_dir` left: those
+    whose pid is gone and whose lock nobody holds. Returns what was removed."""
+    out_dir = Path(out_dir)
+    pattern = re.compile(rf"^{re.escape(_hidden_stem(out_dir.name))}\.tmp-(\d+)$")
+    removed = []
+    parent = out_dir.parent
+    if not parent.is_dir():
+        return removed
+    for path in sorted(parent.iterdir()):
+        match = pattern.match(path.name)
+        if not match or path.is_symlink() or not path.is_dir() or _pid_alive(int(match.group(1))):
+            continue
+        try:
+            lock_run_dir(path).release()
+        except (RunDirError, OSError):
+            continue  # a live writer (or an unreadable leftover): not ours to remove
+        shutil.rmtree(path, ignore_errors=True)  # rmtree never follows links
+        removed.append(path)
+    return removed
+
+
+def refuse_links(run_dir: Path) -> None:
+    """RunDirError naming the first entry of the run directory that is not a plain directory or regular
+    file (a symbolic link, a FIFO, a device): a resume never opens, truncates or appends through one.
+    The run directory itself may be reached through a link; nothing inside it is followed."""
+    run_dir = Path(run_dir)
+    for parent, dirs, files in os.walk(run_dir):  # os.walk does not descend into linked directories
+        for name in sorted(dirs + files):
+            path = Path(parent) / name
+            mode = path.lstat().st_mode
+            if stat.S_ISLNK(mode):
+                raise RunDirError(
+                    f"{path}: a symbolic link in the run directory (neatnav follows none; remove it)"
+                )
+            if not (stat.S_ISDIR(mode) or stat.S_ISREG(mode)):
+                raise RunDirError(f"{path}: not a regular file or directory (remove it)")
 
 
 def remove_stale_temporaries(run_dir: Path) -> list[Path]:

@@ -22,36 +22,12 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
 from evolution_manager.run.atomic import atomic_write_bytes
+from evolution_manager.run.rows import GenerationRow, TestRow
 
 PROFILE = ""  # plain MCAP profile: JSON messages described by JSON schemas
 TOPICS: dict[str, dict[str, Any]] = {
-    "/neatnav/generation": {
-        "title": "neatnav.Generation",
-        "type": "object",
-        "properties": {
-            "generation": {"type": "integer"},
-            "best": {"type": "number"},
-            "mean": {"type": "number"},
-            "species": {"type": "integer"},
-            "mean_nodes": {"type": "number"},
-            "mean_gru_nodes": {"type": "number"},
-            "eval_s": {"type": "number"},
-            "robot_steps_per_s": {"type": "number"},
-        },
-        "required": ["generation", "best", "mean"],
-    },
-    "/neatnav/test_eval": {
-        "title": "neatnav.TestEval",
-        "type": "object",
-        "properties": {
-            "generation": {"type": "integer"},
-            "label": {"type": "string"},
-            "success_rate": {"type": "number"},
-            "traj_astar_mean": {"type": "number"},
-            "traj_astar_median": {"type": "number"},
-        },
-        "required": ["generation", "label"],
-    },
+    "/neatnav/generation": GenerationRow.log_schema(),
+    "/neatnav/test_eval": TestRow.log_schema(),
     "/neatnav/event": {
         "title": "neatnav.Event",
         "type": "object",

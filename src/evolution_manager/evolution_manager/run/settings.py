@@ -11,6 +11,9 @@ A run's population size, generation count and trials per generation exist both a
 3. the `--config` file: only the keys it sets (a TOML `[neat]` table; its own `preset = "…"` key, else the
    paper's preset, supplies the rest; an original `.ne` file sets every key);
 4. options: the run options that are set (not None / 0), e.g. the command-line flags.
+Where no `--config` is given, an experiment whose own generations or trials (`Experiment.generations`,
+`trials_per_generation`) differ from its preset's num_gens / num_trials gets its own (not the paper's:
+their presets agree with them).
 
 The run directory's `config.toml` then holds the resolved values in both tables (they agree) and a
 `[sources]` table naming where each came from. A `--config` key that an option overrides with another value
@@ -23,7 +26,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from evolution_manager.run.config import DEFAULT_PRESETS, RunConfig
+from evolution_manager.experiment.registry import get_experiment
+from evolution_manager.run.config import RunConfig
 
 # (run option, its command-line flag, the NEAT key it aliases)
 ALIASES = (
@@ -31,7 +35,6 @@ ALIASES = (
     ("generations", "--generations", "num_gens"),
     ("trials", "--trials", "num_trials"),
 )
-DEFAULT_TIME_LIMIT_S = {"bearing": 300.0, "no-bearing": 80.0}
 MIN_POPULATION = 2
 
 
@@ -55,7 +58,7 @@ def _neat_layers(config: RunConfig) -> tuple[Any, dict[str, str], str | None]:
         read_config_text,
     )
 
-    default_preset = DEFAULT_PRESETS[(config.experiment, config.method)]
+    default_preset = config.default_preset
     spec = config.neat_config
     keys = list(PRESETS[default_preset].to_dict())
     if not spec or spec in PRESETS:
@@ -84,12 +87,17 @@ def resolve_settings(config: RunConfig) -> ResolvedSettings:
     run: dict[str, Any] = {}
     sources = {f"neat.{key}": source for key, source in neat_sources.items()}
     notes: list[str] = []
+    experiment = get_experiment(config.experiment)
+    # The experiment's own defaults where its preset is used as it is (the paper's presets agree with them).
+    own = {"generations": experiment.generations, "trials": experiment.trials_per_generation}
     for option, flag, key in ALIASES:
         given = getattr(config, option)
         if given:  # 0 (or None) = not set
             value, source = int(given), f"option {flag}"
             if explicit is not None and neat_sources[key] == explicit and neat[key] != value:
                 notes.append(f"{flag} {value} overrides {key} = {neat[key]} from {explicit}")
+        elif explicit is None and option in own and own[option] != neat[key]:
+            value, source = int(own[option]), f"default of the {experiment.name} experiment"
         else:
             value, source = int(neat[key]), neat_sources[key]
         run[option] = neat[key] = value
@@ -103,8 +111,8 @@ def resolve_settings(config: RunConfig) -> ResolvedSettings:
     if config.time_limit_s:
         run["time_limit_s"], sources["run.time_limit_s"] = float(config.time_limit_s), "option --time-limit-s"
     else:
-        run["time_limit_s"] = DEFAULT_TIME_LIMIT_S[config.experiment]
-        sources["run.time_limit_s"] = f"default of the {config.experiment} experiment"
+        run["time_limit_s"] = experiment.time_limit_s
+        sources["run.time_limit_s"] = f"default of the {experiment.name} experiment"
     return ResolvedSettings(neat, run, sources, notes)
 
 

@@ -5,17 +5,18 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from neatnav.argtypes import non_negative_int, positive_int
+from neatnav.argtypes import experiment_names, non_negative_int, positive_int
 from neatnav.ray_options import add_ray_address, join_ray
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from neatgru_controller.task_io import EXPERIMENTS
-
     from neatnav.commands.evolve import add_run_options
 
     parser.add_argument(
-        "--experiment", choices=EXPERIMENTS, required=True, help="bearing (maze navigation) or no-bearing"
+        "--experiment",
+        choices=experiment_names(),
+        required=True,
+        help="bearing (maze navigation) or no-bearing",
     )
     parser.add_argument(
         "--out", type=Path, required=True, metavar="DIR", help="campaign directory (running again resumes it)"
@@ -52,7 +53,9 @@ def run(args: argparse.Namespace) -> int:
 
     from neatnav.commands.evolve import print_overrides, run_settings
 
-    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    methods = [m.strip() for m in args.methods.split(",")]
+    if not all(methods):  # 'neat-gru,' or 'neat,,neat-gru': an empty item is a typo, never ignored
+        raise ValueError(f"--methods: empty method name in {args.methods!r} (expected {', '.join(METHODS)})")
     unknown = [m for m in methods if m not in METHODS]
     if not methods or unknown:
         raise ValueError(f"--methods: unknown method(s) {unknown or methods} (expected {', '.join(METHODS)})")

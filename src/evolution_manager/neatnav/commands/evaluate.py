@@ -21,9 +21,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from neatgru_controller.task_io import EXPERIMENTS
-
-from neatnav.argtypes import existing_file, positive_float
+from neatnav.argtypes import existing_file, experiment_names, positive_float
 from neatnav.parsers import add_time_limit_s
 
 
@@ -51,7 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--experiment",
-        choices=EXPERIMENTS,
+        choices=experiment_names(),
         help="controller I/O (default: by input count, 16 bearing, 2 no-bearing)",
     )
     add_time_limit_s(
@@ -76,10 +74,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def _folder_name(text: str) -> str:
+    """`text` as one file-safe folder name: letters, digits, '-', '_' and '.', no leading dot ('..' and
+    hidden names cannot be made), "genome" when nothing is left."""
+    safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in text).lstrip(".")
+    return safe or "genome"
+
+
 def genome_names(paths: list[Path]) -> list[str]:
-    """Output folder per genome: the file stem, or parent_stem when two genomes share a stem."""
-    stems = [p.stem for p in paths]
-    names = [f"{p.parent.name}_{p.stem}" if stems.count(p.stem) > 1 else p.stem for p in paths]
+    """Output folder per genome: the file stem, or parent_stem when two genomes share a stem; always one
+    file-safe component (see `_folder_name`), so every genome writes inside --out."""
+    stems = [_folder_name(p.stem) for p in paths]
+    names = [
+        _folder_name(f"{p.parent.name}_{stem}") if stems.count(stem) > 1 else stem
+        for p, stem in zip(paths, stems, strict=True)
+    ]
     seen: dict[str, int] = {}
     unique = []
     for name in names:
@@ -89,14 +98,16 @@ def genome_names(paths: list[Path]) -> list[str]:
 
 
 def _load_envs(args: argparse.Namespace, experiment: str) -> list[Any]:
-    if experiment == "no-bearing":
-        if args.envs:
-            raise ValueError("--envs: the no-bearing experiment always runs the empty 10 m arena (5 yaws)")
-        from evolution_manager.experiment.tasks import no_bearing_environments
+    from evolution_manager.experiment.registry import get_experiment
 
-        return no_bearing_environments()
+    spec = get_experiment(experiment)
+    own = spec.evaluation_environments()
+    if own is not None:  # the experiment runs its own trials (no-bearing: the arena at its 5 yaws)
+        if args.envs:
+            raise ValueError(f"--envs: the {experiment} experiment always runs {spec.trials_description}")
+        return own
     if not args.envs:
-        raise ValueError("--envs: the bearing experiment needs environment files or directories")
+        raise ValueError(f"--envs: the {experiment} experiment needs environment files or directories")
     from footbot_sim.envset import load_environment_set  # the same expansion and order as `neatnav ibug`
 
     return load_environment_set(args.envs)
@@ -175,8 +186,11 @@ def _write_genome_table(path: Path, summaries: list[tuple[str, dict[str, Any]]])
 
 
 def _print_table(summaries: list[tuple[str, dict[str, Any]]], experiment: str) -> None:
+    from evolution_manager.experiment.registry import get_experiment
+
+    fitness = get_experiment(experiment).summary_fitness  # the experiment's own fitness, if it adds one
     header = f"{'genome':<16} {'n':>4} {'success':>8} {'mean T':>8} {'median T':>9} {'crashed':>8}"
-    if experiment == "no-bearing":
+    if fitness:
         header += f" {'fitness':>9}  final distance (m) per trial"
     print(header)
     for name, s in summaries:
@@ -184,7 +198,7 @@ def _print_table(summaries: list[tuple[str, dict[str, Any]]], experiment: str) -
             f"{name:<16} {s['n']:>4} {100 * s['success_rate']:>7.1f}% {s['traj_astar_mean']:>8.4f} "
             f"{s['traj_astar_median']:>9.4f} {s['n_collided']:>8}"
         )
-        if experiment == "no-bearing":
+        if fitness:
             distances = " ".join(f"{d:.2f}" for d in s["final_distance_m"])
-            line += f" {s['no_bearing_fitness_mean']:>9.1f}  {distances}"
+            line += f" {s[fitness + '_mean']:>9.1f}  {distances}"
         print(line)

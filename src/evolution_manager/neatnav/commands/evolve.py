@@ -10,15 +10,16 @@ from typing import Any
 
 from evolution_manager.evaluation.evaluator import BACKENDS
 from evolution_manager.run.config import METHODS
-from neatgru_controller.task_io import EXPERIMENTS
 
-from neatnav.argtypes import non_negative_int, positive_float, positive_int
+from neatnav.argtypes import experiment_names, non_negative_int, objective_names, positive_int, time_limit_s
 from neatnav.ray_options import add_ray_address, join_ray
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     new_run = parser.add_argument_group("a new run (required unless --resume DIR)")
-    new_run.add_argument("--experiment", choices=EXPERIMENTS, help="bearing (maze navigation) or no-bearing")
+    new_run.add_argument(
+        "--experiment", choices=experiment_names(), help="bearing (maze navigation) or no-bearing"
+    )
     new_run.add_argument("--method", choices=METHODS, help="NEAT or NEAT-GRU")
     new_run.add_argument(
         "--seed", type=non_negative_int, metavar="N", help="run seed (everything is deterministic given it)"
@@ -76,15 +77,21 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--time-limit-s",
-        type=positive_float,
+        type=time_limit_s,
         metavar="S",
-        help="training episode limit in seconds (default: 300 bearing, 80 no-bearing)",
+        help="training episode limit in seconds, at most 3600 (default: 300 bearing, 80 no-bearing)",
     )
     parser.add_argument(
         "--aggregation",
         choices=("mean", "median"),
         default="mean",
         help="how a genome's trial fitnesses combine: mean (the paper's runs) or median",
+    )
+    parser.add_argument(
+        "--objective",
+        choices=objective_names(),
+        default="fitness",
+        help="what the search maximises: the task's fitness, or an objective of $NEATNAV_OBJECTIVES",
     )
     parser.add_argument(
         "--checkpoint-every",
@@ -181,9 +188,21 @@ def print_overrides(config: Any, command: str) -> None:
         print(f"neatnav {command}: {note}", file=sys.stderr)
 
 
+def _utf8(text: str) -> bool:
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
 def run_settings(args: argparse.Namespace) -> dict[str, Any]:
     """The RunConfig fields that `evolve` and `campaign` read from the same options."""
     test_envs = args.test_envs
+    for option, value in (("--test-envs", test_envs), ("--config", args.config)):
+        if value and not _utf8(value):  # config.toml is UTF-8: say so, not a bare codec error
+            shown = value.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+            raise ValueError(f"{option}: the path {shown!r} is not valid UTF-8 (rename it)")
     if test_envs and test_envs.lower() != "none":
         test_envs = str(Path(test_envs).resolve())  # the run may be resumed from another directory
     neat_config = args.config
@@ -194,6 +213,7 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
         generations=args.generations or 0,  # 0: from the NEAT config (evolution_manager.run.settings)
         population=args.population or 0,
         aggregation=args.aggregation,
+        objective=args.objective,
         trials=args.trials or 0,
         time_limit_s=args.time_limit_s or 0.0,
         checkpoint_every=args.checkpoint_every,

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
-from neatnav.argtypes import positive_float, positive_int, ros_name
+from neatnav.argtypes import domain_id, positive_float, positive_int, ros_name, timeout_s
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -27,7 +27,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         required=True,
         help="genome:FILE[@bearing|@no-bearing] (original text or JSON genome) or ibug",
     )
-    parser.add_argument("--record", type=Path, default=None, help="write the episode to this MCAP bag")
+    parser.add_argument(
+        "--record", type=Path, default=None, help="write the episode to this MCAP bag (a new file)"
+    )
+    parser.add_argument("--overwrite", action="store_true", help="let --record replace an existing file")
     pace = parser.add_mutually_exclusive_group()
     pace.add_argument(
         "--lockstep",
@@ -55,8 +58,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="episode length limit in 0.1 s ticks",
     )
-    parser.add_argument("--timeout", type=float, default=600.0, help="give up after this many seconds")
-    parser.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: from the pid)")
+    parser.add_argument(
+        "--timeout", type=timeout_s, default=600.0, help="give up after this many seconds (at most a week)"
+    )
+    parser.add_argument(
+        "--domain-id", type=domain_id, default=None, help="ROS_DOMAIN_ID, 0..232 (default: from the pid)"
+    )
     parser.add_argument("--log-dir", type=Path, default=None, help="node logs (default: a temp dir)")
 
 
@@ -101,6 +108,10 @@ class ProgressLine:
 def run(args: argparse.Namespace) -> int:
     from evolution_manager.ros.launch import launch_episode
 
+    if args.record is not None and (args.record.exists() or args.record.is_symlink()) and not args.overwrite:
+        raise ValueError(f"--record: {args.record} exists (give --overwrite to replace it, or another name)")
+    if args.record is not None and args.record.exists() and not args.record.is_file():
+        raise ValueError(f"--record: {args.record} is not a regular file")
     lockstep = args.rate is None
     report = launch_episode(
         args.env,

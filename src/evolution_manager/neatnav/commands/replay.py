@@ -11,7 +11,7 @@ import argparse
 import os
 from pathlib import Path
 
-from neatnav.argtypes import non_negative_int, positive_float
+from neatnav.argtypes import domain_id, positive_float
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,10 +34,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--domain-id",
-        type=non_negative_int,
+        type=domain_id,
         default=None,
         metavar="N",
-        help="ROS_DOMAIN_ID for --publish (default: from the process id)",
+        help="ROS_DOMAIN_ID for --publish, 0..232 (default: from the process id)",
     )
 
 

@@ -1,0 +1,77 @@
+"""Experiments as objects (issue 18): the registry, the paper's two, and a toy added by one module."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from evolution_manager.evaluation.evaluator import InProcessEvaluator
+from evolution_manager.experiment.registry import experiment_names, get_experiment, register_experiment
+from evolution_manager.experiment.tasks import make_task
+from neatgru_controller.formats import genome_to_dict
+from neatgru_controller.population import start_genome
+from neatgru_controller.task_io import task_io
+
+
+def test_the_paper_experiments_are_registered_with_their_defaults() -> None:
+    assert experiment_names()[:2] == ("bearing", "no-bearing")
+    bearing, no_bearing = get_experiment("bearing"), get_experiment("no-bearing")
+    assert (bearing.preset("neat-gru"), bearing.preset("neat")) == ("ap_35", "ap_39")
+    assert (no_bearing.preset("neat-gru"), no_bearing.preset("neat")) == ("ap_4_nb", "ap_5_nb")
+    assert (bearing.trials_per_generation, bearing.time_limit_s, bearing.generations) == (10, 300.0, 1000)
+    assert (no_bearing.trials_per_generation, no_bearing.time_limit_s, no_bearing.generations) == (5, 80.0, 5000)
+    assert bearing.test_set and not no_bearing.test_set
+    # facts §1: bias + 15 sensors, bias + range; the same genomes as before the experiment objects
+    assert genome_to_dict(bearing.start_genome()) == genome_to_dict(start_genome(15, 2))
+    assert genome_to_dict(no_bearing.start_genome()) == genome_to_dict(start_genome(1, 2))
+    assert get_experiment(bearing) is bearing
+    with pytest.raises(ValueError, match="unknown value 'maze'.*bearing, no-bearing"):
+        get_experiment("maze")
+    with pytest.raises(ValueError, match="no NEAT preset for method 'cma-es'"):
+        bearing.preset("cma-es")
+    with pytest.raises(ValueError, match="already registered"):
+        register_experiment(type(bearing)(**{**vars(bearing)}))
+
+
+@pytest.fixture
+def toy_plugin(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The toy experiment module named the way a user names one: $NEATNAV_EXPERIMENTS."""
+    monkeypatch.syspath_prepend(str(Path(__file__).parent))
+    monkeypatch.setenv("NEATNAV_EXPERIMENTS", "toy_experiment")
+
+
+@pytest.mark.usefixtures("toy_plugin")
+def test_a_toy_experiment_needs_one_module() -> None:
+    import toy_experiment
+
+    toy = get_experiment("toy")
+    assert toy is toy_experiment.EXPERIMENT and "toy" in experiment_names()
+    assert task_io("toy") is toy_experiment.TOY_IO  # registered with the controller I/O table too
+    task = make_task("toy", seed=4)
+    assert (task.n_trials, task.time_limit_ticks, task.spec) == (2, 30, toy)
+    genomes = [toy.start_genome() for _ in range(3)]
+    for i, genome in enumerate(genomes):
+        genome.id = i
+        genome.connections[0].weight += 0.5 * i  # three different controllers
+    evaluation = InProcessEvaluator().evaluate(genomes, task, generation=1)
+    fitness = evaluation.fitness
+    assert fitness.shape == (3,) and np.isfinite(fitness).all() and np.unique(fitness).size == 3
+    np.testing.assert_array_equal(np.asarray(evaluation), fitness)  # reads as its fitness, as before
+    assert evaluation.per_trial.shape == (3, 2) and list(evaluation) == fitness.tolist()
+
+
+@pytest.mark.usefixtures("toy_plugin")
+def test_neatnav_evolve_runs_the_toy_experiment(tmp_path: Path) -> None:
+    from neatnav.cli import main
+
+    out = tmp_path / "toy_run"
+    argv = ["evolve", "--experiment", "toy", "--method", "neat", "--seed", "1", "--population", "6"]
+    assert main([*argv, "--out", str(out), "--quiet"]) == 0
+    config = tomllib.loads((out / "config.toml").read_text())
+    # the experiment's own defaults: 3 generations of 2 trials x 3 s (its preset, ap_5_nb, says 5000 x 5)
+    assert (config["run"]["generations"], config["run"]["trials"], config["run"]["time_limit_s"]) == (3, 2, 3.0)
+    assert config["sources"]["run.generations"] == "default of the toy experiment"
+    rows = (out / "generations.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3 and (out / "DONE").exists()
