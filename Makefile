@@ -6,9 +6,10 @@ PY := $(VENV)/bin/python
 # apt-get runs as root in CI; elsewhere through sudo.
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 PACKAGES := footbot_sim ibug_controller neatgru_controller evolution_manager
-# DDS stays on loopback, on our own domain (tests pick their own per-run domain ids).
+# DDS stays on loopback. No fixed ROS_DOMAIN_ID: each launch takes a domain of its own (from its pid, see
+# evolution_manager.ros.processes.default_domain_id; tests pick their own per-run ids), so two launches
+# started through make never share one. A ROS_DOMAIN_ID set by the caller is used as it is.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
-export ROS_DOMAIN_ID ?= 57
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 
 .PHONY: all venv demo results test test-fast lint bench bench-sim bench-network bench-evolve bench-ros ibug209 clean

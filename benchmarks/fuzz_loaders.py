@@ -5,6 +5,11 @@ but many more inputs, a random (printed) seed, and every violation recorded inst
 raised. Exit status 1 when any input broke the contract.
 
     .venv/bin/python benchmarks/fuzz_loaders.py [--examples 10000] [--seed S] [--only maze_png,...]
+
+`services` (issue 24, tests/fuzz/service_fuzz.py) fuzzes the manager node's Evaluate and StartRun services
+against a live node on a domain of its own: `--requests` hostile requests per service type (10,000), each
+answered within 20 s and refused, no file quoted, the node alive, its run gone with it when it is killed.
+Select it alone with `--only services`.
 """
 
 from __future__ import annotations
@@ -75,7 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--examples", type=int, default=10000, help="inputs per loader (10000)")
     parser.add_argument("--seed", type=int, default=None, help="hypothesis seed (random, printed)")
-    parser.add_argument("--only", default="", help="comma-separated loader names")
+    parser.add_argument("--only", default="", help="comma-separated loader names (and/or services)")
+    parser.add_argument("--requests", type=int, default=10000, help="service requests per type (10000)")
     parser.add_argument(
         "--shared", type=Path, default=Path(os.environ.get("NEATNAV_SHARED", REPO.parent / "shared"))
     )
@@ -99,8 +105,36 @@ def main(argv: list[str] | None = None) -> int:
         for line in result["violations"]:
             print(f"    {line}")
         failed |= counts["violation"] > 0
+    if not args.only or "services" in args.only.split(","):
+        failed |= not run_services(args.requests, rng_seed)
     print(f"peak resident memory {baseline_rss() >> 20} MiB")
     return 1 if failed else 0
+
+
+def run_services(requests: int, rng_seed: int) -> bool:
+    """The live-node campaign of the manager's services; True when nothing broke the contract."""
+    sys.path.insert(0, str(REPO / "tests" / "ros"))
+    from footbot_sim.ros_config import apply_loopback_profile
+    from rosutil import domain_id, ros_env
+    from service_fuzz import Violation, run_service_fuzz
+
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    apply_loopback_profile(os.environ)  # this process's probe node on 127.0.0.1 too
+    domain = domain_id()
+    print(f"services: {requests} hostile requests per service type, domain {domain}", flush=True)
+    with tempfile.TemporaryDirectory(prefix="fuzz_services_") as scratch:
+        try:
+            results = run_service_fuzz(Path(scratch), domain, ros_env(domain), requests, rng_seed)
+        except Violation as exc:
+            print(f"    violation: {exc}")
+            return False
+    for kind, result in results.items():
+        counts = ", ".join(f"{k} {v}" for k, v in sorted(result["counts"].items()))
+        print(
+            f"{kind:<16}{requests:>8}  {counts}; slowest {result['slowest_s']:.3f} s, "
+            f"{result['wall_s']:.0f} s"
+        )
+    return True
 
 
 if __name__ == "__main__":

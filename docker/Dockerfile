@@ -36,5 +36,5 @@ RUN source /opt/ros/jazzy/setup.bash \
 # Defaults: I-Bug on the paper's third test environment, lockstep; override ENV_FILE / CONTROLLER / GENOME.
 ENV ENV_FILE=/shared/datasets/kim209/envs/rand_env_3.png CONTROLLER=ibug GENOME=""
 CMD source /opt/ros/jazzy/setup.bash && source /neatnav/ros2_ws/install/setup.bash \
-    && ros2 launch footbot_sim episode.launch.py env:="${ENV_FILE}" controller:="${CONTROLLER}" \
+    && ros2 launch evolution_manager episode.launch.py env:="${ENV_FILE}" controller:="${CONTROLLER}" \
        genome:="${GENOME}" lockstep:=false real_time_factor:=10.0

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 from fastdds_shm import remove_stale_fastdds_files
+from footbot_sim.ros_config import apply_loopback_profile
 
 REPO = Path(__file__).resolve().parent.parent
 SHARED = Path(os.environ.get("NEATNAV_SHARED", REPO.parent / "shared"))
@@ -18,6 +19,7 @@ SHARED = Path(os.environ.get("NEATNAV_SHARED", REPO.parent / "shared"))
 # Anything that starts ROS in the tests stays on loopback.
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+apply_loopback_profile(os.environ)  # ... with every DDS socket on 127.0.0.1 (footbot_sim.ros_config)
 
 
 @pytest.fixture(autouse=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import tomllib
 from pathlib import Path
 
@@ -21,7 +22,8 @@ def test_the_paper_experiments_are_registered_with_their_defaults() -> None:
     assert (bearing.preset("neat-gru"), bearing.preset("neat")) == ("ap_35", "ap_39")
     assert (no_bearing.preset("neat-gru"), no_bearing.preset("neat")) == ("ap_4_nb", "ap_5_nb")
     assert (bearing.trials_per_generation, bearing.time_limit_s, bearing.generations) == (10, 300.0, 1000)
-    assert (no_bearing.trials_per_generation, no_bearing.time_limit_s, no_bearing.generations) == (5, 80.0, 5000)
+    nb = no_bearing
+    assert (nb.trials_per_generation, nb.time_limit_s, nb.generations) == (5, 80.0, 5000)
     assert bearing.test_set and not no_bearing.test_set
     # facts §1: bias + 15 sensors, bias + range; the same genomes as before the experiment objects
     assert genome_to_dict(bearing.start_genome()) == genome_to_dict(start_genome(15, 2))
@@ -71,7 +73,61 @@ def test_neatnav_evolve_runs_the_toy_experiment(tmp_path: Path) -> None:
     assert main([*argv, "--out", str(out), "--quiet"]) == 0
     config = tomllib.loads((out / "config.toml").read_text())
     # the experiment's own defaults: 3 generations of 2 trials x 3 s (its preset, ap_5_nb, says 5000 x 5)
-    assert (config["run"]["generations"], config["run"]["trials"], config["run"]["time_limit_s"]) == (3, 2, 3.0)
+    run = config["run"]
+    assert (run["generations"], run["trials"], run["time_limit_s"]) == (3, 2, 3.0)
     assert config["sources"]["run.generations"] == "default of the toy experiment"
     rows = (out / "generations.csv").read_text().splitlines()
     assert len(rows) == 1 + 3 and (out / "DONE").exists()
+
+
+@pytest.mark.usefixtures("toy_plugin")
+def test_a_toy_objective_needs_one_module_and_resumes_exactly(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from evolution_manager.run.config import RunConfig
+    from evolution_manager.run.loop import FITNESS_COLUMNS, resume_run, start_run
+    from evolution_manager.run.rows import GenerationRow
+    from neatnav.cli import main
+
+    monkeypatch.setenv("NEATNAV_OBJECTIVES", "toy_objective")
+    argv = ["evolve", "--experiment", "toy", "--method", "neat", "--seed", "2", "--population", "6"]
+    assert main([*argv, "--objective", "novelty", "--out", str(tmp_path / "whole"), "--quiet"]) == 0
+
+    def config() -> RunConfig:
+        return RunConfig("toy", "neat", 2, population=6, checkpoint_every=1, objective="novelty")
+
+    start_run(config(), tmp_path / "cut", stop_after=2, progress=open(tmp_path / "log", "w"))  # noqa: SIM115
+    checkpoint = json.loads(sorted((tmp_path / "cut" / "checkpoints").glob("gen_*.json"))[-1].read_text())
+    assert len(checkpoint["state"]["objective"]["archive"]) == 2  # the objective's state travels with the run
+    resume_run(tmp_path / "cut", progress=open(tmp_path / "log", "w"))  # noqa: SIM115
+
+    def fitness_rows(run: str) -> list[list[str]]:
+        lines = (tmp_path / run / "generations.csv").read_text().splitlines()
+        header = lines[0].split(",")
+        assert header == GenerationRow.columns()
+        return [[r.split(",")[header.index(c)] for c in FITNESS_COLUMNS] for r in lines[1:]]
+
+    assert fitness_rows("cut") == fitness_rows("whole") and len(fitness_rows("whole")) == 3
+    toml = (tmp_path / "whole" / "config.toml").read_text()
+    assert 'objective = "novelty"' in toml
+    plain = tmp_path / "plain"
+    assert main([*argv, "--out", str(plain), "--quiet"]) == 0
+    assert "objective" not in (plain / "config.toml").read_text()  # the default leaves config.toml as before
+    assert fitness_rows("plain") != fitness_rows("whole")
+
+
+@pytest.mark.usefixtures("toy_plugin")
+def test_worker_processes_find_the_toy_experiment_too() -> None:
+    from evolution_manager.evaluation.evaluator import make_evaluator
+
+    toy = get_experiment("toy")
+    task = make_task("toy", seed=5)
+    genomes = [toy.start_genome() for _ in range(4)]
+    for i, genome in enumerate(genomes):
+        genome.id = i
+        genome.connections[1].weight -= 0.3 * i
+    expected = InProcessEvaluator().evaluate(genomes, task, generation=2)
+    with make_evaluator("processes", 2) as processes:  # spawned workers read $NEATNAV_EXPERIMENTS
+        got = processes.evaluate(genomes, task, generation=2)
+    np.testing.assert_array_equal(got.fitness, expected.fitness)
+    np.testing.assert_array_equal(got.outcomes.final_distance_m, expected.outcomes.final_distance_m)

@@ -271,3 +271,14 @@ def test_report_of_a_run_dir_with_non_utf8_name(tmp_path: Path) -> None:
     written = build_report(root, tmp_path / "rep", render_envs=0)
     assert "seed_\ufffd" in (tmp_path / "rep" / "index.html").read_text(encoding="utf-8")
     assert written
+
+
+def test_report_reads_no_run_table_through_a_link(tmp_path: Path) -> None:
+    root = _campaign(tmp_path / "camp")
+    secret = tmp_path / "secret.csv"
+    secret.write_text("generation,best,mean,species,solved\r\n1,SECRET,0,1,0\r\n")
+    run = root / "neat" / "seed_001"
+    (run / "generations.csv").unlink()
+    (run / "generations.csv").symlink_to(secret)
+    (loaded,) = [r for r in find_runs(root) if r.path == run]
+    assert loaded.generations == [] and any("not a regular file of the run" in n for n in loaded.notes)

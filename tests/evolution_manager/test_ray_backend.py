@@ -28,6 +28,7 @@ from evolution_manager.run.campaign import make_spec, run_campaign
 from evolution_manager.run.csvlog import read_rows
 from evolution_manager.run.loop import FITNESS_COLUMNS
 from neatgru_controller.config import PRESETS
+from neatgru_controller.episodes import EPISODE_PATH_ENV
 from neatgru_controller.population import Population, start_genome
 
 START_LIMIT_S = 90.0  # a cold local Ray on a loaded 2-core machine: ~5-15 s
@@ -146,6 +147,22 @@ def test_fitness_is_bit_identical_to_inprocess(local_ray: str, kim209_dir: Path)
         options = {"success_radius_m": TEST_RADIUS_M, "time_limit_ticks": 200}
         expected_test = inprocess.run(genomes[:3], task, test_set, **options)
         _assert_same_outcomes(ray.run(genomes[:3], task, test_set, **options), expected_test)
+
+
+def test_ray_and_processes_on_the_episode_kernel_match_the_per_tick_path(
+    local_ray: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The workers run the whole-episode kernel (the default); the reference is the per-tick path in-process.
+    task, genomes = _bearing(12, 9, 30.0, trials=3)
+    monkeypatch.setenv(EPISODE_PATH_ENV, "per-tick")
+    expected = make_evaluator("inprocess").evaluate(genomes, task, generation=4)
+    monkeypatch.setenv(EPISODE_PATH_ENV, "episode")
+    for backend in ("processes", "ray"):
+        with make_evaluator(backend, 2) as evaluator:
+            got = evaluator.evaluate(genomes, task, generation=4)
+        np.testing.assert_array_equal(got.fitness, expected.fitness, err_msg=backend)
+        _assert_same_outcomes(got.outcomes, expected.outcomes)
+    assert np.unique(expected.outcomes.path_length_m).size > 1  # not trivially equal
 
 
 def _batch_workers(marker: str) -> list[int]:

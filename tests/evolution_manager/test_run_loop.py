@@ -126,18 +126,20 @@ def test_sigkill_then_resume_matches_uninterrupted(tmp_path: Path) -> None:
 
 
 def test_test_picks_follow_the_paper(tmp_path: Path) -> None:
-    from evolution_manager.run.loop import Evolution, LoopState
+    from evolution_manager.run.loop import Evolution, LoopState, best_pick
 
     evolution = Evolution(toy_config(), tmp_path, toy_hooks(), QUIET)
     tops = [[[gen, rank, 1.0 / rank, {"g": gen, "r": rank}] for rank in (1, 2, 3)] for gen in (23, 24, 25)]
-    evolution.state = LoopState(generation=25, recent_tops=tops, best=[10, 9.0, {"old": 1}])
+    # The checkpoint form (positional lists), read into typed picks; written back the same.
+    state = {"generation": 25, "recent_tops": tops, "best": [10, 9.0, {"old": 1}]}
+    evolution.state = LoopState.from_state(state)
+    assert evolution.state.to_state() == {**state, "tested_best_generation": None, "elapsed_s": 0.0}
     labels = [p.label for p in evolution._test_picks(25)]
     assert labels == ["g25_r1", "g25_r2", "g25_r3", "g24_r1", "g24_r2", "g23_r1", "best_g10"]
-    evolution.state.recent_tops = tops
     # Unchanged all-time best since the last test: not tested again.
     assert [p.label for p in evolution._test_picks(50)][-1] == "g23_r1"
     # A new all-time best that is this generation's champion is not duplicated.
-    evolution.state.best = [25, 1.0, {"g": 25, "r": 1}]
+    evolution.state.best = best_pick(25, 1.0, {"g": 25, "r": 1})
     assert len(evolution._test_picks(75)) == 6
 
 

@@ -27,6 +27,9 @@ def ros_env(domain: int) -> dict[str, str]:
     env = dict(os.environ)
     env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    from footbot_sim.ros_config import apply_loopback_profile
+
+    apply_loopback_profile(env)  # every DDS socket on 127.0.0.1
     return env
 
 
@@ -114,3 +117,19 @@ def call(node: object, client: object, request: object, timeout_s: float = 10.0)
     rclpy.spin_until_future_complete(node, future, timeout_sec=timeout_s)  # type: ignore[arg-type]
     assert future.done(), "service call timed out"
     return future.result()
+
+
+# evolve options of a tiny run that never ends by itself (services tests start it through start_run)
+ENDLESS_RUN_ARGS = [
+    *("--experiment", "bearing", "--method", "neat", "--seed", "1", "--population", "6", "--trials", "1"),
+    *("--time-limit-s", "1", "--test-envs", "none", "--generations", "1000000", "--quiet"),
+]
+
+
+def alive(pid: int) -> bool:
+    """The process exists and is neither a zombie nor dead (SIGSTOPped counts as alive)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state not in ("Z", "X")

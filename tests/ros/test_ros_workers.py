@@ -119,7 +119,8 @@ def test_manager_node_typed_services(genomes_dir: Path, tmp_path: Path) -> None:
     paths = [str(genomes_dir / "bearing_neat_gru" / f"g{k}") for k in (1, 2)]
     log = tmp_path / "manager.log"
     manager = subprocess.Popen(
-        [sys.executable, "-m", "evolution_manager.nodes.manager_node", "--ros-args", "-p", "workers:=1"],
+        [sys.executable, "-m", "evolution_manager.nodes.manager_node", "--ros-args", "-p", "workers:=1"]
+        + ["-p", f"genome_root:={genomes_dir}"],  # genome paths only under it (issue 24)
         env=ros_env(domain),
         stdout=log.open("wb"),
         stderr=subprocess.STDOUT,

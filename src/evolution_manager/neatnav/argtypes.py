@@ -70,6 +70,16 @@ def time_limit_s(text: str) -> float:
     return _at_most(text, positive_float(text), MAX_TIME_LIMIT_S, "s")
 
 
+def time_limit_ticks(text: str) -> int:
+    """An episode limit in 0.1 s ticks: an integer in 1..36000 (MAX_TIME_LIMIT_S)."""
+    value = _integer(text)
+    if not 1 <= value <= round(MAX_TIME_LIMIT_S * 10):
+        raise argparse.ArgumentTypeError(
+            f"must be an integer in 1..{round(MAX_TIME_LIMIT_S * 10)} ticks, got {text!r}"
+        )
+    return value
+
+
 def timeout_s(text: str) -> float:
     """A wall-clock timeout in seconds: a finite number in (0, one week]."""
     return _at_most(text, positive_float(text), MAX_TIMEOUT_S, "s")

@@ -26,6 +26,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "compare the simulator with per-tick logs of the original ARGoS system",
     ),
     "ibug": ("neatnav.commands.ibug", "run the I-Bug 2 baseline on a set of environments"),
+    "bugs": (
+        "neatnav.commands.bugs",
+        "the bug-algorithm zoo (WF, Com, Com1, Bug2, Alg1, Alg2, I-Bug 2) and noise",
+    ),
     "genome": ("neatnav.commands.genome", "show, convert and render genomes"),
     "evaluate": ("neatnav.commands.evaluate", "evaluate genomes on environments"),
     "evolve": ("neatnav.commands.evolve", "run (or resume) one evolutionary run"),

@@ -5,6 +5,7 @@
 ibug_controller:
   ros__parameters:
     robot_name: bot0
+    algorithm: ibug2         # ibug2 (I-Bug 2) or a bug of the zoo: wf, com, com1, bug2, alg1, alg2
     sensor_source: scan      # scan: the ring + wedge LaserScans + status | status: status alone (exact)
     # true works (the node's clock and log times follow /clock) but adds a /clock callback per tick,
     # about 0.3 ms of CPU here, a quarter of the lockstep loop. The episode's stamps are sim time anyway.

@@ -40,6 +40,10 @@ from footbot_sim.constants import (  # noqa: E402
 )
 
 TWO_PI = 2.0 * math.pi
+# The flags of every kernel here. Without the NRT (numba's reference counting) a kernel may not allocate,
+# so the drivers pass every scratch array in; in exchange no array argument, tuple unpacking or view costs
+# an atomic increment and decrement, which took two thirds of a tick's time (perf, issue 19).
+_HOT = {"cache": True, "_nrt": False}
 CONTACT_EPS_M = 1e-9  # a disc this close to a wall counts as touching it (crash flag)
 MAX_CONTACT_ITERATIONS = 6
 MIN_PUSH_M = 1e-13  # pushes below this are rounding noise; stop iterating
@@ -53,7 +57,7 @@ MAX_SUBSTEP_M = 0.02  # kinematic model: longest unresolved move, well under the
 # command, however large, makes a tick run long. Nothing physical comes near it (I-Bug's arcs need 37 cm/s).
 HARD_WHEEL_LIMIT_CM_S = 1000.0
 # Rows of the contact scratch that drivers pass to `move_robot`: the cells within one tick's reach of a
-# disc at the clamped speeds (5 x 5 at 0.1 m cells); `wall_cells` allocates only beyond it.
+# disc at the clamped speeds (5 x 5 at 0.1 m cells); more are listed in several passes (`wall_cells`).
 CONTACT_SCRATCH_CELLS = 36
 # Robots per prange iteration in the batch kernels: they share one contact scratch.
 ROBOTS_PER_CHUNK = 16
@@ -78,13 +82,13 @@ Sensing = tuple[np.ndarray, np.ndarray, float, float, bool, bool]
 Readings = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def wrap_angle(angle: float) -> float:
     """Angle in [-π, π)."""
     return angle - TWO_PI * math.floor((angle + math.pi) / TWO_PI)
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def is_solid(solid: np.ndarray, world: int, i: int, j: int) -> bool:
     """Cell occupancy; everything outside the grid is solid."""
     if i < 0 or j < 0 or i >= solid.shape[1] or j >= solid.shape[2]:
@@ -92,7 +96,7 @@ def is_solid(solid: np.ndarray, world: int, i: int, j: int) -> bool:
     return solid[world, i, j] != 0
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def wall_margin(
     clearance: np.ndarray, world: int, left_x: float, low_y: float, cell: float, x: float, y: float
 ) -> float:
@@ -104,7 +108,7 @@ def wall_margin(
     return (clearance[world, i, j] - 1.0) * cell
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def cast_ray(
     solid: np.ndarray,
     world: int,
@@ -157,7 +161,7 @@ def cast_ray(
             t_y += delta_y
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def box_entry(
     x0: float, x1: float, y0: float, y1: float, ox: float, oy: float, inv_dx: float, inv_dy: float
 ) -> float:
@@ -190,7 +194,7 @@ def box_entry(
     return max(near, 0.0)
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def cast_ray_boxes(
     solid: np.ndarray,
     boxes: np.ndarray,
@@ -276,7 +280,7 @@ def cast_ray_boxes(
     return best if best <= length else -1.0
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def wall_cells(
     solid: np.ndarray,
     world: int,
@@ -286,44 +290,54 @@ def wall_cells(
     x: float,
     y: float,
     reach: float,
-    scratch: np.ndarray,
-) -> tuple[np.ndarray, int, float]:
-    """The solid cells within `reach` of (x, y): (rows [x0, x1, y0, y1, i, j], count, distance from (x, y)
-    to the nearest of them, inf if none). The rows are written into `scratch` [M, 6] when the search
-    window fits it (no allocation per tick), else into a new array."""
+    cells: np.ndarray,
+    first: int,
+) -> tuple[int, float, int]:
+    """The solid cells within `reach` of (x, y), in (i, j) order, into `cells` (rows [x0, x1, y0, y1, i, j]).
+
+    The search window is scanned from its position `first` until `cells` is full: returns (count, distance
+    from (x, y) to the nearest cell listed, inf if none, the window position to resume from or -1 once the
+    window is exhausted). The list lives in a scratch the driver passes, so no tick allocates; a window
+    with more cells than the scratch holds (very fast robots, tiny cells) is listed in several passes, in
+    the same order, so the contacts are the same.
+    """
     i0 = int(math.floor((x - reach - left_x) / cell))
     i1 = int(math.floor((x + reach - left_x) / cell))
     j0 = int(math.floor((y - reach - low_y) / cell))
     j1 = int(math.floor((y + reach - low_y) / cell))
-    window = (i1 - i0 + 1) * (j1 - j0 + 1)
-    cells = scratch if window <= scratch.shape[0] else np.empty((window, 6))
+    rows = j1 - j0 + 1
+    window = (i1 - i0 + 1) * rows
+    capacity = cells.shape[0]
     count = 0
     nearest = math.inf
-    for i in range(i0, i1 + 1):
+    for position in range(first, window):
+        i = i0 + position // rows
+        j = j0 + position % rows
+        if not is_solid(solid, world, i, j):
+            continue
         x0 = left_x + i * cell
         x1 = x0 + cell
         ddx = x - min(max(x, x0), x1)
-        for j in range(j0, j1 + 1):
-            if not is_solid(solid, world, i, j):
-                continue
-            y0 = low_y + j * cell
-            y1 = y0 + cell
-            ddy = y - min(max(y, y0), y1)
-            distance = math.sqrt(ddx * ddx + ddy * ddy)
-            if distance > reach:
-                continue  # out of reach for the whole tick
-            nearest = min(nearest, distance)
-            cells[count, 0] = x0
-            cells[count, 1] = x1
-            cells[count, 2] = y0
-            cells[count, 3] = y1
-            cells[count, 4] = i
-            cells[count, 5] = j
-            count += 1
-    return cells, count, nearest
+        y0 = low_y + j * cell
+        y1 = y0 + cell
+        ddy = y - min(max(y, y0), y1)
+        distance = math.sqrt(ddx * ddx + ddy * ddy)
+        if distance > reach:
+            continue  # out of reach for the whole tick
+        if count == capacity:
+            return count, nearest, position
+        nearest = min(nearest, distance)
+        cells[count, 0] = x0
+        cells[count, 1] = x1
+        cells[count, 2] = y0
+        cells[count, 3] = y1
+        cells[count, 4] = i
+        cells[count, 5] = j
+        count += 1
+    return count, nearest, -1
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def slide_on_walls(
     solid: np.ndarray,
     world: int,
@@ -396,7 +410,7 @@ def slide_on_walls(
     return vx, vy, touching
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def argos_substep(
     x: float, y: float, yaw: float, vx: float, vy: float, omega: float, target_vx: float, target_vy: float
 ) -> tuple[float, float, float, float, float]:
@@ -415,7 +429,7 @@ def argos_substep(
     return x, y, yaw, vx + dvx, vy + dvy
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def drive_argos(
     solid: np.ndarray,
     clearance: np.ndarray,
@@ -459,7 +473,13 @@ def drive_argos(
     reach = radius + 2.0 * CONTACT_EPS_M + DT_S * speed_max
     touched = False
     if wall_margin(clearance, world, left_x, low_y, cell, x, y) <= reach:
-        cells, count, nearest = wall_cells(solid, world, left_x, low_y, cell, x, y, reach, scratch)
+        x_start = x
+        y_start = y
+        count, nearest, more = wall_cells(solid, world, left_x, low_y, cell, x, y, reach, scratch, 0)
+        listed = more < 0  # every cell in reach fits the scratch: one list for the whole tick
+        while more >= 0:  # the nearest over the rest of the window (the lists are made again below)
+            _, rest, more = wall_cells(solid, world, left_x, low_y, cell, x, y, reach, scratch, more)
+            nearest = min(nearest, rest)
         gap = nearest - radius - 2.0 * CONTACT_EPS_M
         first_query = ARGOS_SUBSTEPS + 1
         if gap <= DT_S * speed_max:
@@ -467,9 +487,21 @@ def drive_argos(
         for sub in range(1, ARGOS_SUBSTEPS + 1):
             x, y, yaw, vx, vy = argos_substep(x, y, yaw, vx, vy, omega, target_vx, target_vy)
             if sub >= first_query:
-                vx, vy, touching = slide_on_walls(
-                    solid, world, cells, count, x, y, vx, vy, radius, ARGOS_WALL_MU
-                )
+                if listed:
+                    vx, vy, touching = slide_on_walls(
+                        solid, world, scratch, count, x, y, vx, vy, radius, ARGOS_WALL_MU
+                    )
+                else:  # the same cells in the same order, one scratch-full at a time
+                    touching = False
+                    more = 0
+                    while more >= 0:
+                        part, _, more = wall_cells(
+                            solid, world, left_x, low_y, cell, x_start, y_start, reach, scratch, more
+                        )
+                        vx, vy, touched_part = slide_on_walls(
+                            solid, world, scratch, part, x, y, vx, vy, radius, ARGOS_WALL_MU
+                        )
+                        touching = touching or touched_part
                 touched = touched or touching
             omega = target_omega
     else:
@@ -479,7 +511,7 @@ def drive_argos(
     return x, y, yaw, vx, vy, omega, touched
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def resolve_contact(
     solid: np.ndarray, world: int, left_x: float, low_y: float, cell: float, x: float, y: float, radius: float
 ) -> tuple[float, float, bool]:
@@ -550,7 +582,7 @@ def resolve_contact(
     return x, y, touching
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def sense_one(
     solid: np.ndarray,
     clearance: np.ndarray,
@@ -608,7 +640,7 @@ def sense_one(
     return range_cm, bearing
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def sense_robot(k: int, geometry: Geometry, poses: Poses, sensing: Sensing, readings: Readings) -> None:
     """Fill robot k's row of the readings."""
     solid, clearance, boxes, box_cells, lower_left, goal, cell = geometry
@@ -640,7 +672,7 @@ def sense_robot(k: int, geometry: Geometry, poses: Poses, sensing: Sensing, read
     )
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def drive_kinematic(
     solid: np.ndarray,
     clearance: np.ndarray,
@@ -683,7 +715,67 @@ def drive_kinematic(
     return px, py, yaw + omega * DT_S, speed * math.cos(yaw), speed * math.sin(yaw), omega, touched
 
 
-@njit(cache=True)
+@njit(**_HOT)
+def tick_robot(
+    solid: np.ndarray,
+    clearance: np.ndarray,
+    w: int,
+    left_x: float,
+    low_y: float,
+    cell: float,
+    goal_x: float,
+    goal_y: float,
+    motion: Motion,
+    x: float,
+    y: float,
+    yaw: float,
+    vx: float,
+    vy: float,
+    omega: float,
+    steps: int,
+    path_length: float,
+    left: float,
+    right: float,
+    scratch: np.ndarray,
+) -> tuple[float, float, float, float, float, float, bool, int, float, bool, bool]:
+    """One tick of one robot that is not done, on plain values: drive, contact, termination.
+
+    Returns (x, y, yaw, vx, vy, omega, touched, steps, path_length, success, done). The one definition of
+    a tick: `move_robot` (a robot of the batch arrays) and the whole-episode kernel (a robot held in local
+    variables for its whole episode) both call it.
+    """
+    physics, max_wheel, radius, success_radius, time_limit = motion
+    # Non-finite commands are a controller fault: stand still rather than corrupt the state.
+    if not math.isfinite(left):
+        left = 0.0
+    if not math.isfinite(right):
+        right = 0.0
+    limit = min(max_wheel, HARD_WHEEL_LIMIT_CM_S)
+    left = min(max(left, -limit), limit)
+    right = min(max(right, -limit), limit)
+    if physics == PHYSICS_KINEMATIC:
+        px, py, new_yaw, vx, vy, omega, touched = drive_kinematic(
+            solid, clearance, w, left_x, low_y, cell, x, y, yaw, left, right, radius
+        )
+    else:
+        px, py, new_yaw, vx, vy, omega, touched = drive_argos(
+            solid, clearance, w, left_x, low_y, cell, x, y, yaw, vx, vy, omega, left, right, radius, scratch
+        )
+    path_length += math.sqrt((px - x) ** 2 + (py - y) ** 2)
+    steps += 1
+    off_x = goal_x - px
+    off_y = goal_y - py
+    success = False
+    done = False
+    if math.sqrt(off_x * off_x + off_y * off_y) < success_radius:
+        success = True
+        done = True
+    elif steps >= time_limit:
+        done = True
+    return px, py, wrap_angle(new_yaw), vx, vy, omega, touched, steps, path_length, success, done
+
+
+@njit(**_HOT)
 def move_robot(
     k: int,
     geometry: Geometry,
@@ -694,7 +786,8 @@ def move_robot(
     motion: Motion,
     scratch: np.ndarray,
 ) -> None:
-    """One tick of robot k, in place: drive, contact, crash flag, termination. Done robots stay put.
+    """One tick of robot k, in place (`tick_robot` on its row): drive, contact, crash flag, termination.
+    Done robots stay put.
 
     `scratch` (float64 [CONTACT_SCRATCH_CELLS, 6]) holds the contact cells; a driver passes one per thread.
     """
@@ -702,68 +795,35 @@ def move_robot(
     world, x, y, yaw = poses
     vx, vy, omega = drive
     collided, done, success, steps, path_length = status
-    physics, max_wheel, radius, success_radius, time_limit = motion
     if done[k]:
         return
     w = world[k]
-    left = wheels[k, 0]
-    right = wheels[k, 1]
-    # Non-finite commands are a controller fault: stand still rather than corrupt the state.
-    if not math.isfinite(left):
-        left = 0.0
-    if not math.isfinite(right):
-        right = 0.0
-    limit = min(max_wheel, HARD_WHEEL_LIMIT_CM_S)
-    left = min(max(left, -limit), limit)
-    right = min(max(right, -limit), limit)
-    if physics == PHYSICS_KINEMATIC:
-        px, py, new_yaw, vx[k], vy[k], omega[k], touched = drive_kinematic(
+    (x[k], y[k], yaw[k], vx[k], vy[k], omega[k], touched, steps[k], path_length[k], success[k], done[k]) = (
+        tick_robot(
             solid,
             clearance,
             w,
             lower_left[w, 0],
             lower_left[w, 1],
             cell,
-            x[k],
-            y[k],
-            yaw[k],
-            left,
-            right,
-            radius,
-        )
-    else:
-        px, py, new_yaw, vx[k], vy[k], omega[k], touched = drive_argos(
-            solid,
-            clearance,
-            w,
-            lower_left[w, 0],
-            lower_left[w, 1],
-            cell,
+            goal[w, 0],
+            goal[w, 1],
+            motion,
             x[k],
             y[k],
             yaw[k],
             vx[k],
             vy[k],
             omega[k],
-            left,
-            right,
-            radius,
+            steps[k],
+            path_length[k],
+            wheels[k, 0],
+            wheels[k, 1],
             scratch,
         )
-    path_length[k] += math.sqrt((px - x[k]) ** 2 + (py - y[k]) ** 2)
-    x[k] = px
-    y[k] = py
-    yaw[k] = wrap_angle(new_yaw)
+    )
     if touched:
         collided[k] = True
-    steps[k] += 1
-    off_x = goal[w, 0] - px
-    off_y = goal[w, 1] - py
-    if math.sqrt(off_x * off_x + off_y * off_y) < success_radius:
-        success[k] = True
-        done[k] = True
-    elif steps[k] >= time_limit:
-        done[k] = True
 
 
 def _sense_all(geometry: Geometry, poses: Poses, sensing: Sensing, readings: Readings) -> None:
@@ -781,11 +841,12 @@ def _step_all(
     motion: Motion,
     sensing: Sensing,
     readings: Readings,
+    contact: np.ndarray,
 ) -> None:
-    """One tick for every robot, in place: move, then sense."""
+    """One tick for every robot, in place: move, then sense (`contact`: one scratch per chunk of robots)."""
     n = poses[1].shape[0]
     for chunk in prange((n + ROBOTS_PER_CHUNK - 1) // ROBOTS_PER_CHUNK):
-        scratch = np.empty((CONTACT_SCRATCH_CELLS, 6))
+        scratch = contact[chunk]
         for k in range(chunk * ROBOTS_PER_CHUNK, min(n, (chunk + 1) * ROBOTS_PER_CHUNK)):
             move_robot(k, geometry, poses, drive, status, wheels, motion, scratch)
             sense_robot(k, geometry, poses, sensing, readings)
@@ -800,24 +861,21 @@ def _advance_all(
     motion: Motion,
     sensing: Sensing,
     readings: Readings,
-) -> int:
-    """One tick for every robot, in place, keeping readings between ticks; returns the robots done.
+    contact: np.ndarray,
+) -> None:
+    """One tick for every robot, in place, keeping readings between ticks (the caller counts the done).
 
     A robot done before the tick stays put, so its readings of the last tick (kept in `readings`) are
     what sensing would give again: only robots still running are sensed.
     """
     done = status[1]
     n = poses[1].shape[0]
-    n_done = 0
     for chunk in prange((n + ROBOTS_PER_CHUNK - 1) // ROBOTS_PER_CHUNK):
-        scratch = np.empty((CONTACT_SCRATCH_CELLS, 6))
+        scratch = contact[chunk]
         for k in range(chunk * ROBOTS_PER_CHUNK, min(n, (chunk + 1) * ROBOTS_PER_CHUNK)):
             if not done[k]:
                 move_robot(k, geometry, poses, drive, status, wheels, motion, scratch)
                 sense_robot(k, geometry, poses, sensing, readings)
-            if done[k]:
-                n_done += 1
-    return n_done
 
 
 def _compile(body: Callable[..., Any], name: str, *, parallel: bool) -> Any:
@@ -829,7 +887,7 @@ def _compile(body: Callable[..., Any], name: str, *, parallel: bool) -> Any:
     func.__qualname__ = name
     where = "threads over robots" if parallel else "on the calling thread: no thread start-up cost"
     func.__doc__ = f"{(body.__doc__ or '').rstrip('.')} ({where})."
-    return njit(cache=True, parallel=parallel)(func)
+    return njit(parallel=parallel, **_HOT)(func)
 
 
 # Each body compiled twice: threads for big batches, the calling thread for small ones. One body, so

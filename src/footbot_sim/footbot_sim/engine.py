@@ -360,9 +360,27 @@ def step(
     advance = kernels.step_batch if _threaded(state.n) else kernels.step_serial
     geometry, sensing = _geometry(worlds), _sensing(sensors)
     advance(
-        geometry, _poses(nxt), _drive(nxt), _status(nxt), wheels, _motion(params), sensing, _readings(obs)
+        geometry,
+        _poses(nxt),
+        _drive(nxt),
+        _status(nxt),
+        wheels,
+        _motion(params),
+        sensing,
+        _readings(obs),
+        contact_scratch(chunks(state.n)),
     )
     return nxt, obs
+
+
+def chunks(n_robots: int) -> int:
+    """How many chunks of robots the batch kernels split `n_robots` into (one contact scratch each)."""
+    return -(-n_robots // _kernels().ROBOTS_PER_CHUNK)
+
+
+def contact_scratch(n: int) -> np.ndarray:
+    """float64 [n, CONTACT_SCRATCH_CELLS, 6]: n contact lists for the kernels (which never allocate)."""
+    return np.empty((n, _kernels().CONTACT_SCRATCH_CELLS, 6))
 
 
 class KernelArguments(NamedTuple):
@@ -426,14 +444,16 @@ class EpisodeStepper:
         self._fixed = (arguments.geometry, arguments.poses, arguments.drive, arguments.status)
         self._motion = arguments.motion
         self._sensing = arguments.sensing
+        self._contact = contact_scratch(chunks(state.n))
 
     def step(self, wheel_cm_s: Any) -> int:
         """One tick with the wheel commands (checked as in `step`); returns how many robots are done."""
         wheels = check_wheels(wheel_cm_s, self.state.n)  # the kernel does not bounds-check
         geometry, poses, drive, status = self._fixed
-        self.n_done = int(
-            self._advance(geometry, poses, drive, status, wheels, self._motion, self._sensing, self._readings)
+        self._advance(
+            geometry, poses, drive, status, wheels, self._motion, self._sensing, self._readings, self._contact
         )
+        self.n_done = int(np.count_nonzero(self.state.done))
         return self.n_done
 
     def observation(self) -> Observation:

@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import MutableMapping
 from pathlib import Path
 
 SIMULATOR = "simulator.yaml"
 GENOME_CONTROLLER = "genome_controller.yaml"
 IBUG_CONTROLLER = "ibug_controller.yaml"
+FASTDDS_PROFILE = "fastdds_loopback.xml"  # Fast DDS transports on 127.0.0.1 only (see the file)
+PROFILE_VARIABLE = "FASTRTPS_DEFAULT_PROFILES_FILE"  # the variable Fast DDS 2.x (Jazzy) reads
 
 
 def config_file(name: str) -> Path:
@@ -26,3 +29,22 @@ def config_file(name: str) -> Path:
         if (place / name).is_file():
             return place / name
     raise FileNotFoundError(f"parameter file {name} not found in {', '.join(str(p) for p in places)}")
+
+
+def apply_loopback_profile(env: MutableMapping[str, str]) -> None:
+    """Confine DDS to 127.0.0.1 in `env` (os.environ before rclpy.init, or a child's environment).
+
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST alone still binds sockets to 0.0.0.0 and to the external
+    address; so where the range is LOCALHOST (or unset) and no other Fast DDS profile is set, this sets
+    neatnav's loopback profile (FASTDDS_PROFILE: shared memory + UDP on 127.0.0.1, no multicast) and the
+    range SYSTEM_DEFAULT, which makes rmw_fastrtps use the profile as it is (with LOCALHOST it adds a
+    transport of its own on every interface). Peers started with plain LOCALHOST still discover these
+    nodes. A caller's SUBNET (workers on other hosts), OFF or own profile is left alone.
+    """
+    ours = str(config_file(FASTDDS_PROFILE))
+    profile = env.get(PROFILE_VARIABLE, "")
+    if profile and profile != ours:
+        return
+    if env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST") in ("", "LOCALHOST") or profile == ours:
+        env[PROFILE_VARIABLE] = ours
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"

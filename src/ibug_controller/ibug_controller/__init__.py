@@ -9,6 +9,9 @@ Public names (imported on first use; the policy compiles numba kernels):
 - `WallFollower`, `WallFollowerParams`: the wall follower alone;
 - `run_ibug(envs, out_dir, success_radius_m=..., time_limit_ticks=...)`: I-Bug on a list of environments,
   writing the experiment files (summary.json, per_env.csv, trajectories/, grid.png).
+
+The bug-algorithm zoo of McGuire et al.'s study (WF, Com, Com1, Bug2, Alg1, Alg2 beside I-Bug 2, with its
+noise models) is the subpackage `ibug_controller.bugs` (`BugPolicy`, `run_bugs`; `neatnav bugs`).
 """
 
 import os as _os

@@ -21,6 +21,7 @@ from neatgru_controller.batched_kernel import (
     KIND_GRU,
     KIND_NEURON,
     KIND_SENSOR,
+    ROBOTS_PER_CHUNK,
     State,
     Topology,
     activate_serial,
@@ -105,8 +106,9 @@ class NetworkBatch:
             expected = (state.n_robots, self.n_inputs)
             raise ValueError(f"inputs must have shape {expected}, got {values.shape}")
         outputs = np.empty((state.n_robots, self.n_outputs))
+        sums = np.empty((-(-state.n_robots // ROBOTS_PER_CHUNK), self.max_nodes))  # the kernel's scratch
         kernel = activate_threaded if _threaded(state.n_robots) else activate_serial
-        kernel(self.topology, self.settled_program.arrays, state.arrays, (values, skip_mask, outputs))
+        kernel(self.topology, self.settled_program.arrays, state.arrays, (values, skip_mask, outputs, sums))
         return outputs
 
     @cached_property

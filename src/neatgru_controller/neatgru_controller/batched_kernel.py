@@ -42,9 +42,12 @@ class _JitFlags(TypedDict):
     cache: bool
     error_model: Literal["python", "numpy"]
     boundscheck: bool
+    _nrt: bool
 
 
-_JIT: _JitFlags = {"cache": True, "error_model": "numpy", "boundscheck": False}
+# No NRT (numba's reference counting): the kernels never allocate (the caller passes the scratch), and
+# no row view or array argument pays an atomic increment and decrement (as in footbot_sim._kernels).
+_JIT: _JitFlags = {"cache": True, "error_model": "numpy", "boundscheck": False, "_nrt": False}
 
 # The kernel's argument groups, passed as tuples so that each signature names a group once (numba unpacks
 # them for free), as in footbot_sim._kernels. Built by batched.NetworkBatch / NetworkState.
@@ -59,8 +62,8 @@ Topology = tuple[
 Program = tuple[np.ndarray, ...]
 # state (NetworkState, updated in place): net_index [R], act, count, active, passes [R], settled [R]
 State = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
-# tick: inputs [R, n_inputs], skip [R], outputs [R, n_outputs] (written)
-Tick = tuple[np.ndarray, np.ndarray, np.ndarray]
+# tick: inputs [R, n_inputs], skip [R], outputs [R, n_outputs] (written), sums [chunks, max_nodes] (scratch)
+Tick = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 @njit(inline="always", **_JIT)
@@ -310,13 +313,13 @@ def activate_robot(
 def _activate_all(topology: Topology, program: Program, state: State, tick: Tick) -> None:
     """One control tick for every robot not skipped (skipped robots output 0.5)."""
     output_nodes = topology[8]
-    net_index, act, count = state[0], state[1], state[2]
-    inputs, skip, outputs = tick
+    net_index, act = state[0], state[1]
+    inputs, skip, outputs, scratch = tick
     n_robots = net_index.shape[0]
     n_out = output_nodes.shape[1]
     n_chunks = (n_robots + ROBOTS_PER_CHUNK - 1) // ROBOTS_PER_CHUNK
     for chunk in prange(n_chunks):
-        sums = np.empty(count.shape[1])  # neuron sums of a pass: scratch, shared by the chunk's robots
+        sums = scratch[chunk]  # neuron sums of a pass, shared by the chunk's robots
         for r in range(chunk * ROBOTS_PER_CHUNK, min(n_robots, (chunk + 1) * ROBOTS_PER_CHUNK)):
             if skip[r]:
                 for o in range(n_out):

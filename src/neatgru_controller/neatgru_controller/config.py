@@ -21,62 +21,162 @@ class ConfigError(ValueError):
     """A malformed configuration file or value (the message names the file, key and problem)."""
 
 
+# A key's range (field metadata "range"): "non-negative" (the default), "probability" ([0, 1]), "positive"
+# (an integer >= 1) or "any" (either sign).
+RANGES = ("non-negative", "probability", "positive", "any")
+
+
+def param(default: Any, doc: str, *, range: str = "non-negative") -> Any:  # noqa: A002 - the key's range
+    """A Config field: its default, its one-line doc (written above it in TOML files) and its range (as
+    neat-python's ConfigParameter)."""
+    if range not in RANGES:
+        raise ValueError(f"param: range {range!r} is not one of {RANGES}")
+    return dataclasses.field(default=default, metadata={"doc": doc, "range": range})
+
+
 @dataclass(frozen=True)
 class Config:
-    """NEAT parameters. Defaults = preset ap_35 (NEAT-GRU, bearing task); see `DOCS` for each key."""
+    """NEAT parameters. Defaults = preset ap_35 (NEAT-GRU, bearing task); each field's metadata holds its
+    one-line doc (`DOCS`) and range."""
 
     # --- the original .ne keys, in file order (facts §8) ---
-    trait_param_mut_prob: float = 0.5
-    trait_mutation_power: float = 1.0
-    linktrait_mut_sig: float = 1.0
-    nodetrait_mut_sig: float = 0.5
-    weight_mut_power: float = 1.5
-    gru_weight_mut_power: float = 1.5
-    recur_prob: float = 0.05
-    disjoint_coeff: float = 1.0
-    excess_coeff: float = 2.0
-    mutdiff_coeff: float = 0.0
-    gru_compat_coeff: float = 0.0
-    compat_threshold: float = 3.0
-    age_significance: float = 1.0
-    survival_thresh: float = 0.55
-    mutate_only_prob: float = 1.0
-    mutate_random_trait_prob: float = 0.1
-    mutate_link_trait_prob: float = 0.1
-    mutate_node_trait_prob: float = 0.1
-    mutate_link_weights_prob: float = 0.8
-    mutate_gene_rate_prob: float = 0.1
-    mutate_gru_link_weights_prob: float = 0.5
-    mutate_gru_gene_rate_prob: float = 0.1
-    mutate_toggle_enable_prob: float = 0.01
-    mutate_gene_reenable_prob: float = 0.01
-    mutate_add_node_prob: float = 0.005
-    mutate_add_gru_node_prob: float = 0.003
-    mutate_add_link_prob: float = 0.04
-    interspecies_mate_rate: float = 0.001
-    mate_multipoint_prob: float = 0.6
-    mate_multipoint_avg_prob: float = 0.4
-    mate_singlepoint_prob: float = 0.0
-    mate_only_prob: float = 0.2
-    recur_only_prob: float = 0.2
-    pop_size: int = 150
-    dropoff_age: int = 25
-    newlink_tries: int = 20
-    print_every: int = 199
-    babies_stolen: int = 0
-    num_runs: int = 1
-    num_gens: int = 1000
-    num_trials: int = 10
+    trait_param_mut_prob: float = param(
+        0.5,
+        "Trait mutation: a trait parameter is perturbed when U > this (traits never affect activation).",
+        range="probability",
+    )
+    trait_mutation_power: float = param(1.0, "Trait mutation: size of a trait parameter perturbation.")
+    linktrait_mut_sig: float = param(1.0, "Unused by the operators (kept for the .ne file order).")
+    nodetrait_mut_sig: float = param(0.5, "Unused by the operators (kept for the .ne file order).")
+    weight_mut_power: float = param(1.5, "Link-weight mutation power P: delta = +-U(0,1)*P.")
+    gru_weight_mut_power: float = param(1.5, "GRU-parameter mutation power (same rule as link weights).")
+    recur_prob: float = param(
+        0.05, "Unused by the operators (kept for the .ne file order).", range="probability"
+    )
+    disjoint_coeff: float = param(1.0, "Compatibility: coefficient c_d of the raw number of disjoint genes.")
+    excess_coeff: float = param(2.0, "Compatibility: coefficient c_e of the raw number of excess genes.")
+    mutdiff_coeff: float = param(
+        0.0, "Compatibility: coefficient of the mean |mutation_num| difference of matching genes."
+    )
+    gru_compat_coeff: float = param(
+        0.0, "Compatibility: GRU term coefficient (0 in every original file; not implemented)."
+    )
+    compat_threshold: float = param(
+        3.0, "Compatibility threshold: a genome joins the first species closer than this."
+    )
+    age_significance: float = param(
+        1.0, "Fitness multiplier for species of age <= 10 (1 = no boost).", range="any"
+    )
+    survival_thresh: float = param(
+        0.55,
+        "Fraction s of each species kept as parents: floor(s*|S| + 1) best survive.",
+        range="probability",
+    )
+    mutate_only_prob: float = param(
+        1.0,
+        "Probability that a baby is mutation-only (1.0 = crossover off, as in the original).",
+        range="probability",
+    )
+    mutate_random_trait_prob: float = param(
+        0.1, "Probability of mutating one random trait's parameters.", range="probability"
+    )
+    mutate_link_trait_prob: float = param(
+        0.1, "Probability of pointing one random gene at a random trait.", range="probability"
+    )
+    mutate_node_trait_prob: float = param(
+        0.1, "Probability of pointing one random node at a random trait.", range="probability"
+    )
+    mutate_link_weights_prob: float = param(
+        0.8, "Probability of the link-weight mutation.", range="probability"
+    )
+    mutate_gene_rate_prob: float = param(
+        0.1, "Link-weight mutation rate q (per-gene thresholds 1-q / 1-q-0.1).", range="probability"
+    )
+    mutate_gru_link_weights_prob: float = param(
+        0.5, "Probability of the GRU-parameter mutation (one GRU node).", range="probability"
+    )
+    mutate_gru_gene_rate_prob: float = param(
+        0.1, "GRU-parameter mutation rate (per-parameter thresholds as for links).", range="probability"
+    )
+    mutate_toggle_enable_prob: float = param(
+        0.01, "Probability of toggling one random gene's enabled flag.", range="probability"
+    )
+    mutate_gene_reenable_prob: float = param(
+        0.01, "Probability of re-enabling the first disabled gene.", range="probability"
+    )
+    mutate_add_node_prob: float = param(
+        0.005, "Probability of splitting a gene with a new neuron.", range="probability"
+    )
+    mutate_add_gru_node_prob: float = param(
+        0.003, "Probability of splitting a gene with a new GRU node (0 = plain NEAT).", range="probability"
+    )
+    mutate_add_link_prob: float = param(0.04, "Probability of adding a link.", range="probability")
+    interspecies_mate_rate: float = param(
+        0.001, "Crossover: probability that the father comes from another species.", range="probability"
+    )
+    mate_multipoint_prob: float = param(
+        0.6, "Crossover: probability of multipoint crossover.", range="probability"
+    )
+    mate_multipoint_avg_prob: float = param(
+        0.4, "Crossover: relative weight of multipoint-average (vs singlepoint).", range="probability"
+    )
+    mate_singlepoint_prob: float = param(
+        0.0, "Crossover: relative weight of singlepoint (vs multipoint-average).", range="probability"
+    )
+    mate_only_prob: float = param(
+        0.2, "Crossover: probability that a crossover baby is not mutated afterwards.", range="probability"
+    )
+    recur_only_prob: float = param(
+        0.2,
+        "Add link: probability of the recurrent mode (half its tries are self-loops).",
+        range="probability",
+    )
+    pop_size: int = param(150, "Population size.", range="positive")
+    dropoff_age: int = param(
+        25,
+        "Species stagnation: fitness x stagnation_penalty after >= dropoff_age - 1 generations without "
+        "improvement.",
+        range="positive",
+    )
+    newlink_tries: int = param(20, "Add link: attempts to find a new pair of nodes.", range="positive")
+    print_every: int = param(
+        199, "Original logging interval (read for .ne fidelity; the run loop decides what it logs)."
+    )
+    babies_stolen: int = param(0, "Stolen babies (only 0 is supported: off in every original file).")
+    num_runs: int = param(1, "Number of runs (original .ne field; campaigns decide the seeds).")
+    num_gens: int = param(1000, "Generations per run.", range="positive")
+    num_trials: int = param(10, "Trials (environments) per genome per generation.", range="positive")
     # --- constants the original hard-codes (named here so that one file holds every knob) ---
-    link_severe_prob: float = 0.5
-    gru_severe_prob: float = 0.1
-    weight_cap: float = 8.0
-    gru_weight_cap: float = 8.0
-    add_node_tries: int = 20
-    start_weight_range: float = 1.0
-    champion_clone_min_offspring: int = 2
-    stagnation_penalty: float = 0.01
-    offspring_guard: float = 1e-6
+    link_severe_prob: float = param(
+        0.5,
+        "Link-weight mutation: probability that a call is severe (thresholds 0.3 / 0.1). Hard-coded 0.5 "
+        "in the original.",
+        range="probability",
+    )
+    gru_severe_prob: float = param(
+        0.1,
+        "GRU-parameter mutation: probability of a severe call. Hard-coded 0.1 in the original.",
+        range="probability",
+    )
+    weight_cap: float = param(8.0, "Link weights are clamped to +-this after mutation (8 in the original).")
+    gru_weight_cap: float = param(
+        8.0, "GRU parameters are clamped to +-this after mutation (8 in the original)."
+    )
+    add_node_tries: int = param(
+        20,
+        "Add node / add GRU: random picks for an enabled non-bias gene (20 in the original).",
+        range="positive",
+    )
+    start_weight_range: float = param(
+        1.0, "Initial population: start-genome weights drawn from U(-r, r) (r = 1 in the original)."
+    )
+    champion_clone_min_offspring: int = param(
+        2, "A species expecting at least this many babies first clones its champion (2 in NEAT-GRU)."
+    )
+    stagnation_penalty: float = param(0.01, "Fitness factor of a stagnant species (0.01 in the original).")
+    offspring_guard: float = param(
+        1e-6, "An organism whose shared fitness is <= this expects no offspring (HEAD guard)."
+    )
 
     def replace(self, **changes: Any) -> Config:
         """A copy with some keys changed (validated like a file)."""
@@ -96,65 +196,9 @@ class Config:
         return "\n".join(lines) + "\n"
 
 
-# One line per key: what it does and where it comes from. Written above each key in TOML files.
-DOCS: dict[str, str] = {
-    "trait_param_mut_prob": "Trait mutation: a trait parameter is perturbed when U > this "
-    "(traits never affect activation).",
-    "trait_mutation_power": "Trait mutation: size of a trait parameter perturbation.",
-    "linktrait_mut_sig": "Unused by the operators (kept for the .ne file order).",
-    "nodetrait_mut_sig": "Unused by the operators (kept for the .ne file order).",
-    "weight_mut_power": "Link-weight mutation power P: delta = +-U(0,1)*P.",
-    "gru_weight_mut_power": "GRU-parameter mutation power (same rule as link weights).",
-    "recur_prob": "Unused by the operators (kept for the .ne file order).",
-    "disjoint_coeff": "Compatibility: coefficient c_d of the raw number of disjoint genes.",
-    "excess_coeff": "Compatibility: coefficient c_e of the raw number of excess genes.",
-    "mutdiff_coeff": "Compatibility: coefficient of the mean |mutation_num| difference of matching genes.",
-    "gru_compat_coeff": "Compatibility: GRU term coefficient (0 in every original file; not implemented).",
-    "compat_threshold": "Compatibility threshold: a genome joins the first species closer than this.",
-    "age_significance": "Fitness multiplier for species of age <= 10 (1 = no boost).",
-    "survival_thresh": "Fraction s of each species kept as parents: floor(s*|S| + 1) best survive.",
-    "mutate_only_prob": "Probability that a baby is mutation-only (1.0 = crossover off, as in the original).",
-    "mutate_random_trait_prob": "Probability of mutating one random trait's parameters.",
-    "mutate_link_trait_prob": "Probability of pointing one random gene at a random trait.",
-    "mutate_node_trait_prob": "Probability of pointing one random node at a random trait.",
-    "mutate_link_weights_prob": "Probability of the link-weight mutation.",
-    "mutate_gene_rate_prob": "Link-weight mutation rate q (per-gene thresholds 1-q / 1-q-0.1).",
-    "mutate_gru_link_weights_prob": "Probability of the GRU-parameter mutation (one GRU node).",
-    "mutate_gru_gene_rate_prob": "GRU-parameter mutation rate (per-parameter thresholds as for links).",
-    "mutate_toggle_enable_prob": "Probability of toggling one random gene's enabled flag.",
-    "mutate_gene_reenable_prob": "Probability of re-enabling the first disabled gene.",
-    "mutate_add_node_prob": "Probability of splitting a gene with a new neuron.",
-    "mutate_add_gru_node_prob": "Probability of splitting a gene with a new GRU node (0 = plain NEAT).",
-    "mutate_add_link_prob": "Probability of adding a link.",
-    "interspecies_mate_rate": "Crossover: probability that the father comes from another species.",
-    "mate_multipoint_prob": "Crossover: probability of multipoint crossover.",
-    "mate_multipoint_avg_prob": "Crossover: relative weight of multipoint-average (vs singlepoint).",
-    "mate_singlepoint_prob": "Crossover: relative weight of singlepoint (vs multipoint-average).",
-    "mate_only_prob": "Crossover: probability that a crossover baby is not mutated afterwards.",
-    "recur_only_prob": "Add link: probability of the recurrent mode (half its tries are self-loops).",
-    "pop_size": "Population size.",
-    "dropoff_age": "Species stagnation: fitness x stagnation_penalty after >= dropoff_age - 1 "
-    "generations without improvement.",
-    "newlink_tries": "Add link: attempts to find a new pair of nodes.",
-    "print_every": "Original logging interval (read for .ne fidelity; the run loop decides what it logs).",
-    "babies_stolen": "Stolen babies (only 0 is supported: off in every original file).",
-    "num_runs": "Number of runs (original .ne field; campaigns decide the seeds).",
-    "num_gens": "Generations per run.",
-    "num_trials": "Trials (environments) per genome per generation.",
-    "link_severe_prob": "Link-weight mutation: probability that a call is severe (thresholds 0.3 / 0.1). "
-    "Hard-coded 0.5 in the original.",
-    "gru_severe_prob": "GRU-parameter mutation: probability of a severe call. "
-    "Hard-coded 0.1 in the original.",
-    "weight_cap": "Link weights are clamped to +-this after mutation (8 in the original).",
-    "gru_weight_cap": "GRU parameters are clamped to +-this after mutation (8 in the original).",
-    "add_node_tries": "Add node / add GRU: random picks for an enabled non-bias gene (20 in the original).",
-    "start_weight_range": "Initial population: start-genome weights drawn from U(-r, r) "
-    "(r = 1 in the original).",
-    "champion_clone_min_offspring": "A species expecting at least this many babies first clones its "
-    "champion (2 in NEAT-GRU).",
-    "stagnation_penalty": "Fitness factor of a stagnant species (0.01 in the original).",
-    "offspring_guard": "An organism whose shared fitness is <= this expects no offspring (HEAD guard).",
-}
+# One line per key: what it does and where it comes from (each field's `doc`). Written above each key in
+# TOML files.
+DOCS: dict[str, str] = {f.name: f.metadata["doc"] for f in fields(Config)}
 
 # The .ne files hold the first 41 keys, label/value pairs in this order (facts §8).
 NE_KEYS: tuple[str, ...] = tuple(f.name for f in fields(Config))[:41]
@@ -166,14 +210,9 @@ NE_OPTIONAL: frozenset[str] = frozenset(
 NE_IGNORED: frozenset[str] = frozenset({"mutate_delete_link_prob"})
 
 _INT_KEYS = frozenset(f.name for f in fields(Config) if f.type in ("int", int))
-_PROBABILITIES = frozenset(
-    name
-    for name in DOCS
-    if name.endswith(("_prob", "_rate")) or name in ("survival_thresh", "link_severe_prob")
-)
-_POSITIVE_INTS = frozenset(
-    {"pop_size", "dropoff_age", "newlink_tries", "add_node_tries", "num_trials", "num_gens"}
-)
+_PROBABILITIES = frozenset(f.name for f in fields(Config) if f.metadata["range"] == "probability")
+_POSITIVE_INTS = frozenset(f.name for f in fields(Config) if f.metadata["range"] == "positive")
+_ANY_SIGN = frozenset(f.name for f in fields(Config) if f.metadata["range"] == "any")
 # Upper bound of every integer key: larger values only overflow counters or exhaust memory.
 MAX_INT_VALUE = 10**9
 MAX_CONFIG_BYTES = 1 << 20  # a full configuration is about 10 kB
@@ -223,7 +262,7 @@ def _check_value(name: str, value: Any, source: str) -> int | float:
         raise ConfigError(f"{where} must be finite, got {value!r}")
     if name in _PROBABILITIES and not 0.0 <= value <= 1.0:
         raise ConfigError(f"{where} is a probability and must lie in [0, 1], got {value!r}")
-    if value < 0.0 and name not in ("age_significance",):
+    if value < 0.0 and name not in _ANY_SIGN:
         raise ConfigError(f"{where} must be >= 0, got {value!r}")
     return value
 

@@ -5,7 +5,7 @@ numba twice a tick for the whole batch and builds the observation, the inputs an
 between. This kernel runs the same per-robot functions, tick after tick, inside one compiled loop per
 robot, in parallel over robots:
 
-    move_robot, sense_robot (footbot_sim._kernels)  ->  fill_input_row (policy_kernel)
+    tick_robot, sense_one (footbot_sim._kernels)  ->  fill_input_row (policy_kernel)
         ->  activate_robot (batched_kernel)  ->  wheel = WHEEL_OFFSET + WHEEL_GAIN * output
 
 One physics and one network semantics with two drivers: robots are independent, and each robot's ticks
@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 from footbot_sim._kernels import (
-    CONTACT_SCRATCH_CELLS,
     Drive,
     Geometry,
     Motion,
@@ -31,8 +30,8 @@ from footbot_sim._kernels import (
     Readings,
     Sensing,
     Status,
-    move_robot,
-    sense_robot,
+    sense_one,
+    tick_robot,
 )
 from numba import njit, prange
 
@@ -44,9 +43,13 @@ from neatgru_controller.policy_kernel import fill_input_row
 Controller = tuple[bool, int]
 # episode outputs: wheels [N, 2] (the last command, scratch), non_finite [N] (ticks with a NaN/inf command)
 EpisodeOutputs = tuple[np.ndarray, np.ndarray]
+# scratch, one row per robot: inputs [N, n_inputs], neuron sums [N, max_nodes], contact [N, cells, 6]
+Scratch = tuple[np.ndarray, np.ndarray, np.ndarray]
+# No NRT: the kernels allocate nothing and pay no reference counting (footbot_sim._kernels explains why).
+_HOT = {"cache": True, "_nrt": False}
 
 
-@njit(cache=True)
+@njit(**_HOT)
 def run_robot_episode(
     k: int,
     geometry: Geometry,
@@ -67,33 +70,107 @@ def run_robot_episode(
 ) -> None:
     """Robot k's episode from its current state to done, in the per-tick path's order.
 
-    Tick 1 moves with the zero command in `wheels[k]`; then, until the robot is done: move and sense, map
-    the readings to inputs, activate the network, command the wheels.
+    The robot lives in local variables for the whole episode (read from the batch arrays at the start,
+    written back at the end), and each tick calls the per-tick path's own functions on them: `tick_robot`
+    (what `move_robot` runs), `sense_one` (what `sense_robot` runs), `fill_input_row`, `activate_robot`.
+    Tick 1 moves with the command in `wheels[k]` (zero); then, until done: move, sense, inputs, network,
+    wheels.
     """
-    done = status[1]
-    proximity, range_cm, bearing = readings
+    solid, clearance, boxes, box_cells, lower_left, goal, cell = geometry
+    world, xs, ys, yaws = poses
+    vxs, vys, omegas = drive
+    collided_all, done_all, success_all, steps_all, path_all = status
+    ray_cos, ray_sin, ray_origin, ray_length, use_range, use_bearing_rays = sensing
+    proximity, range_all, bearing_all = readings
     use_bearing, _ = controller
     wheels, non_finite = outputs
     output_nodes = topology[8]
-    g = network[0][k]
+    w = world[k]
+    left_x = lower_left[w, 0]
+    low_y = lower_left[w, 1]
+    goal_x = goal[w, 0]
+    goal_y = goal[w, 1]
+    boxes_w = box_cells[w]
+    proximity_k = proximity[k]  # empty when the sensors have no rays (no-bearing)
     act_k = network[1][k]
+    g = network[0][k]
     out_left = output_nodes[g, 0]
     out_right = output_nodes[g, 1]
-    while True:
-        move_robot(k, geometry, poses, drive, status, wheels, motion, contact)
-        sense_robot(k, geometry, poses, sensing, readings)
-        if done[k]:
-            return
-        # proximity[k] is empty when the sensors have no rays (no-bearing); only bearing inputs read it.
-        fill_input_row(range_cm[k], bearing[k], proximity[k], use_bearing, inputs_row)
+    x, y, yaw = xs[k], ys[k], yaws[k]
+    vx, vy, omega = vxs[k], vys[k], omegas[k]
+    steps, path_length = steps_all[k], path_all[k]
+    collided = collided_all[k]
+    left = wheels[k, 0]
+    right = wheels[k, 1]
+    faults = non_finite[k]
+    done = done_all[k]
+    success = success_all[k]
+    range_cm = 0.0
+    bearing = 0.0
+    while not done:
+        x, y, yaw, vx, vy, omega, touched, steps, path_length, success, done = tick_robot(
+            solid,
+            clearance,
+            w,
+            left_x,
+            low_y,
+            cell,
+            goal_x,
+            goal_y,
+            motion,
+            x,
+            y,
+            yaw,
+            vx,
+            vy,
+            omega,
+            steps,
+            path_length,
+            left,
+            right,
+            contact,
+        )
+        if touched:
+            collided = True
+        range_cm, bearing = sense_one(
+            solid,
+            clearance,
+            boxes,
+            boxes_w,
+            w,
+            left_x,
+            low_y,
+            cell,
+            x,
+            y,
+            yaw,
+            goal_x,
+            goal_y,
+            ray_cos,
+            ray_sin,
+            ray_origin,
+            ray_length,
+            use_range,
+            use_bearing_rays,
+            proximity_k,
+        )
+        if done:
+            break
+        fill_input_row(range_cm, bearing, proximity_k, use_bearing, inputs_row)
         activate_robot(k, topology, program, network, inputs_row, sums)
         left = WHEEL_OFFSET_CM_S + WHEEL_GAIN_CM_S * act_k[out_left]
         right = WHEEL_OFFSET_CM_S + WHEEL_GAIN_CM_S * act_k[out_right]
-        wheels[k, 0] = left
-        wheels[k, 1] = right
         # A controller fault: the engine drives such a wheel at 0 cm/s; counted per robot.
         if not (math.isfinite(left) and math.isfinite(right)):
-            non_finite[k] += 1
+            faults += 1
+    xs[k], ys[k], yaws[k] = x, y, yaw
+    vxs[k], vys[k], omegas[k] = vx, vy, omega
+    steps_all[k], path_all[k] = steps, path_length
+    collided_all[k], done_all[k], success_all[k] = collided, done, success
+    range_all[k], bearing_all[k] = range_cm, bearing
+    wheels[k, 0] = left
+    wheels[k, 1] = right
+    non_finite[k] = faults
 
 
 def _run_all(
@@ -109,14 +186,11 @@ def _run_all(
     network: State,
     controller: Controller,
     outputs: EpisodeOutputs,
+    scratch: Scratch,
 ) -> None:
     """Every robot's whole episode, in place."""
-    n_inputs = controller[1]
-    max_nodes = network[2].shape[1]
+    inputs, sums, contact = scratch
     for k in prange(poses[1].shape[0]):
-        inputs_row = np.empty(n_inputs)
-        sums = np.empty(max_nodes)
-        contact = np.empty((CONTACT_SCRATCH_CELLS, 6))
         run_robot_episode(
             k,
             geometry,
@@ -131,9 +205,9 @@ def _run_all(
             network,
             controller,
             outputs,
-            inputs_row,
-            sums,
-            contact,
+            inputs[k],
+            sums[k],
+            contact[k],
         )
 
 
@@ -143,7 +217,7 @@ def _compile(body: Callable[..., Any], name: str, *, parallel: bool) -> Any:
     func.__qualname__ = name
     where = "threads over robots" if parallel else "on the calling thread"
     func.__doc__ = f"{(body.__doc__ or '').rstrip('.')} ({where})."
-    return njit(cache=True, parallel=parallel)(func)
+    return njit(parallel=parallel, **_HOT)(func)
 
 
 # One body compiled twice (threads for big batches, the calling thread for small ones): bit-identical.

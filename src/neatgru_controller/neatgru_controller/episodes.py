@@ -14,7 +14,7 @@ from typing import Any
 
 import numba
 import numpy as np
-from footbot_sim.engine import EpisodeParams, kernel_arguments, new_state
+from footbot_sim.engine import EpisodeParams, contact_scratch, kernel_arguments, new_state
 from footbot_sim.episode import EpisodeResults, run_episodes
 from footbot_sim.policy import BatchedPolicy, episode_params_for
 from footbot_sim.sensors import SensorConfig
@@ -34,7 +34,9 @@ PARALLEL_MIN_ROBOTS = 16
 def check_episode_path(path: str, source: str = "path") -> str:
     """`path` if it names a driver; ValueError naming `source` and the choices otherwise."""
     if path not in EPISODE_PATHS:
-        raise ValueError(f"{source}: unknown episode path {path!r} (expected one of {', '.join(EPISODE_PATHS)})")
+        raise ValueError(
+            f"{source}: unknown episode path {path!r} (expected one of {', '.join(EPISODE_PATHS)})"
+        )
     return path
 
 
@@ -56,7 +58,8 @@ def run_genome_episodes(
 ) -> EpisodeResults:
     """One episode per robot in world `world_index[r]`, as `footbot_sim.episode.run_episodes`.
 
-    `path`: "episode" (the whole-episode kernel), "per-tick" (`run_episodes`), None = `default_episode_path()`.
+    `path`: "episode" (the whole-episode kernel), "per-tick" (`run_episodes`), None for
+    `default_episode_path()`.
     The kernel runs a `GenomePolicy` (robot r runs network `policy.net_index[r]`); any other policy, and
     any run that records trajectories, takes the per-tick path.
     """
@@ -92,6 +95,7 @@ def run_genome_episodes(
         network.arrays,
         controller,
         (wheels, non_finite),
+        (np.empty((n, batch.n_inputs)), np.empty((n, batch.max_nodes)), contact_scratch(n)),
     )
     from neatgru_controller import episode_kernel
 

@@ -19,7 +19,7 @@ PROXIMITY_RANGE_M = 0.1  # length of the evolved controller's proximity rays
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def fill_input_row(
     range_cm: float, bearing: float, proximity_row: np.ndarray, use_bearing: bool, values_row: np.ndarray
 ) -> None:

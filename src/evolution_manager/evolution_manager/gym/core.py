@@ -32,21 +32,24 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from footbot_sim.constants import TICKS_PER_S
 
 from evolution_manager.experiment.bounds import MAX_TIME_LIMIT_S
-from evolution_manager.experiment.fitness import bearing_fitness, no_bearing_fitness
+from evolution_manager.experiment.registry import get_experiment
 from evolution_manager.experiment.tasks import (
     NO_BEARING_ARENA_M,
-    NO_BEARING_TICKS,
     NO_BEARING_YAWS,
     TEST_RADIUS_M,
     TRAINING_RADIUS_M,
+    Outcomes,
+    TrialSet,
 )
 
-TASKS = ("maze", "arena")
-TICKS_PER_S = 10
-MAZE_TIME_LIMIT_S = 300.0
-ARENA_TIME_LIMIT_S = NO_BEARING_TICKS / TICKS_PER_S
+# The environments' tasks are the paper's experiments: "maze" = bearing, "arena" = no-bearing.
+TASK_EXPERIMENTS = {"maze": "bearing", "arena": "no-bearing"}
+TASKS = tuple(TASK_EXPERIMENTS)
+MAZE_TIME_LIMIT_S = get_experiment("bearing").time_limit_s
+ARENA_TIME_LIMIT_S = get_experiment("no-bearing").time_limit_s
 SENSOR_PRESETS = ("evolved_12", "ibug_24")
 # (observations, rewards, terminated, truncated, info) of N robots
 StepResult = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]
@@ -71,8 +74,8 @@ class EnvSettings:
 
     @property
     def task_io(self) -> str:
-        """The controller I/O of the task: "bearing" (maze) or "no-bearing" (arena)."""
-        return "bearing" if self.task == "maze" else "no-bearing"
+        """The experiment (controller I/O) of the task: "bearing" (maze) or "no-bearing" (arena)."""
+        return TASK_EXPERIMENTS[self.task]
 
     @property
     def n_inputs(self) -> int:
@@ -338,11 +341,19 @@ class FootbotBatch:
         return np.hypot(goal[:, 0] - s.x, goal[:, 1] - s.y)
 
     def _fitness(self, robots: np.ndarray) -> np.ndarray:
+        """The experiment's fitness of each robot's episode (the robots as the trials of one genome)."""
         s = self.stepper.state
-        if self.settings.task == "maze":
-            astar = self.settings.astar_m[s.world[robots]]
-            return bearing_fitness(s.success[robots], s.collided[robots], s.path_length[robots], astar)
-        return no_bearing_fitness(self.distance_m[robots], s.collided[robots])
+        outcomes = Outcomes(
+            success=s.success[robots][None, :],
+            collided=s.collided[robots][None, :],
+            steps=s.steps[robots][None, :],
+            path_length_m=s.path_length[robots][None, :],
+            final_distance_m=self.distance_m[robots][None, :],
+        )
+        world = s.world[robots]
+        starts = np.zeros((world.size, 3))  # scoring reads the outcomes and the A* lengths only
+        trials = TrialSet(list(self.settings.environments), world, starts, self.settings.astar_m[world])
+        return get_experiment(self.settings.task_io).score(outcomes, trials)[0]
 
     def observations(self) -> np.ndarray:
         """float64 [n, n_inputs]: the controller's normalised inputs after the last tick."""

@@ -100,16 +100,16 @@ class ManagerNode(Node):
     def _on_start(self, request: StartRun.Request, response: StartRun.Response) -> StartRun.Response:
         from evolution_manager.evaluation.requests import RequestError, check_start_run
 
-        if self._running():
-            response.success, response.message = False, "a run is already going"
-            return response
-        try:
+        try:  # the request first: a bad one is refused (one line) whether or not a run is going
             run_dir, evolve_args = check_start_run(
                 request.run_dir, request.args, str(self._value("runs_root"))
             )
         except RequestError as exc:
             self.get_logger().warning(f"start_run: refused: {exc}")
             response.success, response.message = False, str(exc)
+            return response
+        if self._running():
+            response.success, response.message = False, "a run is already going"
             return response
         args = [sys.executable, "-m", "neatnav.cli", "evolve", "--out", str(run_dir), *evolve_args]
         # The run dies with this node, however the node dies (SIGKILL included): no orphan keeps writing.

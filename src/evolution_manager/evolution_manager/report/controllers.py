@@ -75,11 +75,7 @@ def test_set_of(runs: list[RunData], override: Path | None) -> TestSet | None:
     """The bearing runs' test set (None when no run was tested or its mazes are not on this machine)."""
     from footbot_sim.experiment import maze_set
 
-    tested = [
-        r
-        for r in runs
-        if get_experiment(r.config.experiment).test_set and r.config.test_envs.lower() != "none"
-    ]
+    tested = [r for r in runs if get_experiment(r.config.experiment).test_set and r.config.tests_wanted]
     if not tested:
         return None
     sets = {(r.config.test_envs, r.config.test_limit) for r in tested}

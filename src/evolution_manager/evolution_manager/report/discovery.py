@@ -77,6 +77,8 @@ def read_table(
     generation out of sequence.
     """
     path = Path(path)
+    if path.is_symlink() or not path.is_file():  # never read through a link out of the run
+        return [], [f"{path.name}: not a regular file of the run (not read)"]
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -127,7 +129,7 @@ def load_run(run_dir: Path, root: Path) -> RunData:
     generations: list[dict[str, str]] = []
     notes: list[str] = []
     gens_path = run_dir / "generations.csv"
-    if gens_path.exists():
+    if gens_path.exists() or gens_path.is_symlink():
         generations, notes = read_table(gens_path, GENERATION_NUMERIC, sequential=True)
         # a generation row is written once per generation: more of them than planned is damage too
         if len(generations) > config.generations:
@@ -135,7 +137,7 @@ def load_run(run_dir: Path, root: Path) -> RunData:
             generations = generations[: config.generations]
     tests: list[dict[str, str]] = []
     tests_path = run_dir / "test_evals.csv"
-    if tests_path.exists():
+    if tests_path.exists() or tests_path.is_symlink():
         tests, test_notes = read_table(tests_path, TEST_NUMERIC)
         notes += test_notes
         last = int(generations[-1]["generation"]) if generations else 0
@@ -233,8 +235,8 @@ def find_runs(root: Path) -> list[RunData]:
     runs = []
     for config_path in sorted(root.rglob("config.toml")):
         run_dir = config_path.parent
-        if run_dir != root and _in_report(run_dir, root):
-            continue
+        if config_path.is_symlink() or (run_dir != root and _in_report(run_dir, root)):
+            continue  # a linked config.toml is not a run neatnav wrote
         runs.append(load_run(run_dir, root))
     if not runs:
         raise ValueError(f"report: no run directories (config.toml + generations.csv) under {root}")

@@ -18,46 +18,34 @@ publishers' QoS as rosbag2's version-9 YAML, `qos_profiles_yaml`), which rosbag2
 
 from __future__ import annotations
 
+import io
 import os
-import re
 import struct
 import sys
 import tempfile
 import time
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import IO, TYPE_CHECKING, Any, BinaryIO, cast
 
 from mcap.exceptions import McapError
-from mcap.records import Attachment, Channel, Chunk, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, Chunk, McapRecord, Message, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, StreamReader, breakup_chunk
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
 from mcap.writer import CompressionType
 from mcap.writer import Writer as McapWriter
 from mcap_ros2 import __version__ as mcap_ros2_version
 from mcap_ros2.decoder import DecoderFactory
+from rosbags.interfaces import Nodetype
+from rosbags.typesys.msg import get_types_from_msg
+
+if TYPE_CHECKING:
+    from footbot_sim.environment import Environment
 
 EPISODE_METADATA = "neatnav.episode"
 DEFAULT_CHUNK_BYTES = 8 * 1024  # about 10 ticks of one robot: a kill loses at most ~1 s of episode
-_PRIMITIVES = {
-    "bool",
-    "byte",
-    "char",
-    "float32",
-    "float64",
-    "int8",
-    "uint8",
-    "int16",
-    "uint16",
-    "int32",
-    "uint32",
-    "int64",
-    "uint64",
-    "string",
-    "wstring",
-}
 _SEPARATOR = "=" * 80
 
 
@@ -92,43 +80,48 @@ def msg_file(package: str, name: str) -> Path:
     raise FileNotFoundError(f"{package}/msg/{name}.msg not found under {[str(s) for s in _share_dirs()]}")
 
 
-def _field_types(package: str, text: str) -> list[tuple[str, str]]:
-    """Non-primitive field types of a .msg text, as (package, Type)."""
-    found: list[tuple[str, str]] = []
-    for raw_line in text.splitlines():
-        line = raw_line.split("#", 1)[0].strip()
-        if not line or "=" in line.split()[0] or len(line.split()) < 2:
-            continue
-        if re.match(r"^\S+\s+[A-Z0-9_]+\s*=", line):  # constants
-            continue
-        base = re.sub(r"\[.*\]$", "", line.split()[0])
-        base = re.sub(r"<=\d+$", "", base)
-        if base in _PRIMITIVES:
-            continue
-        if base == "Header":
-            found.append(("std_msgs", "Header"))
-        elif "/" in base:
-            found.append(_split_datatype(base))
-        else:
-            found.append((package, base))
-    return found
+FieldNode = tuple[Nodetype, Any]  # rosbags' parsed field type: (node kind, detail)
+
+
+@lru_cache(maxsize=256)
+def _parsed(package: str, name: str) -> tuple[str, tuple[FieldNode, ...]]:
+    """(.msg text, its fields' parsed types in order) of an installed type (rosbags' .msg parser)."""
+    text = msg_file(package, name).read_text()
+    typename = f"{package}/msg/{name}"
+    _constants, fields = get_types_from_msg(text, typename)[typename]
+    return text, tuple(node for _, node in fields)
+
+
+def _named_type(node: FieldNode) -> str | None:
+    """The message type a field holds ('pkg/msg/Type'), through arrays and sequences; None for a base."""
+    kind, detail = node
+    if kind == Nodetype.NAME:
+        return str(detail)
+    if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+        return _named_type(detail[0])
+    return None
+
+
+def _field_types(package: str, name: str) -> list[tuple[str, str]]:
+    """The message types of a type's fields (nested, not primitive), in field order, as (package, Type)."""
+    named = (_named_type(node) for node in _parsed(package, name)[1])
+    return [_split_datatype(t) for t in named if t is not None]
 
 
 def message_definition(datatype: str) -> str:
     """The ros2msg schema text of a type: its .msg text plus every nested definition, depth first."""
     package, name = _split_datatype(datatype)
-    main = msg_file(package, name).read_text()
+    main = _parsed(package, name)[0]
     seen: set[tuple[str, str]] = {(package, name)}
     sections: list[str] = []
-    pending = _field_types(package, main)
+    pending = _field_types(package, name)
     while pending:
         dep = pending.pop(0)
         if dep in seen:
             continue
         seen.add(dep)
-        text = msg_file(*dep).read_text()
-        sections.append(f"{_SEPARATOR}\nMSG: {dep[0]}/{dep[1]}\n{text}")
-        pending.extend(_field_types(dep[0], text))
+        sections.append(f"{_SEPARATOR}\nMSG: {dep[0]}/{dep[1]}\n{_parsed(*dep)[0]}")
+        pending.extend(_field_types(*dep))
     return "\n".join([main.rstrip("\n")] + [s.rstrip("\n") for s in sections]) + "\n"
 
 
@@ -138,32 +131,30 @@ def _schema_name(datatype: str) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- sim time
-_TIME_TYPES = ("std_msgs/Header", "Header", "builtin_interfaces/Time")
+_TIME_TYPES = ("std_msgs/msg/Header", "builtin_interfaces/msg/Time")
 _CLOCK = "rosgraph_msgs/msg/Clock"
 
 
-def _first_field_type(text: str) -> str | None:
-    for raw_line in text.splitlines():
-        line = raw_line.split("#", 1)[0].strip()
-        if line and not re.match(r"^\S+\s+[A-Z0-9_]+\s*=", line):
-            return line.split()[0]
-    return None
+def _first_field(package: str, name: str) -> FieldNode | None:
+    fields = _parsed(package, name)[1]
+    return fields[0] if fields else None
 
 
 @lru_cache(maxsize=64)
 def stamp_layout(datatype: str) -> str | None:
-    """Where a type's time stamp sits: "first" (a Header or Time first field), "element" (an array whose
-    elements start with one: tf2_msgs/TFMessage), or None (Float64, Twist... carry no time)."""
-    package, name = _split_datatype(datatype)
-    first = _first_field_type(msg_file(package, name).read_text())
+    """Where a type's time stamp sits: "first" (a Header or Time first field), "element" (an unbounded
+    sequence whose elements start with one: tf2_msgs/TFMessage), or None (Float64, Twist... carry no
+    time)."""
+    first = _first_field(*_split_datatype(datatype))
     if first is None:
         return None
-    if first in _TIME_TYPES:
-        return "first"
-    element = re.sub(r"\[\]$", "", first)
-    if element != first and "/" in element:
-        inner = _first_field_type(msg_file(*_split_datatype(element)).read_text())
-        return "element" if inner in _TIME_TYPES else None
+    kind, detail = first
+    if kind == Nodetype.NAME:
+        return "first" if detail in _TIME_TYPES else None
+    if kind == Nodetype.SEQUENCE and detail[1] == 0 and detail[0][0] == Nodetype.NAME:
+        inner = _first_field(*_split_datatype(str(detail[0][1])))
+        stamped = inner is not None and inner[0] == Nodetype.NAME and inner[1] in _TIME_TYPES
+        return "element" if stamped else None
     return None
 
 
@@ -233,7 +224,7 @@ def qos_profiles_yaml(profiles: Sequence[Mapping[str, Any]]) -> str:
 class _WriteThrough:
     """Unbuffered file for McapWriter: it would wrap a raw file in a BufferedWriter it never flushes."""
 
-    def __init__(self, raw: Any) -> None:
+    def __init__(self, raw: io.FileIO) -> None:
         self._raw = raw
 
     def write(self, data: bytes) -> int:
@@ -273,7 +264,7 @@ class EpisodeRecorder:
         except OSError as exc:
             raise BagError(f"{self.path}: cannot create bag ({exc.strerror})") from exc
         # mcap's Writer takes any object with write/tell/flush; its annotation names only real files.
-        sink: Any = _WriteThrough(self._file)
+        sink = cast(IO[bytes], _WriteThrough(self._file))
         self._writer = McapWriter(sink, chunk_size=chunk_bytes, compression=CompressionType.NONE)
         self._writer.start(profile=Profile.ROS2, library=f"neatnav mcap-ros2-support/{mcap_ros2_version}")
         self._schemas: dict[str, int] = {}
@@ -375,10 +366,17 @@ class EpisodeBag:
 
 
 class _FileBounded:
-    """A read-only file whose read(n) never asks for more than what is left (n comes from the file)."""
+    """A read-only file whose read(n) never asks for more than what is left (n comes from the file), and
+    which counts what it handed out (`consumed`: the reader's byte offset). Not an io.RawIOBase: mcap
+    would put a read-ahead BufferedReader in front of it, and the count would run ahead of the records."""
 
-    def __init__(self, raw: Any, size: int) -> None:
-        self._raw, self._left = raw, size
+    def __init__(self, raw: BinaryIO, size: int) -> None:
+        self._raw, self._size, self._left = raw, size, size
+
+    @property
+    def consumed(self) -> int:
+        """Bytes read so far."""
+        return self._size - self._left
 
     def read(self, n: int = -1) -> bytes:
         data = self._raw.read(self._left if n < 0 else min(n, self._left))
@@ -386,7 +384,7 @@ class _FileBounded:
         return data
 
 
-def _records(path: Path) -> Iterator[Any]:
+def _records(path: Path) -> Iterator[McapRecord]:
     """Records in file order, chunks opened; stops quietly where a killed recording ends.
 
     Every chunk's CRC (and the data section's, when the file is complete) is checked: a corrupt chunk
@@ -395,11 +393,14 @@ def _records(path: Path) -> Iterator[Any]:
     with open(path, "rb") as raw:
         # No record is longer than the file: a damaged length field must not allocate gigabytes.
         limit = max(os.fstat(raw.fileno()).st_size, 1)
-        stream: Any = _FileBounded(raw, limit)  # mcap reads any object with read(); it annotates files
-        reader = StreamReader(
-            stream, skip_magic=False, emit_chunks=True, validate_crcs=True, record_size_limit=limit
+        stream = _FileBounded(raw, limit)
+        reader = StreamReader(  # mcap reads any object with read(); its annotation names files
+            cast(IO[bytes], stream),
+            skip_magic=False,
+            emit_chunks=True,
+            validate_crcs=True,
+            record_size_limit=limit,
         )
-        counted = getattr(reader, "_stream", None)  # mcap's ReadDataStream: bytes read so far
         offset = 0
         records = reader.records
         while True:
@@ -419,7 +420,7 @@ def _records(path: Path) -> Iterator[Any]:
                     ) from None
             else:
                 yield record
-            offset = int(getattr(counted, "count", 0))
+            offset = stream.consumed
 
 
 def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBag:
@@ -432,7 +433,7 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBa
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     factory = DecoderFactory()
-    decoders: dict[int, Any] = {}
+    decoders: dict[int, Callable[[bytes], Any]] = {}
     records = _records(bag_path)
     while True:
         try:
@@ -490,7 +491,7 @@ def read_bag(path: str | Path, topics: Iterable[str] | None = None) -> EpisodeBa
     return bag
 
 
-def environment_from_bag(bag: EpisodeBag) -> Any:
+def environment_from_bag(bag: EpisodeBag) -> Environment:
     """The recorded environment: from the attachment, else from the metadata path."""
     from footbot_sim.environment import load_environment
 

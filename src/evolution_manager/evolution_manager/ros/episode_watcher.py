@@ -12,6 +12,8 @@ the simulator (parameter wait_for_recorder) does not step before it has that ack
 from __future__ import annotations
 
 import contextlib
+import signal
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -233,12 +235,29 @@ class EpisodeWatcher(Node):
 
 @contextlib.contextmanager
 def ros_session() -> Iterator[None]:
-    """rclpy initialised (default context, no arguments) for the block, shut down after it."""
-    rclpy.init(args=[])
+    """rclpy initialised (default context, no arguments) for the block, shut down after it.
+
+    SIGINT and SIGTERM end the block as a KeyboardInterrupt (the caller's clean stop: nodes stopped, bag
+    closed, `neatnav: interrupted`), never through rclpy's own handlers, whose shutdown of the context
+    under a spinning node surfaced as an ExternalShutdownException traceback.
+    """
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    previous = signal.getsignal(signal.SIGTERM)
+    in_main = threading.current_thread() is threading.main_thread()
+    if in_main:
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         yield
     finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)
         rclpy.try_shutdown()
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
 
 
 def watch_episode(

@@ -16,6 +16,7 @@ import time
 from typing import Any
 
 import rclpy
+from footbot_sim.ros_config import apply_loopback_profile
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -53,6 +54,7 @@ class RosEvaluationClient:
         self.heartbeat_timeout_s = heartbeat_timeout_s
         self.discovery_timeout_s = discovery_timeout_s
         os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        apply_loopback_profile(os.environ)  # every socket on 127.0.0.1 (footbot_sim.ros_config)
         if not os.environ.get("ROS_DOMAIN_ID"):
             os.environ["ROS_DOMAIN_ID"] = str(default_domain_id())  # a domain of our own
         # Results carry this token back, so two managers on one domain never take each other's replies.

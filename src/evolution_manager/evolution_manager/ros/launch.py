@@ -35,9 +35,10 @@ class NodeExitedError(ValueError):
 class ControllerSpec:
     """Which controller node drives the robot: I-Bug, or a genome with its experiment's I/O."""
 
-    kind: str  # "genome" or "ibug"
+    kind: str  # "genome" or "ibug" (the bug node: I-Bug 2 or another bug of the zoo)
     genome: Path | None = None
     experiment: str = "bearing"
+    algorithm: str = "ibug2"  # the bug node's `algorithm` parameter (ibug_controller.bugs)
 
     @property
     def sensors(self) -> str:
@@ -51,6 +52,11 @@ def parse_controller(text: str) -> ControllerSpec:
     """`genome:FILE[@bearing|@no-bearing]` or `ibug` (ValueError / FileNotFoundError naming the option)."""
     if text == IBUG:
         return ControllerSpec(IBUG)
+    if ":" not in text:
+        from ibug_controller.bugs.policy import ALGORITHMS
+
+        if text in ALGORITHMS:  # wf, com, com1, bug2, alg1, alg2, ibug2: the bug node
+            return ControllerSpec(IBUG, algorithm=text)
     kind, _, rest = text.partition(":")
     if kind == "genome" and rest:
         path, _, experiment = rest.partition("@")
@@ -59,7 +65,10 @@ def parse_controller(text: str) -> ControllerSpec:
             raise FileNotFoundError(f"--controller: genome file {genome} does not exist")
         task_io(experiment or "bearing")  # validates the name
         return ControllerSpec("genome", genome, experiment or "bearing")
-    raise ValueError(f"--controller: expected 'genome:FILE[@bearing|@no-bearing]' or 'ibug', got {text!r}")
+    raise ValueError(
+        f"--controller: expected 'genome:FILE[@bearing|@no-bearing]', 'ibug' or a bug algorithm "
+        f"(wf, com, com1, bug2, alg1, alg2, ibug2), got {text!r}"
+    )
 
 
 def simulator_params(
@@ -94,13 +103,22 @@ def params_file(name: str) -> list[str]:
 def controller_node(spec: ControllerSpec, robot: str, source: str = "scan") -> tuple[str, dict[str, Any]]:
     """The controller node's module and parameters."""
     if spec.kind == IBUG:
-        return "ibug_controller.nodes.ibug_node", {"robot_name": robot, "sensor_source": source}
+        return "ibug_controller.nodes.ibug_node", {
+            "robot_name": robot,
+            "sensor_source": source,
+            "algorithm": spec.algorithm,
+        }
     return "neatgru_controller.nodes.genome_controller_node", {
         "genome": str(spec.genome),
         "task_io": spec.experiment,
         "robot_name": robot,
         "sensor_source": source,
     }
+
+
+def controller_config(spec: ControllerSpec) -> str:
+    """The controller node's parameter file name (footbot_sim/config)."""
+    return IBUG_CONTROLLER if spec.kind == IBUG else GENOME_CONTROLLER
 
 
 def launch_episode(
@@ -150,8 +168,7 @@ def launch_episode(
         params_file(SIMULATOR),
     )
     module, params = controller_node(spec, robot, sensor_source)
-    config = IBUG_CONTROLLER if spec.kind == IBUG else GENOME_CONTROLLER
-    ctl = start_node(module, params, domain_id, logs / "controller.log", params_file(config))
+    ctl = start_node(module, params, domain_id, logs / "controller.log", params_file(controller_config(spec)))
 
     def check() -> None:
         for name, process in (("simulator", sim), ("controller", ctl)):

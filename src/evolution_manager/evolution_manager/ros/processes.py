@@ -15,12 +15,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from footbot_sim.ros_config import apply_loopback_profile
+
 
 def ros_environment(domain_id: int) -> dict[str, str]:
-    """Child environment: loopback discovery, our domain id, the rmw the venv ships."""
+    """Child environment: loopback discovery and transports, our domain id, the rmw the venv ships."""
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_DOMAIN_ID"] = str(domain_id)
+    apply_loopback_profile(env)  # every socket on 127.0.0.1 (footbot_sim.ros_config)
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")  # see footbot_sim.nodes.common
     env.setdefault("PYTHONUNBUFFERED", "1")
@@ -30,7 +33,14 @@ def ros_environment(domain_id: int) -> dict[str, str]:
 def default_domain_id() -> int:
     """The caller's ROS_DOMAIN_ID, else one derived from our pid (keeps parallel runs apart)."""
     value = os.environ.get("ROS_DOMAIN_ID", "")
-    return int(value) if value.isdigit() else 10 + os.getpid() % 90
+    if not value:
+        return 10 + os.getpid() % 90
+    if not (value.isdigit() and int(value) <= MAX_DOMAIN_ID):
+        raise ValueError(f"ROS_DOMAIN_ID={value!r:.20}: must be an integer in 0..{MAX_DOMAIN_ID} (ROS 2)")
+    return int(value)
+
+
+MAX_DOMAIN_ID = 232  # Fast DDS computes ports from the domain id: 233 and above overflow them
 
 
 def _die_with_parent() -> None:

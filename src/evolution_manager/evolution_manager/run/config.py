@@ -10,7 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import tomllib
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -22,24 +22,6 @@ METHODS = ("neat", "neat-gru")
 # Left out of the digest: results do not depend on them (backend, workers), or a run may be extended
 # (generations: nothing before the last generation depends on the count; `evolve --resume --generations`).
 NOT_IN_DIGEST = ("backend", "workers", "generations")
-_FIELD_TYPES: dict[str, type] = {
-    "experiment": str,
-    "method": str,
-    "seed": int,
-    "generations": int,
-    "population": int,
-    "neat_config": str,
-    "backend": str,
-    "workers": int,
-    "aggregation": str,
-    "trials": int,
-    "time_limit_s": float,
-    "checkpoint_every": int,
-    "test_every": int,
-    "test_envs": str,
-    "test_limit": int,
-    "objective": str,
-}
 # Written to config.toml (and so in the digest) only when set to another value: the files and digests of
 # runs made before the option existed stay as they were.
 OMITTED_WHEN_DEFAULT = {"objective": "fitness"}
@@ -97,6 +79,11 @@ class RunConfig:
             if not ok:
                 raise ValueError(f"{source}: field {name!r} = {getattr(self, name)!r}, expected {expected}")
         return self
+
+    @property
+    def tests_wanted(self) -> bool:
+        """False when `test_envs` is "none" (no test evaluations, whatever the experiment)."""
+        return self.test_envs.lower() != "none"
 
     @property
     def preset(self) -> str:
@@ -165,6 +152,13 @@ class RunConfig:
         if not isinstance(sources, dict):
             raise ValueError(f"{path}: [sources] must be a table")
         return cls(**values, neat=dict(data.get("neat", {})), sources=dict(sources)).validate(str(path))
+
+
+# The `[run]` fields and their types, from the annotations (what `RunConfig.load` accepts).
+_TYPES: dict[str, type] = {"str": str, "int": int, "float": float}
+_FIELD_TYPES: dict[str, type] = {
+    f.name: _TYPES[str(f.type)] for f in fields(RunConfig) if f.name not in ("neat", "sources")
+}
 
 
 def _toml_safe(node: Any) -> Any:

@@ -118,16 +118,50 @@ def task_for(config: RunConfig) -> Task:
     )
 
 
+def top_pick(generation: int, rank: int, fitness: float, genome: dict[str, Any]) -> TestPick:
+    """A generation's rank-th genome as a test pick (label gG_rR)."""
+    return TestPick(f"g{generation}_r{rank}", int(generation), int(rank), float(fitness), genome)
+
+
+def best_pick(generation: int, fitness: float, genome: dict[str, Any]) -> TestPick:
+    """The all-time best genome (found in `generation`) as a test pick (label best_gG)."""
+    return TestPick(f"best_g{generation}", int(generation), 1, float(fitness), genome)
+
+
 @dataclass
 class LoopState:
-    """Everything besides the Population that a resume needs (all JSON-able)."""
+    """Everything besides the Population that a resume needs; `to_state()` is its JSON-able form."""
 
     generation: int = 0  # last finished generation
-    # newest last; each entry lists [generation, rank, fitness, genome dict] of that generation's tops
-    recent_tops: list[list[list[Any]]] = field(default_factory=list)
-    best: list[Any] | None = None  # [generation, fitness, genome dict]
+    recent_tops: list[list[TestPick]] = field(default_factory=list)  # newest last; each generation's tops
+    best: TestPick | None = None  # the all-time best
     tested_best_generation: int | None = None
     elapsed_s: float = 0.0
+
+    def to_state(self) -> dict[str, Any]:
+        """The checkpoint's `loop` object: tops as [generation, rank, fitness, genome], best as
+        [generation, fitness, genome] (the format of every checkpoint so far)."""
+        return {
+            "generation": self.generation,
+            "recent_tops": [
+                [[p.source_generation, p.rank, p.train_fitness, p.genome] for p in tops]
+                for tops in self.recent_tops
+            ],
+            "best": None
+            if self.best is None
+            else [self.best.source_generation, self.best.train_fitness, self.best.genome],
+            "tested_best_generation": self.tested_best_generation,
+            "elapsed_s": self.elapsed_s,
+        }
+
+    @classmethod
+    def from_state(cls, state: dict[str, Any]) -> LoopState:
+        """The inverse of `to_state` (KeyError / TypeError / ValueError on a malformed state)."""
+        values = dict(state)
+        values["recent_tops"] = [[top_pick(*top) for top in tops] for tops in values.get("recent_tops", [])]
+        best = values.get("best")
+        values["best"] = None if best is None else best_pick(*best)
+        return cls(**values)
 
 
 # ---- entry points ---------------------------------------------------------------------------------------
@@ -298,7 +332,7 @@ class Evolution:
             state = found[1]
             try:
                 population = self.hooks.restore_population(self.config, state["population"])
-                loop = LoopState(**state["loop"])
+                loop = LoopState.from_state(state["loop"])
                 self.objective.load_state_dict(state.get("objective", {}))
             except (KeyError, TypeError, ValueError, IndexError, AttributeError, RecursionError) as exc:
                 problem = f"incompatible checkpoint state ({exc!s:.200})"
@@ -382,7 +416,7 @@ class Evolution:
 
     @property
     def _tests_enabled(self) -> bool:
-        return get_experiment(self.config.experiment).test_set and self.config.test_envs.lower() != "none"
+        return get_experiment(self.config.experiment).test_set and self.config.tests_wanted
 
     def _one_generation(self, generation: int) -> None:
         started = time.perf_counter()
@@ -410,32 +444,33 @@ class Evolution:
         self, generation: int, genomes: list[Genome], fitness: np.ndarray, order: np.ndarray
     ) -> None:
         tops = [
-            [generation, rank + 1, float(fitness[i]), genome_to_dict(genomes[i])]
+            top_pick(generation, rank + 1, float(fitness[i]), genome_to_dict(genomes[i]))
             for rank, i in enumerate(order[: TOPS_KEPT[0]])
         ]
         self.state.recent_tops = (self.state.recent_tops + [tops])[-len(TOPS_KEPT) :]
         champion = int(order[0])
         # Only a strictly higher aggregate replaces the all-time best (facts §7).
-        if self.state.best is None or float(fitness[champion]) > float(self.state.best[1]):
-            self.state.best = [generation, float(fitness[champion]), genome_to_dict(genomes[champion])]
+        if self.state.best is None or float(fitness[champion]) > self.state.best.train_fitness:
+            self.state.best = best_pick(
+                generation, float(fitness[champion]), genome_to_dict(genomes[champion])
+            )
             write_genome_files(genomes[champion], self.dir / "genomes" / "best")
 
     # ---- test-set evaluation ------------------------------------------------------------------------------
     def _test_picks(self, generation: int) -> list[TestPick]:
         """The genomes to test: the recent tops (TOPS_KEPT), and the all-time best if not tested yet."""
-        picks = []
+        picks: list[TestPick] = []
         for back, count in enumerate(TOPS_KEPT):
             index = len(self.state.recent_tops) - 1 - back
             if index < 0:
                 break
-            for gen, rank, fit, genome in self.state.recent_tops[index][:count]:
-                picks.append(TestPick(f"g{gen}_r{rank}", int(gen), int(rank), float(fit), genome))
+            picks += self.state.recent_tops[index][:count]
         best = self.state.best
-        if best is not None and best[0] != self.state.tested_best_generation:
+        if best is not None and best.source_generation != self.state.tested_best_generation:
             picked = {(p.source_generation, p.rank) for p in picks}
-            if (best[0], 1) not in picked:  # the all-time best may already be this or a recent top
-                picks.append(TestPick(f"best_g{best[0]}", int(best[0]), 1, float(best[1]), best[2]))
-            self.state.tested_best_generation = int(best[0])
+            if (best.source_generation, 1) not in picked:  # the all-time best may be this or a recent top
+                picks.append(best)
+            self.state.tested_best_generation = best.source_generation
         return picks
 
     def test_set(self) -> TrialSet:
@@ -487,7 +522,7 @@ class Evolution:
         objective = self.objective.state_dict()  # only an objective with state adds its key
         return {
             "population": popa.population_state(self.population),
-            "loop": vars(self.state).copy(),
+            "loop": self.state.to_state(),
             **({"objective": objective} if objective else {}),
         }
 

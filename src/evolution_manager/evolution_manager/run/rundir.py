@@ -172,7 +172,7 @@ def remove_dead_creations(out_dir: Path) -> list[Path]:
     whose pid is gone and whose lock nobody holds. Returns what was removed."""
     out_dir = Path(out_dir)
     pattern = re.compile(rf"^{re.escape(_hidden_stem(out_dir.name))}\.tmp-(\d+)$")
-    removed = []
+    removed: list[Path] = []
     parent = out_dir.parent
     if not parent.is_dir():
         return removed

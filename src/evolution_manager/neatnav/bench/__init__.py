@@ -1,1 +1,1 @@
-"""`neatnav bench` targets owned by the application (sim lives in footbot_sim.bench for now)."""
+"""`neatnav bench` targets: one module per target (sim, network, evolve, ros, ray): `add_arguments`, `run`."""

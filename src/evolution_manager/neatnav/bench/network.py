@@ -23,7 +23,7 @@ GENOMES = [f"bearing_neat_gru/g{i}" for i in range(1, 6)]
 
 
 def _shared() -> Path:
-    from footbot_sim.bench import default_envs_dir
+    from neatnav.bench.sim import default_envs_dir
 
     return default_envs_dir().parents[2]  # .../shared
 

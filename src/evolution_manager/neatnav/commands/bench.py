@@ -1,4 +1,4 @@
-"""`neatnav bench TARGET ...`: speed benchmarks, each target a module of neatnav.bench (sim: footbot_sim).
+"""`neatnav bench TARGET ...`: speed benchmarks, each target a module of neatnav.bench.
 
 Targets are imported only when run, so `neatnav bench sim` never imports rclpy and `neatnav bench ros`
 never compiles numba kernels. A target module exposes `add_arguments(parser)` and `run(args) -> int`,
@@ -15,7 +15,7 @@ from neatnav.parsers import new_parser
 
 # target -> (module implementing it, one-line help)
 TARGETS: dict[str, tuple[str, str]] = {
-    "sim": ("footbot_sim.bench", "batched engine robot-steps/s against a plain pymunk loop"),
+    "sim": ("neatnav.bench.sim", "batched engine robot-steps/s against a plain pymunk loop"),
     "network": ("neatnav.bench.network", "batched network activations/s"),
     "evolve": ("neatnav.bench.evolve", "evaluation throughput of one generation"),
     "ros": ("neatnav.bench.ros", "ROS 2 simulator/controller round trips"),

@@ -16,7 +16,7 @@ from pathlib import Path
 
 from footbot_sim.constants import TICKS_PER_S
 
-from neatnav.argtypes import existing_file, non_negative_int, positive_float, positive_int
+from neatnav.argtypes import existing_file, non_negative_int, positive_float, positive_int, time_limit_s
 
 
 def walls_choice(text: str) -> str | int:
@@ -53,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="first generator seed (environment i uses seed + i)",
     )
     parser.add_argument(
-        "--time-limit-s", type=positive_float, default=300.0, metavar="S", help="episode limit in seconds"
+        "--time-limit-s", type=time_limit_s, default=300.0, metavar="S", help="episode limit in seconds"
     )
     parser.add_argument(
         "--success-radius-m", type=positive_float, default=1.0, metavar="M", help="goal radius in metres"

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any, TextIO
 
-from neatnav.argtypes import domain_id, positive_float, positive_int, ros_name, timeout_s
+from neatnav.argtypes import domain_id, positive_float, ros_name, time_limit_ticks, timeout_s
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,7 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--controller",
         required=True,
-        help="genome:FILE[@bearing|@no-bearing] (original text or JSON genome) or ibug",
+        help="genome:FILE[@bearing|@no-bearing] (original text or JSON genome), ibug, or a bug algorithm "
+        "of the zoo: wf, com, com1, bug2, alg1, alg2, ibug2 (the ibug node's `algorithm` parameter)",
     )
     parser.add_argument(
         "--record", type=Path, default=None, help="write the episode to this MCAP bag (a new file)"
@@ -53,10 +54,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--time-limit-ticks",
         dest="time_limit",
-        type=positive_int,
+        type=time_limit_ticks,
         default=3000,
         metavar="N",
-        help="episode length limit in 0.1 s ticks",
+        help="episode length limit in 0.1 s ticks, at most 36000",
     )
     parser.add_argument(
         "--timeout", type=timeout_s, default=600.0, help="give up after this many seconds (at most a week)"

@@ -17,6 +17,8 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from footbot_sim.ros_msgs import ScanGroup, scan_groups
 from footbot_sim.sensors import EVOLVED_12, IBUG_24, RANGE_ONLY, SensorConfig
+from footbot_sim.simulator_config import MAP_FRAME as MAP_FRAME  # the frames' names, defined once
+from footbot_sim.simulator_config import ODOM_FRAME as ODOM_FRAME
 
 # Per-robot topics, relative to "<robot_name>/" (docs/interfaces.md, "ROS 2"). SI units (REP 103).
 PROXIMITY = "proximity"  # sensor_msgs/LaserScan per beam group ("proximity/<group>" for several)
@@ -39,8 +41,6 @@ TF = "/tf"  # tf2_msgs/TFMessage: odom -> <robot>/base_link per tick
 TF_STATIC = "/tf_static"  # tf2_msgs/TFMessage, latched: map -> odom, base_link -> proximity
 MAP = "/map"  # nav_msgs/OccupancyGrid, latched, frame map
 # Frames (REP 105). The simulator's odometry is ground truth, so map -> odom is the identity.
-MAP_FRAME = "map"
-ODOM_FRAME = "odom"
 
 SENSOR_PRESETS: dict[str, SensorConfig] = {
     "evolved_12": EVOLVED_12,
@@ -121,8 +121,13 @@ def topic(robot: str, name: str) -> str:
 
 
 def ensure_local_discovery() -> None:
-    """Nodes stay on loopback unless the caller decided otherwise; publish synchronously."""
+    """Nodes stay on loopback unless the caller decided otherwise (LOCALHOST discovery, and neatnav's
+    Fast DDS profile binding every socket to 127.0.0.1: ros_config.apply_loopback_profile); publish
+    synchronously."""
+    from footbot_sim.ros_config import apply_loopback_profile
+
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    apply_loopback_profile(os.environ)
     # Fast DDS hands asynchronous writes to a sender thread: ~2x the lockstep round trip (bench ros).
     os.environ.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
 

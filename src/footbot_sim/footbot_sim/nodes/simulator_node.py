@@ -30,7 +30,6 @@ on `recorded_tick`) nothing is waited for.
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 from typing import Any
 
@@ -46,9 +45,9 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Bool, Float64, Float64MultiArray, UInt32MultiArray
 from tf2_msgs.msg import TFMessage
 
-from footbot_sim import engine
-from footbot_sim.constants import MAX_WHEEL_CM_S
+from footbot_sim import engine, simulator_config
 from footbot_sim.environment import Environment, generate_environment, load_environment
+from footbot_sim.lockstep import LockstepGate
 from footbot_sim.nodes import common
 from footbot_sim.ros_msgs import (
     MessageError,
@@ -65,13 +64,13 @@ from footbot_sim.ros_msgs import (
     twist_to_wheels,
     wheel_speeds_from_data,
 )
+from footbot_sim.simulator_config import SimulatorParams
 from footbot_sim.world import WorldBatch
 from neatnav_interfaces.msg import EpisodeStatus
 from neatnav_interfaces.srv import GetEpisodeStatus, LoadEnvironment, ResetEpisode
 
 # Parameters that may change while the node runs (the others shape the episode and are read once).
 RUNTIME_PARAMETERS = ("environment", "use_sim_time")
-FIRST_RESEND_S = 1.0  # a frame not answered (or not acknowledged) is resent after 1 s, then 3, 9, 27 s
 
 
 def load_or_generate(path: str, seed: int) -> Environment:
@@ -88,50 +87,26 @@ class SimulatorNode(Node):
 
     def __init__(self) -> None:
         super().__init__("simulator")
-        declare = self.declare_parameter
-        declare("environment", "")
-        declare("seed", 0)
-        declare("sensors", "evolved_12")
-        declare("lockstep", True)
-        declare("real_time_factor", 1.0)
-        declare("robot_name", "bot0")
-        declare("success_radius_m", 1.0)
-        declare("time_limit_ticks", 3000)
-        declare("max_wheel_cm_s", MAX_WHEEL_CM_S)
-        declare("physics", "argos")
-        declare("autostart", True)
-        declare("min_subscribers", 1)
-        declare("auto_reset", False)
-        declare("map_frame", common.MAP_FRAME)
-        declare("odom_frame", common.ODOM_FRAME)
-        declare("wait_for_recorder", False)
-        declare("recorder_timeout_s", 60.0)
+        for name, default in simulator_config.defaults().items():  # one declaration per field
+            self.declare_parameter(name, default)
         value = self._param
-        self.robot = str(value("robot_name"))
-        self.sensors_name = str(value("sensors"))
+        config = self.config = SimulatorParams.from_values(value)
+        self.robot = config.robot_name
+        self.sensors_name = config.sensors
         self.sensors = common.sensor_preset(self.sensors_name)
-        self.map_frame, self.odom_frame = str(value("map_frame")), str(value("odom_frame"))
+        self.map_frame, self.odom_frame = config.map_frame, config.odom_frame
         self.base_frame, self.scan_frame = common.base_frame(self.robot), common.scan_frame(self.robot)
-        clamp = float(value("max_wheel_cm_s"))
+        clamp = config.max_wheel_cm_s
         self.params = engine.EpisodeParams(
-            success_radius_m=float(value("success_radius_m")),
-            time_limit_ticks=int(value("time_limit_ticks")),
+            success_radius_m=config.success_radius_m,
+            time_limit_ticks=config.time_limit_ticks,
             max_wheel_cm_s=None if clamp < 0 else clamp,
-            physics=str(value("physics")),
+            physics=config.physics,
         )
-        self.lockstep = bool(value("lockstep"))
-        # Real time keeps its pace whatever listens: only lockstep waits for a recorder.
-        self.wait_for_recorder = self.lockstep and bool(value("wait_for_recorder"))
-        self.recorder_timeout_s = float(value("recorder_timeout_s"))
-        if not (math.isfinite(self.recorder_timeout_s) and self.recorder_timeout_s > 0):
-            raise ValueError(f"parameter 'recorder_timeout_s': must be > 0, got {self.recorder_timeout_s}")
-        self._ack_due: tuple[int, int] | None = None  # (episode, tick) the recorder has yet to acknowledge
-        self._step_waiting = False  # a command came while the acknowledgement was owed: step on its arrival
-        self._recorder_lost = False  # timed out: not waited for until it acknowledges again
-        # Lockstep: steady time the current frame went out, and when to resend it while it is still awaited
-        # (by the controller's command or the recorder's acknowledgement).
-        self._frame_since = 0.0
-        self._resend_at = math.inf
+        self.lockstep = config.lockstep
+        # When to step, resend and give up on a recorder: the pure state machine (footbot_sim.lockstep).
+        self.gate = LockstepGate(config.lockstep, config.wait_for_recorder, config.recorder_timeout_s)
+        self.wait_for_recorder = self.gate.wait_for_recorder  # real time keeps its pace whatever listens
         self.env = load_or_generate(str(value("environment")), int(value("seed")))
         self.worlds = WorldBatch.from_environments([self.env])
         self.pending_env: Environment | None = None
@@ -151,10 +126,7 @@ class SimulatorNode(Node):
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(0.2, self._watch_listeners, clock=steady)
         if not self.lockstep:
-            rate = float(value("real_time_factor"))
-            if not (math.isfinite(rate) and rate > 0):
-                raise ValueError(f"parameter 'real_time_factor': must be > 0, got {rate}")
-            self.create_timer(engine.DT_S / rate, self._on_timer, clock=steady)
+            self.create_timer(engine.DT_S / config.check_rate(), self._on_timer, clock=steady)
         pace = "lockstep" if self.lockstep else f"real time x{value('real_time_factor')}"
         self.get_logger().info(f"environment {self.env.name!r}, sensors {self.sensors_name}, {pace}")
 
@@ -225,7 +197,7 @@ class SimulatorNode(Node):
         self.episode += 1
         self.state, self.obs = engine.reset(self.worlds, self.sensors, np.zeros(1, dtype=np.int32))
         self.command = np.zeros((1, 2), dtype=np.float64)
-        self._ack_due, self._step_waiting = None, False  # what was owed for the old episode is moot
+        self.gate.new_episode()  # what was owed for the old episode is moot
         self.publish_frame(refresh=True)  # listeners that joined since the last check hear tick 0
 
     def advance(self) -> None:
@@ -284,78 +256,45 @@ class SimulatorNode(Node):
                 self.start_episode()
         elif joined and self.lockstep and not bool(self.state.done[0]):
             self._republish(refresh=True)
-        if self._ack_due is not None:
-            self._check_recorder()
-        if self.lockstep and time.monotonic() >= self._resend_at:
-            self._resend_awaited()
-
-    def _resend_awaited(self) -> None:
-        """Lockstep, the frame still awaited: send it again (1, 3, 9, 27 s after it first went out).
-
-        A controller whose scan subscription matched after the frame went out never got the tick's scans
-        and waits for them, and a recorder matched late gets the frame; a controller that already answered
-        ignores it. Few duplicates in a stalled recording.
-        """
-        if self.state is None or bool(self.state.done[0]):
-            self._resend_at = math.inf
-            return
-        now = time.monotonic()
-        self._resend_at = now + 2.0 * (now - self._frame_since)
-        self._republish(refresh=True)
+        why = self.gate.recorder_check(self._recorder_present())
+        if why is not None:
+            self._stop_waiting(why)
+        # Lockstep, the frame still awaited: send it again (1, 3, 9, 27 s after it first went out). A
+        # controller whose scan subscription matched after the frame went out never got the tick's scans
+        # and waits for them, and a recorder matched late gets the frame; a controller that already
+        # answered ignores it. Few duplicates in a stalled recording.
+        if self.gate.resend_due(self.state is None or bool(self.state.done[0])):
+            self._republish(refresh=True)
 
     # ------------------------------------------------------------------------------------------ recorder
     def _recorder_present(self) -> bool:
         return self.sub_recorded is not None and self.sub_recorded.get_publisher_count() > 0
 
-    def _owe_ack(self, tick: int) -> None:
-        """The frame just published must be acknowledged before the next step (when a recorder is there)."""
-        if not self.wait_for_recorder or self._recorder_lost or not self._recorder_present():
-            return
-        self._ack_due = (self.episode, tick)
-
     def _stop_waiting(self, why: str) -> None:
-        assert self._ack_due is not None
-        episode, tick = self._ack_due
+        assert self.gate.ack_due is not None
+        episode, tick = self.gate.ack_due
         self.get_logger().warning(
             f"recorder: no acknowledgement of tick {tick} (episode {episode}): {why}; stepping on without "
             "it, so the recording may miss ticks (waiting resumes at its next acknowledgement)"
         )
-        self._ack_due, self._recorder_lost = None, True
-        self._step_if_waiting()
-
-    def _step_if_waiting(self) -> None:
-        if self._step_waiting:
-            self._step_waiting = False
+        if self.gate.give_up():
             self.advance()
-
-    def _check_recorder(self) -> None:
-        """Timer side of an owed acknowledgement: give up on a recorder that left or stays silent."""
-        waited = time.monotonic() - self._frame_since
-        if not self._recorder_present():
-            self._stop_waiting("the recorder left")
-        elif waited > self.recorder_timeout_s:
-            self._stop_waiting(f"silent for {waited:.0f} s (recorder_timeout_s {self.recorder_timeout_s:g})")
 
     def _on_recorded(self, msg: UInt32MultiArray) -> None:
         if len(msg.data) != 2:
             self._reject(MessageError(f"recorded_tick: expected [episode, tick], got {len(msg.data)} values"))
             return
-        acked = (int(msg.data[0]), int(msg.data[1]))
-        if self._recorder_lost:
-            self._recorder_lost = False
-            self.get_logger().info(f"recorder: acknowledged tick {acked[1]}; waiting for it again")
-        if self._ack_due is not None and acked >= self._ack_due:
-            self._ack_due = None
-            self._step_if_waiting()
+        step, resumed = self.gate.acknowledged(int(msg.data[0]), int(msg.data[1]))
+        if resumed:
+            self.get_logger().info(f"recorder: acknowledged tick {int(msg.data[1])}; waiting for it again")
+        if step:
+            self.advance()
 
     # ------------------------------------------------------------------------------------------ commands
     def _apply_command(self, wheels: np.ndarray) -> None:
         self.command = wheels.reshape(1, 2)
-        if self.lockstep:
-            if self._ack_due is not None:
-                self._step_waiting = True  # the recorder still writes this tick: step when it acknowledges
-            else:
-                self.advance()
+        if self.lockstep and self.gate.command():  # held while the recorder still writes the tick
+            self.advance()
 
     def _on_wheels(self, msg: Float64MultiArray) -> None:
         try:
@@ -467,11 +406,7 @@ class SimulatorNode(Node):
         ]
         self._built = {}
         self._republish(refresh)
-        if self.lockstep:
-            self._frame_since = time.monotonic()
-            self._resend_at = self._frame_since + FIRST_RESEND_S
-        if not bool(state.done[0]):  # a finished episode steps no further: nothing to hold back
-            self._owe_ack(tick)
+        self.gate.frame_sent(self.episode, tick, bool(state.done[0]), self._recorder_present())
 
     def _republish(self, refresh: bool = False) -> None:
         if refresh or not self._active:

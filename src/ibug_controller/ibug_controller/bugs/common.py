@@ -222,7 +222,9 @@ def leave_wall(mem: np.ndarray, fol: np.ndarray, i: int, beta: float, t: float, 
 
 
 @njit(cache=True)
-def arc_turn(mem: np.ndarray, i: int, t: float, d: float, straight_ticks: float, arc_offset: float) -> tuple[float, float]:
+def arc_turn(
+    mem: np.ndarray, i: int, t: float, d: float, straight_ticks: float, arc_offset: float
+) -> tuple[float, float]:
     """ROTATE_TO_GOAL's action in Com, Com1 and Alg2 (A4): turn away from the wall in place on the first
     rotation or with the goal on the non-wall side, else straight for `straight_ticks`, then arc toward the
     wall side with radius d + `arc_offset`."""
@@ -235,7 +237,9 @@ def arc_turn(mem: np.ndarray, i: int, t: float, d: float, straight_ticks: float,
 
 
 @njit(cache=True)
-def arc_turn_transitions(mem: np.ndarray, i: int, beta: float, d_wall: float, d: float, tolerance: float) -> bool:
+def arc_turn_transitions(
+    mem: np.ndarray, i: int, beta: float, d_wall: float, d: float, tolerance: float
+) -> bool:
     """ROTATE_TO_GOAL's transitions in Com, Com1 and Alg2: FORWARD when facing the goal, then (the later
     check wins) WALL_FOLLOWING when a wall is within d + 0.1. Returns True on the wall case."""
     t = mem[i, TICK]
@@ -250,7 +254,9 @@ def arc_turn_transitions(mem: np.ndarray, i: int, beta: float, d_wall: float, d:
 
 
 @njit(cache=True)
-def follow(mem: np.ndarray, fol: np.ndarray, i: int, prox: np.ndarray, psi: float, cfg: np.ndarray) -> tuple[float, float]:
+def follow(
+    mem: np.ndarray, fol: np.ndarray, i: int, prox: np.ndarray, psi: float, cfg: np.ndarray
+) -> tuple[float, float]:
     """One tick of the shared wall follower on the robot's current wall side."""
     direction = mem[i, DIRECTION]
     s, f, m = side_readings(prox, direction)
@@ -301,7 +307,7 @@ def matches_hit_point(mem: np.ndarray, hp: np.ndarray, i: int) -> bool:
     n = min(int(mem[i, N_HIT_POINTS]), MAX_HIT_POINTS)
     x = mem[i, ODOM_X]
     y = mem[i, ODOM_Y]
-    for k in range(n):
+    for k in range(n):  # noqa: SIM110 (a plain loop: numba compiles no generator into any())
         if abs(x - hp[i, k, 0]) <= MATCH_M and abs(y - hp[i, k, 1]) <= MATCH_M:
             return True
     return False

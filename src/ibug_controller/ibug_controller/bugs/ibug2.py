@@ -33,7 +33,19 @@ def tick(
     odo, rho_dev = c.noise_devs(mem, i, noise, seed)
     following = mem[i, c.STATE] == c.WALL_FOLLOWING
     v, w = ib.ibug_tick(
-        mem, fol, i, prox, range_cm, bearing, psi, angles, cfg[c.CFG_D], cfg[c.CFG_D_WF], cfg[c.CFG_C90], odo, rho_dev
+        mem,
+        fol,
+        i,
+        prox,
+        range_cm,
+        bearing,
+        psi,
+        angles,
+        cfg[c.CFG_D],
+        cfg[c.CFG_D_WF],
+        cfg[c.CFG_C90],
+        odo,
+        rho_dev,
     )
     if following and mem[i, c.STATE] == c.ROTATE_TO_GOAL:  # a leave (ibug_tick reset the follower)
         mem[i, c.LEAVES] += 1.0

@@ -243,7 +243,7 @@ def _per_robot(value: Any, n: int, width: int, what: str) -> np.ndarray:
         array = np.broadcast_to(array, (n, width))
     if array.shape != (n, width):
         raise ValueError(f"BugPolicy: {what} must be [{width}] or [{n}, {width}], got shape {array.shape}")
-    return np.ascontiguousarray(array)
+    return np.array(array, dtype=np.float64, order="C")  # a private, writable copy (config rows mutate)
 
 
 class BugPolicy:

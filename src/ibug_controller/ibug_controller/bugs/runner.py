@@ -15,7 +15,15 @@ from typing import Any
 
 import numpy as np
 
-from ibug_controller.bugs.policy import ALGORITHMS, NOISE_APPLIES, NOISE_KINDS, BugParams, BugPolicy, noise_row, robot_seed
+from ibug_controller.bugs.policy import (
+    ALGORITHMS,
+    NOISE_APPLIES,
+    NOISE_KINDS,
+    BugParams,
+    BugPolicy,
+    noise_row,
+    robot_seed,
+)
 
 NOISE_FREE = "none"
 PROBABILITY_KINDS = ("fn", "fp")
@@ -74,6 +82,7 @@ class BugRuns:
     robot_steps: int
     params: Any  # the EpisodeParams the episodes ran with
     bug_params: BugParams
+    envs: list[Any] = field(default_factory=list)  # the mazes as run (with the walls the robots met)
     sweeps: tuple[NoiseSweep, ...] = ()
     skipped: dict[str, list[str]] = field(default_factory=dict)  # noise kind -> algorithms it does not reach
 
@@ -82,7 +91,9 @@ def _check_algorithms(algorithms: Sequence[str]) -> list[str]:
     names = list(dict.fromkeys(algorithms))
     unknown = [a for a in names if a not in ALGORITHMS]
     if unknown or not names:
-        raise ValueError(f"unknown bug algorithm {unknown[0] if unknown else ''!r} (choose from {', '.join(ALGORITHMS)})")
+        raise ValueError(
+            f"unknown bug algorithm {unknown[0] if unknown else ''!r} (choose from {', '.join(ALGORITHMS)})"
+        )
     return names
 
 
@@ -127,7 +138,9 @@ def run_bugs(
         if astar.shape != (len(envs),):
             raise ValueError(f"bugs: {astar.size} A* lengths for {len(envs)} environments")
     bug_params = params or BugParams()
-    episode = EpisodeParams(success_radius_m=success_radius_m, time_limit_ticks=int(time_limit_ticks), max_wheel_cm_s=None)
+    episode = EpisodeParams(
+        success_radius_m=success_radius_m, time_limit_ticks=int(time_limit_ticks), max_wheel_cm_s=None
+    )
     worlds = WorldBatch.from_environments(envs)
     env_seeds = [robot_seed(seed, env.name) for env in envs]
 
@@ -149,10 +162,14 @@ def run_bugs(
         combos = [(a, level) for a in batch_algorithms for level in levels]
         robots = [(a, level, e) for a, level in combos for e in range(n_env)]
         noise = np.array(
-            [noise_row(None if kind == NOISE_FREE else kind, level) for _, level, _ in robots], dtype=np.float64
+            [noise_row(None if kind == NOISE_FREE else kind, level) for _, level, _ in robots],
+            dtype=np.float64,
         )
         policy = BugPolicy(
-            [a for a, _, _ in robots], noise=noise, seeds=[env_seeds[e] for _, _, e in robots], params=bug_params
+            [a for a, _, _ in robots],
+            noise=noise,
+            seeds=[env_seeds[e] for _, _, e in robots],
+            params=bug_params,
         )
         record = record_trajectories and kind == NOISE_FREE
         bar = ProgressBar(len(robots), f"bugs {kind}") if progress else None
@@ -197,6 +214,7 @@ def run_bugs(
         robot_steps=robot_steps,
         params=episode,
         bug_params=bug_params,
+        envs=envs,
         sweeps=tuple(sweeps),
         skipped=skipped,
     )

@@ -29,7 +29,9 @@ SUCCESS_TOLERANCE_POINTS = 3.0
 MEDIAN_TOLERANCE = 0.15
 
 
-def logistic_fit(levels: Sequence[float], success: Sequence[bool], ridge: float = 1e-6) -> tuple[float, float]:
+def logistic_fit(
+    levels: Sequence[float], success: Sequence[bool], ridge: float = 1e-6
+) -> tuple[float, float]:
     """Maximum-likelihood (intercept, slope) of P(success) = 1 / (1 + exp(-(a + b * level))) by Newton's
     method (a tiny ridge keeps separable data finite); (nan, nan) with fewer than two distinct levels."""
     x = np.asarray(levels, dtype=np.float64)

@@ -18,22 +18,20 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import statistics
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
 from footbot_sim.constants import MAX_WHEEL_CM_S
 
 
 def default_envs_dir() -> Path:
     """../shared/datasets/kim209/envs next to the repository (or under $NEATNAV_SHARED)."""
-    shared = os.environ.get("NEATNAV_SHARED")
-    root = Path(shared) if shared else Path(__file__).resolve().parents[3].parent / "shared"
-    return root / "datasets" / "kim209" / "envs"
+    from evolution_manager.experiment.tasks import default_test_envs_dir
+
+    return default_test_envs_dir()
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -1,0 +1,116 @@
+"""The bug-algorithm zoo beside evolved controllers: one table and one scatter plot (issue 21).
+
+Inputs are result directories in the shared experiment format (footbot_sim.experiment): a
+`neatnav bugs --out DIR` directory contributes `DIR/noise_free/<algorithm>/` for each algorithm, and any
+other directory with a summary.json (a genome's `neatnav evaluate` slice, `neatnav ibug --out`) one row.
+Every figure is the NEAT-GRU paper's convention: success over all mazes, traj/A* = (path + 1 m) / A*
+(failures included), mean and median. The bugs run among the I-Bug build's walls, the genomes among each
+maze's own, as in the rest of the report.
+
+    rows = comparison_rows(bugs_dir=Path("runs/bugs209"), others=[Path("runs/eval/g1"), ...])
+    write_comparison(rows, Path("out/bug_zoo"))   # bug_zoo.csv, bug_zoo.md, bug_zoo.png
+
+Not yet wired into `report.build.build_report` (a hook there would pass its controllers' directories).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+COLUMNS = ("label", "kind", "n", "success_rate", "traj_astar_mean", "traj_astar_median", "source")
+BUG_ORDER = ("wf", "com", "com1", "bug2", "alg1", "alg2", "ibug2")
+BUG_LABELS = {"wf": "WF", "com": "Com", "com1": "Com1", "bug2": "Bug2", "alg1": "Alg1", "alg2": "Alg2"}
+
+
+def _summary_row(directory: Path, label: str, kind: str) -> dict[str, Any]:
+    path = directory / "summary.json"
+    if not path.is_file():
+        raise FileNotFoundError(f"bug zoo report: {path} not found")
+    try:
+        data = json.loads(path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: malformed JSON ({exc})") from None
+    for key in ("n", "success_rate", "traj_astar_mean", "traj_astar_median"):
+        if not isinstance(data.get(key), int | float):
+            raise ValueError(f"{path}: field {key!r} is missing or not a number")
+    return {"label": label, "kind": kind, "source": str(directory), **{k: data[k] for k in COLUMNS[2:6]}}
+
+
+def comparison_rows(bugs_dir: Path | None = None, others: Sequence[Path] = ()) -> list[dict[str, Any]]:
+    """The bug algorithms of `bugs_dir` (study order), then one row per directory of `others`."""
+    rows = []
+    if bugs_dir is not None:
+        free = Path(bugs_dir) / "noise_free"
+        if not free.is_dir():
+            raise FileNotFoundError(
+                f"bug zoo report: {free} not found (give a `neatnav bugs --out` directory)"
+            )
+        present = {p.name for p in free.iterdir() if p.is_dir()}
+        for name in [n for n in BUG_ORDER if n in present] + sorted(present - set(BUG_ORDER)):
+            kind = "ibug" if name == "ibug2" else "bug"
+            rows.append(
+                _summary_row(free / name, "I-Bug 2" if name == "ibug2" else BUG_LABELS.get(name, name), kind)
+            )
+    for directory in others:
+        rows.append(_summary_row(Path(directory), Path(directory).name, "evolved"))
+    return rows
+
+
+def markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """The table: success %, traj/A* mean and median ((path + 1 m) / A*, failures included)."""
+    lines = [
+        "| controller | kind | mazes | success % | traj/A* mean | traj/A* median |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['label']} | {r['kind']} | {r['n']} | {100 * r['success_rate']:.1f} "
+            f"| {r['traj_astar_mean']:.3f} | {r['traj_astar_median']:.3f} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def scatter(rows: Sequence[dict[str, Any]], png: Path) -> Path:
+    """Success % against traj/A* mean (left) and median (right), one point per controller."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 4.2), dpi=110)
+    FigureCanvasAgg(fig)
+    markers = {"bug": ("o", "#1f77b4"), "ibug": ("s", "#8c564b"), "evolved": ("^", "#d62728")}
+    for j, key in enumerate(("traj_astar_mean", "traj_astar_median")):
+        ax = fig.add_subplot(1, 2, j + 1)
+        for r in rows:
+            marker, colour = markers.get(r["kind"], ("x", "#333333"))
+            ax.scatter(r[key], 100 * r["success_rate"], marker=marker, color=colour, s=30)
+            ax.annotate(
+                r["label"],
+                (r[key], 100 * r["success_rate"]),
+                fontsize=7,
+                xytext=(3, 3),
+                textcoords="offset points",
+            )
+        ax.set_xlabel(f"traj/A* {key.rsplit('_', 1)[1]} ((path + 1 m) / A*)")
+        ax.set_ylabel("success %")
+        ax.grid(alpha=0.3)
+    fig.suptitle("bug algorithms (circles), I-Bug 2 (square), evolved genomes (triangles)", fontsize=9)
+    fig.tight_layout()
+    png.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png)
+    return png
+
+
+def write_comparison(rows: Sequence[dict[str, Any]], out_dir: Path) -> list[Path]:
+    """bug_zoo.csv, bug_zoo.md and bug_zoo.png in out_dir."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "bug_zoo.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=COLUMNS)
+        writer.writeheader()
+        writer.writerows({k: r[k] for k in COLUMNS} for r in rows)
+    (out / "bug_zoo.md").write_text(markdown(rows))
+    return [out / "bug_zoo.csv", out / "bug_zoo.md", scatter(rows, out / "bug_zoo.png")]

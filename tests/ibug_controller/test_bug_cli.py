@@ -1,0 +1,127 @@
+"""`neatnav bugs` end to end on a few kim mazes: the files, both path conventions, the noise sweep, I-Bug 2
+equal to `neatnav ibug`, and one-line errors for bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+import pytest
+from footbot_sim.experiment import read_per_env_csv
+from neatnav.cli import main
+
+
+@pytest.fixture(scope="module")
+def mazes(kim209_dir) -> list[str]:
+    return [str(kim209_dir / f"rand_env_{k}.png") for k in (1, 2, 3)]
+
+
+@pytest.fixture(scope="module")
+def bugs_run(mazes, tmp_path_factory):
+    out = tmp_path_factory.mktemp("bugs")
+    args = ["bugs", "--envs", *mazes, "--algorithms", "com,alg2,ibug2", "--noise", "fn:1", "--noise"]
+    args += ["odometry:0.1", "--time-limit-s", "60", "--out", str(out), "--quiet"]
+    assert main(args) == 0
+    return out
+
+
+def test_files_and_both_conventions(bugs_run) -> None:
+    out = bugs_run
+    for name in ("per_maze.csv", "summary.json", "summary.md", "success_vs_noise.png", "ratio_boxplot.png"):
+        assert (out / name).is_file(), name
+    assert (out / "ratio_odometry.png").is_file() and (out / "ratio_fn.png").is_file()
+    rows = list(csv.DictReader((out / "per_maze.csv").open()))
+    # noise free 3 x 3, odometry (every algorithm) 3 x 3, fn (alg2 only) 3
+    assert len(rows) == 21
+    assert {(r["noise"], r["algorithm"]) for r in rows if r["noise"] == "fn"} == {("fn", "alg2")}
+    for r in rows:
+        astar = float(r["astar_m"])
+        assert float(r["ratio_study"]) == pytest.approx(float(r["path_m"]) / astar, abs=2e-6)
+        assert float(r["ratio_paper"]) == pytest.approx((float(r["path_m"]) + 1.0) / astar, abs=2e-6)
+    summary = json.loads((out / "summary.json").read_text())
+    com = next(e for e in summary["results"] if e["algorithm"] == "com" and e["noise"] == "none")
+    assert com["study_success_percent"] == 61.5 and com["study_median_ratio"] == 1.66
+    assert summary["noise_skipped"] == {"fn": ["com", "ibug2"], "odometry": []}
+    fit = next(f for f in summary["logistic_fits"] if f["algorithm"] == "com" and f["noise"] == "odometry")
+    assert fit["study_slope"] == -1.24 and [p["level"] for p in fit["curve"]] == [0.0, 0.1]
+    table = (out / "summary.md").read_text()
+    assert (
+        "| Com |" in table
+        and "Success % under odometry noise" in table
+        and "Not reached by fn noise" in table
+    )
+    for algorithm in ("com", "alg2", "ibug2"):
+        assert (out / "noise_free" / algorithm / "grid.png").is_file()
+        assert len(read_per_env_csv(out / "noise_free" / algorithm / "per_env.csv")) == 3
+
+
+def test_ibug2_is_neatnav_ibug(bugs_run, mazes, tmp_path) -> None:
+    assert (
+        main(
+            [
+                "ibug",
+                "--envs",
+                *mazes,
+                "--time-limit-s",
+                "60",
+                "--out",
+                str(tmp_path),
+                "--quiet",
+                "--no-render",
+            ]
+        )
+        == 0
+    )
+    assert read_per_env_csv(bugs_run / "noise_free" / "ibug2" / "per_env.csv") == read_per_env_csv(
+        tmp_path / "per_env.csv"
+    )
+
+
+def test_report_table_and_scatter(bugs_run, tmp_path) -> None:
+    from evolution_manager.report.bug_zoo import comparison_rows, write_comparison
+
+    rows = comparison_rows(bugs_run, others=[bugs_run / "noise_free" / "alg2"])
+    assert [(r["label"], r["kind"]) for r in rows] == [
+        ("Com", "bug"),
+        ("Alg2", "bug"),
+        ("I-Bug 2", "ibug"),
+        ("alg2", "evolved"),
+    ]
+    files = write_comparison(rows, tmp_path)
+    assert all(f.is_file() for f in files) and "| Alg2 | bug | 3 |" in (tmp_path / "bug_zoo.md").read_text()
+
+
+@pytest.mark.parametrize(
+    ("option", "message"),
+    [
+        (["--algorithms", "com,tangentbug"], "argument --algorithms: unknown algorithm 'tangentbug'"),
+        (["--noise", "gps:0.1"], "argument --noise: unknown noise kind 'gps'"),
+        (["--noise", "odometry:-0.05"], "argument --noise: noise odometry: sigma -0.05 is negative"),
+        (["--noise", "fn:0,1.2"], "argument --noise: noise fn: probability 1.2 outside [0, 1]"),
+        (["--variant", "tidy"], "argument --variant: invalid choice: 'tidy'"),
+    ],
+)
+def test_bad_input_is_one_line_naming_the_option(mazes, tmp_path, capsys, option, message) -> None:
+    code = main(["bugs", "--envs", mazes[0], "--out", str(tmp_path / "o"), *option])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert message in err[-1] and "Traceback" not in "\n".join(err)
+    assert not (tmp_path / "o").exists()
+
+
+def test_help_is_fast_and_mirrors_the_library() -> None:
+    probe = (
+        "import argparse, sys\n"
+        "import neatnav.commands.bugs as cli\n"
+        "cli.add_arguments(argparse.ArgumentParser())\n"
+        "print(sorted(m for m in ('numba', 'matplotlib', 'rclpy') if m in sys.modules))"
+    )
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
+    import neatnav.commands.bugs as cli
+    from ibug_controller.bugs import policy
+
+    assert cli.ALGORITHMS == policy.ALGORITHMS and tuple(policy.NOISE_KINDS) == cli.NOISE_KINDS
+    assert tuple(policy.VARIANTS) == cli.VARIANTS and cli.DISTANCES == policy.DISTANCES

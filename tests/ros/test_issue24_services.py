@@ -1,0 +1,264 @@
+"""Issue 24 against live nodes: every DDS socket on 127.0.0.1; the manager's services trust no caller
+(no file-content oracle, runs only under runs_root, bounded numbers, alive after any bad request); its
+evolve child dies with it; a sim worker keeps answering after a hostile work item. Each failed before."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rosutil import ENDLESS_RUN_ARGS, alive, domain_id, ros_env, stop_nodes
+
+pytestmark = pytest.mark.ros
+CLI = (sys.executable, "-m", "neatnav.cli")
+
+
+def _sockets(pids: set[int]) -> list[str]:
+    """Local addresses of the UDP and TCP sockets (listening or bound) of `pids`."""
+    out = subprocess.run(
+        ["ss", "-H", "-a", "-n", "-p", "-u", "-t"], capture_output=True, text=True, check=True
+    )
+    found = []
+    for line in out.stdout.splitlines():  # Netid State Recv-Q Send-Q Local:Port Peer:Port Process
+        if any(f"pid={pid}," in line for pid in pids):
+            found.append(line.split()[4])
+    return found
+
+
+def _wait_for_log(log: Path, text: str, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while text not in log.read_text(errors="replace"):
+        assert time.monotonic() < deadline, log.read_text(errors="replace")
+        time.sleep(0.2)
+
+
+def test_nodes_bind_no_socket_beyond_loopback(tmp_path: Path) -> None:
+    domain = domain_id()
+    log = tmp_path / "worker.log"
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "evolution_manager.nodes.sim_worker_node"],
+        env=ros_env(domain),
+        stdout=log.open("wb"),
+        stderr=subprocess.STDOUT,
+    )
+    try:
+        _wait_for_log(log, "ready")
+        time.sleep(1.0)  # discovery sockets are opened with the participant; give it a moment
+        addresses = _sockets({worker.pid})
+    finally:
+        assert stop_nodes(worker) == [0]
+    assert addresses, "the node opened no socket at all?"
+    beyond = [a for a in addresses if not a.startswith(("127.0.0.1:", "[::1]:"))]
+    assert not beyond, f"sockets beyond loopback: {beyond}"
+
+
+def _manager(tmp_path: Path, domain: int, genome_root: Path) -> tuple[subprocess.Popen[bytes], Path]:
+    log = tmp_path / "manager.log"
+    args = [sys.executable, "-m", "evolution_manager.nodes.manager_node", "--ros-args"]
+    args += ["-p", "workers:=1", "-p", f"genome_root:={genome_root}", "-p", f"runs_root:={tmp_path / 'runs'}"]
+    return subprocess.Popen(args, env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT), log
+
+
+def test_manager_services_trust_no_caller(tmp_path: Path, genomes_dir: Path) -> None:
+    import rclpy
+    from rosutil import call
+
+    from neatnav_interfaces.srv import Evaluate, RunStatus, StartRun
+
+    domain = domain_id()
+    secret = tmp_path / "secret.txt"
+    secret.write_text("SECRET-FIRST-LINE\n")
+    manager, log = _manager(tmp_path, domain, genomes_dir)
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node("hostile_probe")
+    try:
+        evaluate = node.create_client(Evaluate, "/evolution_manager/evaluate")
+        for genomes in ([str(secret)], ["/etc/passwd", "/etc/shadow"], ["../../../../etc/passwd"]):
+            answer = call(node, evaluate, Evaluate.Request(genomes=genomes))
+            assert not answer.success  # type: ignore[attr-defined]
+            assert "SECRET" not in answer.message and "root:" not in answer.message  # type: ignore[attr-defined]
+        good = str(genomes_dir / "bearing_neat_gru" / "g1")
+        for limit in (float("inf"), 1e300, float("nan"), -1.0):
+            answer = call(node, evaluate, Evaluate.Request(genomes=[good], time_limit_s=limit))
+            assert not answer.success and "time_limit_s" in answer.message  # type: ignore[attr-defined]
+        start = node.create_client(StartRun, "/evolution_manager/start_run")
+        for run_dir, args in (("/tmp/elsewhere", []), ("../up", []), ("ok", ["--out", str(tmp_path / "x")])):
+            answer = call(node, start, StartRun.Request(run_dir=run_dir, args=args))
+            assert not answer.success and answer.pid == 0  # type: ignore[attr-defined]
+        assert not (tmp_path / "x").exists() and not (tmp_path / "up").exists()
+        status = call(
+            node, node.create_client(RunStatus, "/evolution_manager/run_status"), RunStatus.Request()
+        )
+        assert not status.started  # type: ignore[attr-defined]  # still serving after every bad request
+        answer = call(node, start, StartRun.Request(run_dir="camp/r1", args=ENDLESS_RUN_ARGS))
+        assert answer.success, answer.message  # type: ignore[attr-defined]
+        child = int(answer.pid)  # type: ignore[attr-defined]
+        deadline = time.monotonic() + 120
+        while not (tmp_path / "runs" / "camp" / "r1" / "generations.csv").exists():
+            assert time.monotonic() < deadline and alive(child), log.read_text(errors="replace")
+            time.sleep(0.2)
+        os.kill(manager.pid, signal.SIGKILL)  # the node dies hard: its run must not live on
+        manager.wait(timeout=10)
+        deadline = time.monotonic() + 10
+        while alive(child) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not alive(child), "the evolve child outlived its SIGKILLed manager"
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        stop_nodes(manager)
+
+
+def test_a_hostile_work_item_gets_an_error_and_the_worker_answers_on(
+    tmp_path: Path, genomes_dir: Path
+) -> None:
+    import rclpy
+    from evolution_manager.evaluation.work import encode_work
+    from evolution_manager.experiment.tasks import make_task
+    from evolution_manager.ros.protocol import RESULT_TOPIC, WORK_TOPIC
+    from evolution_manager.ros.qos import WORK_QOS
+    from neatgru_controller.formats import load_genome
+    from std_msgs.msg import String
+
+    domain = domain_id()
+    log = tmp_path / "worker.log"
+    worker = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "evolution_manager.nodes.sim_worker_node",
+            "--ros-args",
+            "-p",
+            "worker_name:=w1",
+        ],
+        env=ros_env(domain),
+        stdout=log.open("wb"),
+        stderr=subprocess.STDOUT,
+    )
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node("hostile_work")
+    results: list[dict[str, object]] = []
+    node.create_subscription(String, RESULT_TOPIC, lambda m: results.append(json.loads(m.data)), WORK_QOS)
+    publisher = node.create_publisher(String, WORK_TOPIC, WORK_QOS)
+    try:
+        _wait_for_log(log, "ready")
+        deadline = time.monotonic() + 30
+        while publisher.get_subscription_count() == 0:
+            assert time.monotonic() < deadline
+            rclpy.spin_once(node, timeout_sec=0.1)
+        task = make_task("bearing", seed=4, n_trials=1, time_limit_s=1.0)
+        request = encode_work(task, 3, [load_genome(genomes_dir / "bearing_neat_gru" / "g1")])
+        hostile = json.loads(json.dumps(request))
+        hostile["options"]["time_limit_ticks"] = 1e300
+        for text in ("[" * 100_000, '{"batch": "x", "worker": "w1", "request": {}}'):
+            publisher.publish(String(data=text))  # garbage: ignored, the node lives on
+        for batch, item in ((1, hostile), (2, request)):
+            publisher.publish(String(data=json.dumps({"batch": batch, "worker": "w1", "request": item})))
+        deadline = time.monotonic() + 120
+        while len(results) < 2 and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        codes = stop_nodes(worker)
+    by_batch = {r["batch"]: r for r in results}
+    assert by_batch[1]["ok"] is False and "time_limit_ticks" in str(by_batch[1]["error"]), results
+    assert by_batch[2]["ok"] is True, results
+    assert codes == [0], log.read_text(errors="replace")
+
+
+def _write_bag(path: Path, topic: str, gap_ns: int) -> None:
+    from evolution_manager.ros.bag import EpisodeRecorder
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    with EpisodeRecorder(path, metadata={"env_name": "demo"}) as bag:
+        for i, at in enumerate((0, gap_ns, gap_ns + 1)):
+            bag.write(topic, "std_msgs/msg/String", serialize_message(String(data=str(i))), at)
+
+
+def _replay(path: Path, domain: int) -> subprocess.Popen[str]:
+    command = [*CLI, "replay", str(path), "--publish", "--domain-id", str(domain)]
+    return subprocess.Popen(
+        command, env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+
+
+def test_replay_cuts_a_huge_gap_and_refuses_a_bad_topic(tmp_path: Path) -> None:
+    domain = domain_id()
+    gap = tmp_path / "gap.mcap"
+    _write_bag(gap, "/bot0/status", gap_ns=10**18)  # 1e9 s between the first two messages
+    started = time.monotonic()
+    player = _replay(gap, domain)
+    output = player.communicate(timeout=60)[0]  # nobody listens: 10 s of waiting, then the pauses, cut
+    assert player.returncode == 0 and "published 3 messages" in output, output
+    assert time.monotonic() - started < 40
+    bad = tmp_path / "bad.mcap"
+    _write_bag(bad, "/bad topic!", gap_ns=1)
+    player = _replay(bad, domain)
+    output = player.communicate(timeout=60)[0]
+    assert player.returncode == 2 and "Traceback" not in output, output
+    assert "not a valid ROS topic name" in output.strip().splitlines()[-1]
+
+
+def test_replay_honours_sigterm_in_a_long_gap(tmp_path: Path) -> None:
+    import rclpy
+    from footbot_sim.nodes.common import SENSOR_QOS
+    from std_msgs.msg import String
+
+    domain = domain_id()
+    path = tmp_path / "gap.mcap"
+    _write_bag(path, "/bot0/status", gap_ns=10**12)  # 1000 s: cut to the bounded pause
+    player = _replay(path, domain)
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node("replay_listener")
+    heard: list[str] = []
+    node.create_subscription(String, "/bot0/status", lambda m: heard.append(m.data), SENSOR_QOS)
+    try:
+        deadline = time.monotonic() + 30
+        while not heard and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        assert heard == ["0"]  # now pausing before the second message
+        player.send_signal(signal.SIGTERM)
+        output = player.communicate(timeout=10)[0]
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        if player.poll() is None:
+            player.kill()
+    assert player.returncode == 0 and "Traceback" not in output, output
+
+
+def test_launch_record_exits_cleanly_on_sigterm(tmp_path: Path, kim209_dir: Path) -> None:
+    domain = domain_id()
+    bag = tmp_path / "ep.mcap"
+    command = [*CLI, "launch", "--env", str(kim209_dir / "rand_env_2.png")]
+    command += ["--controller", "ibug", "--record", str(bag), "--domain-id", str(domain), "--timeout", "300"]
+    launcher = subprocess.Popen(
+        command, env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        deadline = time.monotonic() + 180
+        while not (bag.exists() and bag.stat().st_size > 20_000):
+            assert launcher.poll() is None and time.monotonic() < deadline, launcher.communicate()[1]
+            time.sleep(0.2)
+        children = [
+            int(p)
+            for p in subprocess.run(
+                ["pgrep", "-P", str(launcher.pid)], capture_output=True, text=True
+            ).stdout.split()
+        ]
+        launcher.send_signal(signal.SIGTERM)
+        _, err = launcher.communicate(timeout=60)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+    assert "Traceback" not in err and "ExternalShutdownException" not in err, err
+    assert launcher.returncode == 130 and "interrupted" in err, err
+    assert children and not any(alive(pid) for pid in children)
