@@ -38,7 +38,7 @@ def test_inprocess_and_processes_give_identical_fitness() -> None:
     with ProcessEvaluator(workers=2) as evaluator:
         parallel = evaluator.evaluate(genomes, task, generation=5)
         again = evaluator.evaluate(genomes, task, generation=6)
-        assert parallel.per_trial.shape == (9, 4) and evaluator.last is again
+        assert parallel.per_trial.shape == (9, 4) and not hasattr(evaluator, "last")  # no side channel
     np.testing.assert_array_equal(parallel.fitness, inprocess.fitness)
     np.testing.assert_array_equal(parallel.per_trial, inprocess.per_trial)
     assert not np.array_equal(again.fitness, inprocess.fitness)  # a new generation brings new trials

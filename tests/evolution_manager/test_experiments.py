@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -131,3 +132,46 @@ def test_worker_processes_find_the_toy_experiment_too() -> None:
         got = processes.evaluate(genomes, task, generation=2)
     np.testing.assert_array_equal(got.fitness, expected.fitness)
     np.testing.assert_array_equal(got.outcomes.final_distance_m, expected.outcomes.final_distance_m)
+
+
+@pytest.fixture
+def steer_plugin(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The toy controller module named the way a user names one: $NEATNAV_CONTROLLERS."""
+    monkeypatch.syspath_prepend(str(Path(__file__).parent))
+    monkeypatch.setenv("NEATNAV_CONTROLLERS", "toy_controller")
+
+
+@pytest.mark.usefixtures("steer_plugin")
+def test_a_toy_controller_needs_one_module(tmp_path: Path) -> None:
+    import toy_controller
+    from evolution_manager.evaluation.evaluator import make_evaluator
+    from evolution_manager.experiment.controller import controller_names, get_controller
+    from neatnav.cli import main
+
+    steer = get_controller("steer")
+    assert steer is toy_controller.CONTROLLER and controller_names()[:1] == ("network",)
+    with pytest.raises(ValueError, match="controller: unknown value 'joystick'.*network, steer"):
+        get_controller("joystick")
+    # on a paper experiment, unchanged: the same I/O and start genome, another policy and so other fitness
+    task = make_task("no-bearing", seed=3, n_trials=2, time_limit_s=3.0, controller="steer")
+    assert task.controller == "steer" and make_task("no-bearing", seed=3).controller == "network"
+    spec = get_experiment("no-bearing")
+    genomes = [steer.start_genome(spec) for _ in range(3)]
+    for i, genome in enumerate(genomes):
+        genome.id = i
+        genome.connections[0].weight -= 0.4 * i
+    steered = InProcessEvaluator().evaluate(genomes, task, generation=1)
+    plain = InProcessEvaluator().evaluate(genomes, replace(task, controller="network"), generation=1)
+    assert np.isfinite(steered.fitness).all() and not np.array_equal(steered.fitness, plain.fitness)
+    with make_evaluator("processes", 2) as processes:  # workers read $NEATNAV_CONTROLLERS, the task names it
+        got = processes.evaluate(genomes, task, generation=1)
+    np.testing.assert_array_equal(got.fitness, steered.fitness)
+
+    argv = ["evolve", "--experiment", "no-bearing", "--method", "neat", "--seed", "1", "--population", "6"]
+    short = ["--generations", "2", "--trials", "1", "--time-limit-s", "3", "--test-envs", "none", "--quiet"]
+    assert main([*argv, *short, "--controller", "steer", "--out", str(tmp_path / "steer")]) == 0
+    assert main([*argv, *short, "--out", str(tmp_path / "plain")]) == 0
+    assert 'controller = "steer"' in (tmp_path / "steer" / "config.toml").read_text()
+    assert "controller" not in (tmp_path / "plain" / "config.toml").read_text()  # the default: as before
+    rows = {run: (tmp_path / run / "generations.csv").read_text().splitlines() for run in ("steer", "plain")}
+    assert len(rows["steer"]) == 3 and rows["steer"][1:] != rows["plain"][1:]

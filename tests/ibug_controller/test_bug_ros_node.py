@@ -65,3 +65,47 @@ def test_unknown_algorithm_parameter_is_refused() -> None:
 
     with pytest.raises(ValueError, match="unknown bug algorithm 'tangent'"):
         bug_policy("tangent")
+
+
+def test_bug_node_executable_drives_the_simulator(tmp_path: Path, kim209_dir: Path, monkeypatch) -> None:
+    """`ros2 run ibug_controller bug_node --ros-args -p algorithm:=com1` runs `lib/ibug_controller/bug_node`
+    (the ament overlay's link to the console script): started that way beside a simulator node, it drives
+    the episode over DDS to the in-process result of the same algorithm."""
+    from evolution_manager.ros.episode_watcher import ros_session, watch_episode
+    from evolution_manager.ros.launch import config_file, simulator_params
+    from evolution_manager.ros.processes import start_node, stop_node
+
+    executable = Path(sys.prefix) / "lib" / "ibug_controller" / "bug_node"
+    assert executable.is_file(), f"{executable} missing: `make venv` writes the ament overlay"
+    env_path = kim209_dir / "rand_env_3.png"
+    env, domain = _ros_env()
+    for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE"):
+        monkeypatch.setenv(key, env[key])
+    sim_params = simulator_params(env_path, "ibug_24", True, 1.0, "bot0", clamp=False, time_limit_ticks=TICKS)
+    sim = start_node("footbot_sim.nodes.simulator_node", sim_params, domain, tmp_path / "simulator.log")
+    args = [str(executable), "--ros-args", "--params-file", str(config_file("ibug_controller.yaml"))]
+    args += ["-p", "algorithm:=com1", "-p", "sensor_source:=status"]
+    with (tmp_path / "controller.log").open("wb") as log:
+        ctl = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        with ros_session():
+            outcome = watch_episode("bot0", None, timeout_s=120.0, sensors="ibug_24")
+    finally:
+        codes = [stop_node(sim), stop_node(ctl)]
+    assert codes == [0, 0], (tmp_path / "controller.log").read_text()
+    assert "bug algorithm com1" in (tmp_path / "controller.log").read_text()
+    assert outcome.status is not None and outcome.status["done"] and not outcome.timed_out
+
+    from footbot_sim.engine import EpisodeParams
+    from footbot_sim.environment import load_environment
+    from footbot_sim.episode import run_episodes
+    from footbot_sim.sensors import IBUG_24
+    from footbot_sim.world import WorldBatch
+    from ibug_controller.nodes.ibug_node import bug_policy
+
+    worlds = WorldBatch.from_environments([load_environment(env_path)])
+    params = EpisodeParams(time_limit_ticks=TICKS, max_wheel_cm_s=None)
+    result = run_episodes(worlds, IBUG_24, params, bug_policy("com1"), np.zeros(1, dtype=np.int32))
+    assert outcome.status["success"] == bool(result.success[0])
+    assert outcome.status["tick"] == int(result.steps[0])
+    assert outcome.status["path_length_m"] == float(result.path_length_m[0])

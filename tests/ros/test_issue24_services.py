@@ -19,16 +19,21 @@ pytestmark = pytest.mark.ros
 CLI = (sys.executable, "-m", "neatnav.cli")
 
 
-def _sockets(pids: set[int]) -> list[str]:
-    """Local addresses of the UDP and TCP sockets (listening or bound) of `pids`."""
+def _sockets(pids: set[int]) -> list[tuple[str, int, str]]:
+    """(netid, Recv-Q, local address) of the UDP and TCP sockets (listening or bound) of `pids`."""
     out = subprocess.run(
         ["ss", "-H", "-a", "-n", "-p", "-u", "-t"], capture_output=True, text=True, check=True
     )
     found = []
     for line in out.stdout.splitlines():  # Netid State Recv-Q Send-Q Local:Port Peer:Port Process
         if any(f"pid={pid}," in line for pid in pids):
-            found.append(line.split()[4])
+            fields = line.split()
+            found.append((fields[0], int(fields[2]), fields[4]))
     return found
+
+
+def _loopback(address: str) -> bool:
+    return address.startswith(("127.0.0.1:", "[::1]:"))
 
 
 def _wait_for_log(log: Path, text: str, timeout_s: float = 60.0) -> None:
@@ -38,24 +43,43 @@ def _wait_for_log(log: Path, text: str, timeout_s: float = 60.0) -> None:
         time.sleep(0.2)
 
 
-def test_nodes_bind_no_socket_beyond_loopback(tmp_path: Path) -> None:
+def test_nodes_receive_on_no_socket_beyond_loopback(tmp_path: Path) -> None:
+    """LOCALHOST discovery (the project rule) plus neatnav's Fast DDS profile: every port a DDS peer sends
+    to (the domain's RTPS ports) is bound to 127.0.0.1, and the few sockets rmw_fastrtps's LOCALHOST mode
+    binds beyond it (0.0.0.0, the external address) are send-only: a datagram delivered there is never
+    read. Without the profile the RTPS ports are bound to 0.0.0.0 (this failed before)."""
+    import socket
+
     domain = domain_id()
+    env = ros_env(domain)
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"  # never SYSTEM_DEFAULT (project rule)
     log = tmp_path / "worker.log"
     worker = subprocess.Popen(
         [sys.executable, "-m", "evolution_manager.nodes.sim_worker_node"],
-        env=ros_env(domain),
+        env=env,
         stdout=log.open("wb"),
         stderr=subprocess.STDOUT,
     )
     try:
         _wait_for_log(log, "ready")
         time.sleep(1.0)  # discovery sockets are opened with the participant; give it a moment
-        addresses = _sockets({worker.pid})
+        sockets = _sockets({worker.pid})
+        beyond = [(net, address) for net, _, address in sockets if not _loopback(address)]
+        for net, address in beyond:  # poke each one: DDS must leave the datagram unread
+            assert net == "udp", f"a TCP socket beyond loopback: {address}"
+            host, _, port = address.rpartition(":")
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as poke:
+                poke.sendto(b"not rtps", ("127.0.0.1" if host in ("0.0.0.0", "*") else host, int(port)))
+        time.sleep(1.0)
+        unread = {address: queued for _, queued, address in _sockets({worker.pid})}
     finally:
         assert stop_nodes(worker) == [0]
-    assert addresses, "the node opened no socket at all?"
-    beyond = [a for a in addresses if not a.startswith(("127.0.0.1:", "[::1]:"))]
-    assert not beyond, f"sockets beyond loopback: {beyond}"
+    assert sockets, "the node opened no socket at all?"
+    rtps = range(7400 + 250 * domain, 7400 + 250 * (domain + 1))  # RTPS ports of the domain (PB + DG*d)
+    wide = [a for _, _, a in sockets if int(a.rpartition(":")[2]) in rtps and not _loopback(a)]
+    assert not wide, f"RTPS ports bound beyond loopback: {wide}"
+    read = [address for _, address in beyond if unread.get(address, 0) == 0]
+    assert not read, f"sockets beyond loopback that DDS reads from: {read}"
 
 
 def _manager(tmp_path: Path, domain: int, genome_root: Path) -> tuple[subprocess.Popen[bytes], Path]:

@@ -151,3 +151,11 @@ def objective_names() -> tuple[str, ...]:
     from evolution_manager.evaluation.objective import objective_names as registered
 
     return registered()
+
+
+def controller_names() -> tuple[str, ...]:
+    """The `--controller` choices: `network` and the controllers of $NEATNAV_CONTROLLERS and plugins
+    (`evolution_manager.experiment.controller`)."""
+    from evolution_manager.experiment.controller import controller_names as registered
+
+    return registered()

@@ -1,10 +1,10 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
   neatnav's Fast DDS profile: every participant talks over shared memory and UDP on 127.0.0.1 only.
-  No socket is bound to 0.0.0.0 or to an external address, and there is no multicast: discovery goes
-  to the unicast ports of the first participants on 127.0.0.1 (maxInitialPeersRange of them per domain).
-  Every neatnav start-up (nodes, launchers, the ROS tests) points FASTDDS_DEFAULT_PROFILES_FILE here
-  unless the caller set it (footbot_sim.nodes.common.ensure_local_discovery).
+  Every socket DDS receives on is bound to 127.0.0.1 (rmw_fastrtps's LOCALHOST mode adds only send-only
+  sockets beyond it), and there is no multicast: discovery goes to the unicast ports of the first participants on 127.0.0.1 (maxInitialPeersRange of them per domain).
+  Every neatnav start-up (nodes, launchers, the ROS tests) points FASTRTPS_DEFAULT_PROFILES_FILE here,
+  with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, unless the caller set a profile (footbot_sim.ros_config).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>

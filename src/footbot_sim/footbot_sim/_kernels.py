@@ -16,16 +16,13 @@ from __future__ import annotations
 
 import math
 import os
-import types
-from collections.abc import Callable
-from typing import Any
 
 # Passive OpenMP waiting: on a machine shared with other jobs, spinning worker threads steal the cores
 # the other gang member needs (measured 10x slower under load). Must be set before libgomp starts.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 import numpy as np  # noqa: E402
-from numba import njit, prange  # noqa: E402
+from numba import prange  # noqa: E402
 
 from footbot_sim.constants import (  # noqa: E402
     ARGOS_CM_TO_M,
@@ -38,12 +35,9 @@ from footbot_sim.constants import (  # noqa: E402
     DT_S,
     WHEEL_BASE_M,
 )
+from footbot_sim.jit import compiled_as, hot  # noqa: E402
 
 TWO_PI = 2.0 * math.pi
-# The flags of every kernel here. Without the NRT (numba's reference counting) a kernel may not allocate,
-# so the drivers pass every scratch array in; in exchange no array argument, tuple unpacking or view costs
-# an atomic increment and decrement, which took two thirds of a tick's time (perf, issue 19).
-_HOT = {"cache": True, "_nrt": False}
 CONTACT_EPS_M = 1e-9  # a disc this close to a wall counts as touching it (crash flag)
 MAX_CONTACT_ITERATIONS = 6
 MIN_PUSH_M = 1e-13  # pushes below this are rounding noise; stop iterating
@@ -82,13 +76,13 @@ Sensing = tuple[np.ndarray, np.ndarray, float, float, bool, bool]
 Readings = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-@njit(**_HOT)
+@hot()
 def wrap_angle(angle: float) -> float:
     """Angle in [-π, π)."""
     return angle - TWO_PI * math.floor((angle + math.pi) / TWO_PI)
 
 
-@njit(**_HOT)
+@hot()
 def is_solid(solid: np.ndarray, world: int, i: int, j: int) -> bool:
     """Cell occupancy; everything outside the grid is solid."""
     if i < 0 or j < 0 or i >= solid.shape[1] or j >= solid.shape[2]:
@@ -96,7 +90,7 @@ def is_solid(solid: np.ndarray, world: int, i: int, j: int) -> bool:
     return solid[world, i, j] != 0
 
 
-@njit(**_HOT)
+@hot()
 def wall_margin(
     clearance: np.ndarray, world: int, left_x: float, low_y: float, cell: float, x: float, y: float
 ) -> float:
@@ -108,7 +102,7 @@ def wall_margin(
     return (clearance[world, i, j] - 1.0) * cell
 
 
-@njit(**_HOT)
+@hot()
 def cast_ray(
     solid: np.ndarray,
     world: int,
@@ -161,7 +155,7 @@ def cast_ray(
             t_y += delta_y
 
 
-@njit(**_HOT)
+@hot()
 def box_entry(
     x0: float, x1: float, y0: float, y1: float, ox: float, oy: float, inv_dx: float, inv_dy: float
 ) -> float:
@@ -194,7 +188,7 @@ def box_entry(
     return max(near, 0.0)
 
 
-@njit(**_HOT)
+@hot()
 def cast_ray_boxes(
     solid: np.ndarray,
     boxes: np.ndarray,
@@ -280,7 +274,7 @@ def cast_ray_boxes(
     return best if best <= length else -1.0
 
 
-@njit(**_HOT)
+@hot()
 def wall_cells(
     solid: np.ndarray,
     world: int,
@@ -337,7 +331,7 @@ def wall_cells(
     return count, nearest, -1
 
 
-@njit(**_HOT)
+@hot()
 def slide_on_walls(
     solid: np.ndarray,
     world: int,
@@ -410,7 +404,7 @@ def slide_on_walls(
     return vx, vy, touching
 
 
-@njit(**_HOT)
+@hot()
 def argos_substep(
     x: float, y: float, yaw: float, vx: float, vy: float, omega: float, target_vx: float, target_vy: float
 ) -> tuple[float, float, float, float, float]:
@@ -429,7 +423,7 @@ def argos_substep(
     return x, y, yaw, vx + dvx, vy + dvy
 
 
-@njit(**_HOT)
+@hot()
 def drive_argos(
     solid: np.ndarray,
     clearance: np.ndarray,
@@ -511,7 +505,7 @@ def drive_argos(
     return x, y, yaw, vx, vy, omega, touched
 
 
-@njit(**_HOT)
+@hot()
 def resolve_contact(
     solid: np.ndarray, world: int, left_x: float, low_y: float, cell: float, x: float, y: float, radius: float
 ) -> tuple[float, float, bool]:
@@ -582,7 +576,7 @@ def resolve_contact(
     return x, y, touching
 
 
-@njit(**_HOT)
+@hot()
 def sense_one(
     solid: np.ndarray,
     clearance: np.ndarray,
@@ -640,7 +634,7 @@ def sense_one(
     return range_cm, bearing
 
 
-@njit(**_HOT)
+@hot()
 def sense_robot(k: int, geometry: Geometry, poses: Poses, sensing: Sensing, readings: Readings) -> None:
     """Fill robot k's row of the readings."""
     solid, clearance, boxes, box_cells, lower_left, goal, cell = geometry
@@ -672,7 +666,7 @@ def sense_robot(k: int, geometry: Geometry, poses: Poses, sensing: Sensing, read
     )
 
 
-@njit(**_HOT)
+@hot()
 def drive_kinematic(
     solid: np.ndarray,
     clearance: np.ndarray,
@@ -715,7 +709,7 @@ def drive_kinematic(
     return px, py, yaw + omega * DT_S, speed * math.cos(yaw), speed * math.sin(yaw), omega, touched
 
 
-@njit(**_HOT)
+@hot()
 def tick_robot(
     solid: np.ndarray,
     clearance: np.ndarray,
@@ -775,7 +769,7 @@ def tick_robot(
     return px, py, wrap_angle(new_yaw), vx, vy, omega, touched, steps, path_length, success, done
 
 
-@njit(**_HOT)
+@hot()
 def move_robot(
     k: int,
     geometry: Geometry,
@@ -878,23 +872,11 @@ def _advance_all(
                 sense_robot(k, geometry, poses, sensing, readings)
 
 
-def _compile(body: Callable[..., Any], name: str, *, parallel: bool) -> Any:
-    """`body` compiled under its own name: prange threads over robots with parallel=True, runs as range
-    without. A renamed copy of the function, because numba keys its disk cache by the function's name
-    and bytecode, not by the compile flags: two dispatchers of one function would load each other's code.
-    """
-    func = types.FunctionType(body.__code__, body.__globals__, name)
-    func.__qualname__ = name
-    where = "threads over robots" if parallel else "on the calling thread: no thread start-up cost"
-    func.__doc__ = f"{(body.__doc__ or '').rstrip('.')} ({where})."
-    return njit(parallel=parallel, **_HOT)(func)
-
-
 # Each body compiled twice: threads for big batches, the calling thread for small ones. One body, so
 # both give bit-identical results.
-sense_batch = _compile(_sense_all, "sense_batch", parallel=True)
-sense_serial = _compile(_sense_all, "sense_serial", parallel=False)
-step_batch = _compile(_step_all, "step_batch", parallel=True)
-step_serial = _compile(_step_all, "step_serial", parallel=False)
-advance_batch = _compile(_advance_all, "advance_batch", parallel=True)
-advance_serial = _compile(_advance_all, "advance_serial", parallel=False)
+sense_batch = compiled_as(_sense_all, "sense_batch", parallel=True)
+sense_serial = compiled_as(_sense_all, "sense_serial", parallel=False)
+step_batch = compiled_as(_step_all, "step_batch", parallel=True)
+step_serial = compiled_as(_step_all, "step_serial", parallel=False)
+advance_batch = compiled_as(_advance_all, "advance_batch", parallel=True)
+advance_serial = compiled_as(_advance_all, "advance_serial", parallel=False)

@@ -34,17 +34,16 @@ def config_file(name: str) -> Path:
 def apply_loopback_profile(env: MutableMapping[str, str]) -> None:
     """Confine DDS to 127.0.0.1 in `env` (os.environ before rclpy.init, or a child's environment).
 
-    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST alone still binds sockets to 0.0.0.0 and to the external
-    address; so where the range is LOCALHOST (or unset) and no other Fast DDS profile is set, this sets
-    neatnav's loopback profile (FASTDDS_PROFILE: shared memory + UDP on 127.0.0.1, no multicast) and the
-    range SYSTEM_DEFAULT, which makes rmw_fastrtps use the profile as it is (with LOCALHOST it adds a
-    transport of its own on every interface). Peers started with plain LOCALHOST still discover these
-    nodes. A caller's SUBNET (workers on other hosts), OFF or own profile is left alone.
+    The discovery range stays ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST (set here when unset; the project
+    rule), and where no other Fast DDS profile is set this adds neatnav's loopback profile (FASTDDS_PROFILE:
+    shared memory + UDP on 127.0.0.1, no multicast): every socket DDS receives on is then bound to
+    127.0.0.1 (LOCALHOST alone binds them to 0.0.0.0). rmw_fastrtps's LOCALHOST mode still adds a UDP
+    transport of its own, whose send-only sockets (ephemeral ports, never read) bind 0.0.0.0 and the
+    external address; its multicast TTL is 0 and every peer locator is 127.0.0.1, so nothing leaves the
+    machine. A caller's SUBNET (workers on other hosts), OFF or own profile is left alone.
     """
-    ours = str(config_file(FASTDDS_PROFILE))
-    profile = env.get(PROFILE_VARIABLE, "")
-    if profile and profile != ours:
-        return
-    if env.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST") in ("", "LOCALHOST") or profile == ours:
-        env[PROFILE_VARIABLE] = ours
-        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "SYSTEM_DEFAULT"
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if not env["ROS_AUTOMATIC_DISCOVERY_RANGE"]:
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST" and not env.get(PROFILE_VARIABLE):
+        env[PROFILE_VARIABLE] = str(config_file(FASTDDS_PROFILE))

@@ -22,12 +22,10 @@ competition with other single-threaded worker processes). One body, so both are 
 from __future__ import annotations
 
 import math
-import types
-from collections.abc import Callable
-from typing import Any, Literal, TypedDict
 
 import numpy as np
-from numba import njit, prange
+from footbot_sim.jit import compiled_as, hot
+from numba import prange
 
 from neatgru_controller.network import MAX_PASSES, STEEPNESS
 
@@ -36,18 +34,8 @@ OP_NEURON, OP_GRU = 0, 1
 ROBOTS_PER_CHUNK = 16  # robots per prange iteration: they share one scratch row (no allocation per robot)
 
 
-class _JitFlags(TypedDict):
-    """The numba flags every kernel here compiles with (a TypedDict so `njit(**_JIT)` type-checks)."""
-
-    cache: bool
-    error_model: Literal["python", "numpy"]
-    boundscheck: bool
-    _nrt: bool
-
-
-# No NRT (numba's reference counting): the kernels never allocate (the caller passes the scratch), and
-# no row view or array argument pays an atomic increment and decrement (as in footbot_sim._kernels).
-_JIT: _JitFlags = {"cache": True, "error_model": "numpy", "boundscheck": False, "_nrt": False}
+# The network kernels' own flags beside footbot_sim.jit's (no NRT: the caller passes the scratch).
+_JIT = {"error_model": "numpy", "boundscheck": False}
 
 # The kernel's argument groups, passed as tuples so that each signature names a group once (numba unpacks
 # them for free), as in footbot_sim._kernels. Built by batched.NetworkBatch / NetworkState.
@@ -66,7 +54,7 @@ State = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.nda
 Tick = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
-@njit(inline="always", **_JIT)
+@hot(inline="always", **_JIT)
 def _sigmoid(s: float) -> float:
     # Exact shortcut (1 / (1 + exp(-0)) = 0.5): sums of rays that see nothing are often exactly 0.
     if s == 0.0:
@@ -74,7 +62,7 @@ def _sigmoid(s: float) -> float:
     return 1.0 / (1.0 + math.exp(-STEEPNESS * s))
 
 
-@njit(inline="always", **_JIT)
+@hot(inline="always", **_JIT)
 def _gru(h: float, s_u: float, s_r: float, s_z: float, params: np.ndarray, q: int) -> float:
     """params[q] = b, b_u, b_r, w, w_r, w_u."""
     reset = _sigmoid(s_r + params[q, 4] * h + params[q, 2])
@@ -84,7 +72,7 @@ def _gru(h: float, s_u: float, s_r: float, s_z: float, params: np.ndarray, q: in
     return (1.0 - update) * candidate + update * h
 
 
-@njit(inline="always", **_JIT)
+@hot(inline="always", **_JIT)
 def _general_tick(
     g: int,
     base: int,
@@ -157,7 +145,7 @@ def _general_tick(
     return n_pass, not changed
 
 
-@njit(inline="always", **_JIT)
+@hot(inline="always", **_JIT)
 def _settled_tick(
     g: int,
     op_start: np.ndarray,
@@ -209,7 +197,7 @@ def _settled_tick(
     return n_pass
 
 
-@njit(**_JIT)
+@hot(**_JIT)
 def activate_robot(
     r: int, topology: Topology, program: Program, state: State, inputs_r: np.ndarray, sums: np.ndarray
 ) -> None:
@@ -332,13 +320,5 @@ def _activate_all(topology: Topology, program: Program, state: State, tick: Tick
                 outputs[r, o] = act[r, output_nodes[g, o]]
 
 
-def _compiled(body: Callable[..., None], name: str, *, parallel: bool) -> Any:
-    """`body` compiled under its own name: numba keys its disk cache by the function's name and bytecode,
-    not by the compile flags, so two dispatchers of one function would load each other's code."""
-    func = types.FunctionType(body.__code__, body.__globals__, name)
-    func.__qualname__ = name
-    return njit(parallel=parallel, **_JIT)(func)
-
-
-activate_threaded = _compiled(_activate_all, "activate_threaded", parallel=True)
-activate_serial = _compiled(_activate_all, "activate_serial", parallel=False)
+activate_threaded = compiled_as(_activate_all, "activate_threaded", parallel=True, **_JIT)
+activate_serial = compiled_as(_activate_all, "activate_serial", parallel=False, **_JIT)

@@ -17,9 +17,6 @@ itself). No trajectories: the per-tick path serves recordings.
 from __future__ import annotations
 
 import math
-import types
-from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 from footbot_sim._kernels import (
@@ -33,7 +30,8 @@ from footbot_sim._kernels import (
     sense_one,
     tick_robot,
 )
-from numba import njit, prange
+from footbot_sim.jit import compiled_as, hot
+from numba import prange
 
 from neatgru_controller.batched_kernel import Program, State, Topology, activate_robot
 from neatgru_controller.policy import WHEEL_GAIN_CM_S, WHEEL_OFFSET_CM_S
@@ -45,11 +43,9 @@ Controller = tuple[bool, int]
 EpisodeOutputs = tuple[np.ndarray, np.ndarray]
 # scratch, one row per robot: inputs [N, n_inputs], neuron sums [N, max_nodes], contact [N, cells, 6]
 Scratch = tuple[np.ndarray, np.ndarray, np.ndarray]
-# No NRT: the kernels allocate nothing and pay no reference counting (footbot_sim._kernels explains why).
-_HOT = {"cache": True, "_nrt": False}
 
 
-@njit(**_HOT)
+@hot()
 def run_robot_episode(
     k: int,
     geometry: Geometry,
@@ -211,15 +207,6 @@ def _run_all(
         )
 
 
-def _compile(body: Callable[..., Any], name: str, *, parallel: bool) -> Any:
-    """`body` under its own name (numba keys its disk cache by name and bytecode, not by the flags)."""
-    func = types.FunctionType(body.__code__, body.__globals__, name)
-    func.__qualname__ = name
-    where = "threads over robots" if parallel else "on the calling thread"
-    func.__doc__ = f"{(body.__doc__ or '').rstrip('.')} ({where})."
-    return njit(parallel=parallel, **_HOT)(func)
-
-
 # One body compiled twice (threads for big batches, the calling thread for small ones): bit-identical.
-run_episodes_threaded = _compile(_run_all, "run_episodes_threaded", parallel=True)
-run_episodes_serial = _compile(_run_all, "run_episodes_serial", parallel=False)
+run_episodes_threaded = compiled_as(_run_all, "run_episodes_threaded", parallel=True)
+run_episodes_serial = compiled_as(_run_all, "run_episodes_serial", parallel=False)

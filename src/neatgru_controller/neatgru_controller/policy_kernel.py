@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from footbot_sim.jit import hot
 from numba import njit
 
 from neatgru_controller.task_io import N_BEARING_INPUTS
@@ -19,7 +20,7 @@ PROXIMITY_RANGE_M = 0.1  # length of the evolved controller's proximity rays
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, _nrt=False)
+@hot()
 def fill_input_row(
     range_cm: float, bearing: float, proximity_row: np.ndarray, use_bearing: bool, values_row: np.ndarray
 ) -> None:

@@ -75,17 +75,10 @@ class Evaluation:
         return iter(self.fitness.tolist())
 
 
-EvaluationInfo = Evaluation  # the former name of the statistics part
-
-
 class Evaluator(ABC):
     """One evaluation backend; `evaluate` scores a generation, `run` returns raw outcomes."""
 
     name = "abstract"
-
-    def __init__(self) -> None:
-        # The latest Evaluation, for callers that drop evaluate()'s value (the library does not read it).
-        self.last: Evaluation | None = None
 
     def evaluate(self, genomes: Sequence[Genome], task: Task, generation: int) -> Evaluation:
         """The generation's trials run and scored: aggregated fitness per genome, with its statistics."""
@@ -95,8 +88,7 @@ class Evaluator(ABC):
         per_trial = task.score(outcomes, trials)
         fitness = np.asarray(task.aggregate(per_trial), dtype=np.float64)
         seconds = time.perf_counter() - started
-        self.last = Evaluation(fitness, outcomes, per_trial, seconds, outcomes.robot_steps)
-        return self.last
+        return Evaluation(fitness, outcomes, per_trial, seconds, outcomes.robot_steps)
 
     def run(
         self,

@@ -104,14 +104,14 @@ def check_evaluate(
     genome_root: str,
 ) -> EvaluateRequest:
     """Every field of an Evaluate request (RequestError naming the first bad one)."""
-    from evolution_manager.experiment.registry import experiment_names
+    from evolution_manager.experiment.registry import DEFAULT_EXPERIMENT, experiment_names
 
     entries = [g for g in list(genomes) if g != ""]
     if not entries:
         raise RequestError("genomes: lists no genome")
     if len(entries) > MAX_GENOMES:
         raise RequestError(f"genomes: {len(entries)} genomes, at most {MAX_GENOMES} per request")
-    experiment = experiment or "bearing"
+    experiment = experiment or DEFAULT_EXPERIMENT
     known = experiment_names()
     if experiment not in known:
         raise RequestError(f"experiment: expected one of {', '.join(known)}, got {experiment!r:.80}")

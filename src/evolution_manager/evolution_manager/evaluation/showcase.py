@@ -14,6 +14,7 @@ import numpy as np
 from neatgru_controller.genome import Genome
 
 from evolution_manager.experiment.base import Experiment
+from evolution_manager.experiment.controller import Controller, get_controller
 from evolution_manager.experiment.registry import get_experiment
 from evolution_manager.experiment.tasks import TEST_RADIUS_M, TEST_TIME_LIMIT_TICKS, TrialSet
 
@@ -30,20 +31,22 @@ def run_genome(
     render: bool = True,
     write_trajectories: bool = True,
     grid_title: str | None = None,
+    controller: str | Controller | None = None,
 ) -> dict[str, Any]:
-    """`genome` on one environment per trial; `render`/`write_trajectories` off = summary and per_env only."""
+    """`genome` on one environment per trial, driven by `controller` (None: the experiment's own);
+    `render`/`write_trajectories` off = summary and per_env only."""
     from footbot_sim.engine import EpisodeParams
     from footbot_sim.experiment import run_experiment
 
     envs = _per_trial_environments(trials)
-    spec = get_experiment(experiment)
+    spec, drive = get_experiment(experiment), get_controller(controller)
     io = spec.io
     params = EpisodeParams(
         success_radius_m=success_radius_m, time_limit_ticks=time_limit_ticks, max_wheel_cm_s=io.max_wheel_cm_s
     )
 
     def make_policy(n: int) -> Any:
-        return spec.make_policy([genome], np.zeros(n, dtype=np.int32))
+        return drive.make_policy(spec, [genome], np.zeros(n, dtype=np.int32))
 
     return run_experiment(
         envs,
@@ -115,8 +118,10 @@ def run_genomes(
     write_trajectories: bool = True,
     render: bool = True,
     progress: bool = False,
+    controller: str | Controller | None = None,
 ) -> list[tuple[str, dict[str, Any]]]:
-    """Every genome on every environment as one batch (robot r = g * n_envs + e): `neatnav evaluate`.
+    """Every genome on every environment as one batch (robot r = g * n_envs + e), each driven by
+    `controller` (None: the experiment's own): `neatnav evaluate`.
 
     Each genome writes its experiment files into `out_dir/<name>/`, however many there are (with several,
     the batch's wall time in s is `batch_wall_s`), plus what the experiment adds
@@ -132,7 +137,8 @@ def run_genomes(
         success_radius_m=success_radius_m, time_limit_ticks=time_limit_ticks, max_wheel_cm_s=io.max_wheel_cm_s
     )
     n_envs = len(envs)
-    policy = spec.make_policy(genomes, np.repeat(np.arange(len(genomes), dtype=np.int32), n_envs))
+    net_index = np.repeat(np.arange(len(genomes), dtype=np.int32), n_envs)
+    policy = get_controller(controller).make_policy(spec, genomes, net_index)
     single = len(genomes) == 1
     extra = {"experiment": spec.name, "sensors": io.sensors.upper()}
     batch = run_experiment(

@@ -5,7 +5,8 @@ of an unknown name (and on `names()`) it imports, once each: the built-in module
 `$env` (comma-separated `module` or `module:attribute`) and the values of the installed entry points of
 `group`. A module offers its plugin as a module-level `attribute` (e.g. `EXPERIMENT`), or several as the
 plural (`EXPERIMENTS`). Worker processes inherit the environment, so they find the same plugins. Used by
-`experiment.registry` (experiments) and `evaluation.objective` (objectives).
+`experiment.registry` (experiments), `experiment.controller` (controllers) and `evaluation.objective`
+(objectives).
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ class PluginRegistry(Generic[T]):
             found = self._values.get(name)
         if found is None:
             expected = ", ".join(self.names())
-            raise ValueError(f"{self.what}: unknown value {name!r} (expected one of {expected})")
+            raise ValueError(f"{self.what}: unknown value {name!r:.100} (expected one of {expected})")
         return found
 
     def names(self) -> tuple[str, ...]:

@@ -19,6 +19,8 @@ from evolution_manager.experiment.base import Experiment
 from evolution_manager.experiment.plugins import PluginRegistry
 
 BUILTIN_MODULES = ("evolution_manager.experiment.bearing", "evolution_manager.experiment.no_bearing")
+# What a caller that names no experiment gets (an empty `experiment` of the manager's Evaluate service).
+DEFAULT_EXPERIMENT = "bearing"
 PLUGIN_ENV = "NEATNAV_EXPERIMENTS"
 ENTRY_POINT_GROUP = "neatnav.experiments"
 

@@ -4,8 +4,9 @@ A task is plain data (its fields travel in work items; a worker rebuilds a gener
 seed): `trials(generation)` gives the `TrialSet` that every genome of that generation runs,
 `simulate(genomes, trials)` runs one robot per (genome, trial) pair in one batch, and
 `score(outcomes, trials)` turns the outcomes into per-trial fitness. What differs between experiments
-(trials, fitness, I/O, controller) is the experiment object's (`experiment.base.Experiment`, found by
-name in `experiment.registry`): the task only names it. Simulator and network imports are lazy:
+(trials, fitness, I/O) is the experiment object's (`experiment.base.Experiment`, found by name in
+`experiment.registry`), and how a genome drives a robot is the controller's (`experiment.controller`):
+the task only names them. Simulator and network imports are lazy:
 building a task costs nothing.
 """
 
@@ -24,6 +25,7 @@ from neatgru_controller.task_io import TaskIO
 
 from evolution_manager.experiment.base import Experiment
 from evolution_manager.experiment.bearing import BEARING_TICKS, BEARING_TRIALS
+from evolution_manager.experiment.controller import DEFAULT_CONTROLLER, Controller, get_controller
 from evolution_manager.experiment.fitness import aggregate_trials, bearing_fitness
 from evolution_manager.experiment.no_bearing import (
     NO_BEARING_ARENA_M,
@@ -74,6 +76,7 @@ class Task:
     aggregation: str = "mean"
     max_wheel_cm_s: float | None = MAX_WHEEL_CM_S
     extra: dict[str, Any] = field(default_factory=dict)
+    controller: str = DEFAULT_CONTROLLER  # how a genome drives a robot (experiment.controller)
 
     # Inline trials travel to workers as environment JSON (a toy task may keep plain dicts).
     raw_environments = False
@@ -133,6 +136,7 @@ class Task:
             time_limit_ticks=limit_ticks,
             max_wheel_cm_s=self.max_wheel_cm_s,
             record_trajectories=record,
+            controller=self.controller,
         )
 
     def score(self, outcomes: Outcomes, trials: TrialSet) -> np.ndarray:
@@ -156,10 +160,13 @@ def make_task(
     aggregation: str = "mean",
     n_trials: int | None = None,
     time_limit_s: float | None = None,
+    controller: str | Controller | None = None,
 ) -> Task:
     """The training set-up of an experiment (defaults: its own, 10 trials x 300 s bearing, 5 x 80 s
-    no-bearing); `experiment` is a registered name or an Experiment (registered by this call)."""
+    no-bearing); `experiment` is a registered name or an Experiment (registered by this call), and
+    `controller` likewise a Controller or its name (None: `network`, the experiment's own)."""
     spec = get_experiment(experiment)
+    controller_name = get_controller(controller).name
     default_trials, default_ticks = spec.trials_per_generation, spec.time_limit_ticks
     trials = default_trials if n_trials is None else int(n_trials)
     if trials < 1:
@@ -174,6 +181,7 @@ def make_task(
         n_trials=trials,
         time_limit_ticks=ticks,
         aggregation=aggregation,
+        controller=controller_name,
     )
 
 
@@ -187,9 +195,10 @@ def simulate_genomes(
     max_wheel_cm_s: float | None = MAX_WHEEL_CM_S,
     record_trajectories: bool = False,
     path: str | None = None,
+    controller: str | Controller | None = None,
 ) -> Outcomes:
-    """All (genome, trial) pairs as one batch: robot r = g * n_trials + t, driven by the experiment's
-    controller (`Experiment.make_policy`) through its sensors.
+    """All (genome, trial) pairs as one batch: robot r = g * n_trials + t, driven by `controller`
+    (`experiment.controller`; None: the experiment's own, `Experiment.make_policy`) through its sensors.
 
     `path` picks the episode driver (`neatgru_controller.episodes`: "episode", the whole-episode kernel,
     or "per-tick"; None = `default_episode_path()`): both give the same outcomes, bit for bit.
@@ -211,7 +220,7 @@ def simulate_genomes(
     net_index = np.repeat(np.arange(n_genomes, dtype=np.int32), n_trials)
     world_index = np.tile(trials.world_index.astype(np.int32), n_genomes)
     start = np.tile(trials.start, (n_genomes, 1))
-    policy = spec.make_policy(list(genomes), net_index)
+    policy = get_controller(controller).make_policy(spec, list(genomes), net_index)
     results = run_genome_episodes(
         worlds,
         spec.io.sensor_config,

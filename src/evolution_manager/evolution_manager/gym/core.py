@@ -34,25 +34,56 @@ from typing import Any
 import numpy as np
 from footbot_sim.constants import TICKS_PER_S
 
+from evolution_manager.experiment.base import Experiment
 from evolution_manager.experiment.bounds import MAX_TIME_LIMIT_S
 from evolution_manager.experiment.registry import get_experiment
-from evolution_manager.experiment.tasks import (
-    NO_BEARING_ARENA_M,
-    NO_BEARING_YAWS,
-    TEST_RADIUS_M,
-    TRAINING_RADIUS_M,
-    Outcomes,
-    TrialSet,
-)
+from evolution_manager.experiment.tasks import TEST_RADIUS_M, TRAINING_RADIUS_M, Outcomes, TrialSet
 
-# The environments' tasks are the paper's experiments: "maze" = bearing, "arena" = no-bearing.
-TASK_EXPERIMENTS = {"maze": "bearing", "arena": "no-bearing"}
-TASKS = tuple(TASK_EXPERIMENTS)
-MAZE_TIME_LIMIT_S = get_experiment("bearing").time_limit_s
-ARENA_TIME_LIMIT_S = get_experiment("no-bearing").time_limit_s
-SENSOR_PRESETS = ("evolved_12", "ibug_24")
 # (observations, rewards, terminated, truncated, info) of N robots
 StepResult = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]
+
+
+@dataclass(frozen=True)
+class GymTask:
+    """One family of environments: an experiment's observation (its I/O) and reward (its fitness).
+
+    `own_trials`: the robot starts where the experiment's trials start (the arena at its start yaws);
+    else in mazes given by the `maze` / generator options, seeing any preset with range and bearing.
+    """
+
+    key: str  # the `task` of `make_settings` and EnvSettings: "maze" | "arena"
+    env_name: str  # as errors name it, e.g. "FootbotMaze-v0"
+    experiment: str  # the experiment whose I/O and fitness it runs (experiment.registry)
+    success_radius_m: float  # the default goal radius
+    own_trials: bool
+
+    @property
+    def spec(self) -> Experiment:
+        """The experiment object."""
+        return get_experiment(self.experiment)
+
+
+# The environments' tasks are the paper's experiments: "maze" = bearing (the test protocol's 1 m radius),
+# "arena" = no-bearing (its training trials and radius).
+GYM_TASKS = {
+    task.key: task
+    for task in (
+        GymTask("maze", "FootbotMaze-v0", "bearing", TEST_RADIUS_M, own_trials=False),
+        GymTask("arena", "FootbotArena-v0", "no-bearing", TRAINING_RADIUS_M, own_trials=True),
+    )
+}
+TASKS = tuple(GYM_TASKS)
+
+
+def sensor_presets() -> dict[str, Any]:
+    """The footbot_sim sensor presets a maze environment may see by name (those with range and bearing)."""
+    from footbot_sim import sensors
+
+    return {
+        name.lower(): value
+        for name, value in vars(sensors).items()
+        if isinstance(value, sensors.SensorConfig) and name.isupper() and value.range and value.bearing
+    }
 
 
 class EnvOptionError(ValueError):
@@ -63,7 +94,7 @@ class EnvOptionError(ValueError):
 class EnvSettings:
     """What every robot of a batch runs (resolved from the `make` options by `make_settings`)."""
 
-    task: str  # "maze" (goal bearing and proximity rays) or "arena" (goal range only)
+    task: str  # a GYM_TASKS key: "maze" (goal bearing and proximity rays) or "arena" (goal range only)
     environments: tuple[Any, ...]  # footbot_sim Environment, the pool an episode draws its maze from
     astar_m: np.ndarray  # float64 [n_environments], original A* length in m (NaN in the arena)
     sensors: Any  # footbot_sim SensorConfig
@@ -73,14 +104,23 @@ class EnvSettings:
     start_yaws: tuple[float, ...] | None  # rad; None = each environment's own start pose
 
     @property
+    def spec(self) -> Experiment:
+        """The experiment of the task: its I/O (the observation) and fitness (the reward)."""
+        return GYM_TASKS[self.task].spec
+
+    @property
     def task_io(self) -> str:
         """The experiment (controller I/O) of the task: "bearing" (maze) or "no-bearing" (arena)."""
-        return TASK_EXPERIMENTS[self.task]
+        return GYM_TASKS[self.task].experiment
 
     @property
     def n_inputs(self) -> int:
-        """Length of the observation vector (bias included)."""
-        return 2 if self.task == "arena" else 4 + self.sensors.n_rays
+        """Length of the observation vector (bias included): the experiment's own, or with bearing
+        inputs, one per ray of the sensors seen."""
+        from neatgru_controller.task_io import N_BEARING_INPUTS
+
+        io = self.spec.io
+        return N_BEARING_INPUTS + self.sensors.n_rays if io.uses_bearing else io.n_inputs
 
 
 def _finite_number(name: str, option: str, value: Any, *, minimum: float, strict: bool) -> float:
@@ -124,16 +164,17 @@ def _load_mazes(name: str, maze: Any, generator_seed: Any, n_mazes: Any) -> list
 
 
 def _sensors(name: str, sensors: Any) -> Any:
-    from footbot_sim import sensors as presets
+    from footbot_sim.sensors import SensorConfig
 
     if isinstance(sensors, str):
-        if sensors.lower() not in SENSOR_PRESETS:
+        presets = sensor_presets()
+        if sensors.lower() not in presets:
             raise EnvOptionError(
-                f"{name}: option 'sensors' must be one of {', '.join(SENSOR_PRESETS)} "
+                f"{name}: option 'sensors' must be one of {', '.join(presets)} "
                 f"or a SensorConfig, got {sensors!r}"
             )
-        return getattr(presets, sensors.upper())
-    if not isinstance(sensors, presets.SensorConfig):
+        return presets[sensors.lower()]
+    if not isinstance(sensors, SensorConfig):
         raise EnvOptionError(f"{name}: option 'sensors' must be a preset name or a SensorConfig")
     if not (sensors.range and sensors.bearing):
         raise EnvOptionError(f"{name}: option 'sensors' must measure the goal range and bearing")
@@ -158,13 +199,11 @@ def make_settings(
     Each reset draws one maze of the pool. time_limit_s: episode limit in seconds (default 300 maze, 80
     arena); success_radius_m: goal radius in m (default 1.0 maze, the paper's test protocol; 0.32 arena).
     """
-    if task not in TASKS:
+    if task not in GYM_TASKS:
         raise EnvOptionError(f"unknown task {task!r} (expected one of {', '.join(TASKS)})")
-    name = "FootbotMaze-v0" if task == "maze" else "FootbotArena-v0"
-    default_limit, default_radius = (
-        (MAZE_TIME_LIMIT_S, TEST_RADIUS_M) if task == "maze" else (ARENA_TIME_LIMIT_S, TRAINING_RADIUS_M)
-    )
-    limit_s = default_limit if time_limit_s is None else time_limit_s
+    gym_task = GYM_TASKS[task]
+    name, spec = gym_task.env_name, gym_task.spec
+    limit_s = spec.time_limit_s if time_limit_s is None else time_limit_s
     limit_s = _finite_number(name, "time_limit_s", limit_s, minimum=0.0, strict=True)
     if limit_s > MAX_TIME_LIMIT_S:  # 1e300 s would overflow the tick count
         raise EnvOptionError(
@@ -172,28 +211,29 @@ def make_settings(
             f"got {limit_s!r}"
         )
     ticks = max(1, round(limit_s * TICKS_PER_S))
-    radius = default_radius if success_radius_m is None else success_radius_m
+    radius = gym_task.success_radius_m if success_radius_m is None else success_radius_m
     radius = _finite_number(name, "success_radius_m", radius, minimum=0.0, strict=True)
     shaping = _finite_number(name, "progress_reward", progress_reward, minimum=0.0, strict=False)
-    if task == "arena":
-        from footbot_sim.environment import empty_arena
-        from footbot_sim.sensors import RANGE_ONLY
-
-        return EnvSettings(
-            task,
-            (empty_arena(NO_BEARING_ARENA_M),),
-            np.full(1, np.nan),
-            RANGE_ONLY,
-            ticks,
-            radius,
-            shaping,
-            tuple(NO_BEARING_YAWS),
-        )
+    if gym_task.own_trials:  # the experiment's trials: its environments, robots from their start yaws
+        trials = spec.trials(_TrialRecipe(0, spec.trials_per_generation), 0)
+        envs = tuple(trials.environments)
+        astar = np.full(len(envs), np.nan)  # fixed starts: the fitness reads no A* length
+        yaws = tuple(float(yaw) for yaw in trials.start[:, 2])
+        return EnvSettings(task, envs, astar, spec.io.sensor_config, ticks, radius, shaping, yaws)
     from footbot_sim.astar import astar_original_m
 
-    envs = _load_mazes(name, maze, generator_seed, n_mazes)
+    envs = tuple(_load_mazes(name, maze, generator_seed, n_mazes))
     astar = np.array([astar_original_m(env) for env in envs], dtype=np.float64)
-    return EnvSettings(task, tuple(envs), astar, _sensors(name, sensors), ticks, radius, shaping, None)
+    return EnvSettings(task, envs, astar, _sensors(name, sensors), ticks, radius, shaping, None)
+
+
+@dataclass(frozen=True)
+class _TrialRecipe:
+    """The task fields an experiment builds its trials from (experiment.trials.TrialRecipe)."""
+
+    seed: int
+    n_trials: int
+    extra: dict[str, Any] = dataclasses.field(default_factory=dict)
 
 
 def check_actions(action: Any, n: int, single: bool) -> np.ndarray:
@@ -238,7 +278,7 @@ class FootbotBatch:
         self._proximity_scale = None
         from neatgru_controller.policy_kernel import PROXIMITY_RANGE_M
 
-        if settings.task == "maze" and settings.sensors.ray_length_m != PROXIMITY_RANGE_M:
+        if settings.spec.io.uses_bearing and settings.sensors.ray_length_m != PROXIMITY_RANGE_M:
             # The controller's inputs are defined for 0.1 m rays: longer rays are rescaled to the same [0, 1].
             self._proximity_scale = PROXIMITY_RANGE_M / settings.sensors.ray_length_m
         self.stepper: Any = None
@@ -353,7 +393,7 @@ class FootbotBatch:
         world = s.world[robots]
         starts = np.zeros((world.size, 3))  # scoring reads the outcomes and the A* lengths only
         trials = TrialSet(list(self.settings.environments), world, starts, self.settings.astar_m[world])
-        return get_experiment(self.settings.task_io).score(outcomes, trials)[0]
+        return self.settings.spec.score(outcomes, trials)[0]
 
     def observations(self) -> np.ndarray:
         """float64 [n, n_inputs]: the controller's normalised inputs after the last tick."""

@@ -16,10 +16,11 @@ Not yet wired into `report.build.build_report` (a hook there would pass its cont
 from __future__ import annotations
 
 import csv
-import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from evolution_manager.report.discovery import load_ibug
 
 COLUMNS = ("label", "kind", "n", "success_rate", "traj_astar_mean", "traj_astar_median", "source")
 BUG_ORDER = ("wf", "com", "com1", "bug2", "alg1", "alg2", "ibug2")
@@ -27,16 +28,10 @@ BUG_LABELS = {"wf": "WF", "com": "Com", "com1": "Com1", "bug2": "Bug2", "alg1": 
 
 
 def _summary_row(directory: Path, label: str, kind: str) -> dict[str, Any]:
-    path = directory / "summary.json"
-    if not path.is_file():
-        raise FileNotFoundError(f"bug zoo report: {path} not found")
-    try:
-        data = json.loads(path.read_text())
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path}: malformed JSON ({exc})") from None
-    for key in ("n", "success_rate", "traj_astar_mean", "traj_astar_median"):
-        if not isinstance(data.get(key), int | float):
-            raise ValueError(f"{path}: field {key!r} is missing or not a number")
+    # The same summary.json checks as the I-Bug row of the report (discovery.load_ibug), plus the count.
+    data = load_ibug(directory)
+    if not isinstance(data.get("n"), int):
+        raise ValueError(f"{directory / 'summary.json'}: field 'n' is missing or not an integer")
     return {"label": label, "kind": kind, "source": str(directory), **{k: data[k] for k in COLUMNS[2:6]}}
 
 

@@ -240,17 +240,18 @@ def _write_report(
             fig.species_figure(subset, experiment, out, note), "Species per generation, median and IQR.", note
         )
         if get_experiment(experiment).test_set:  # test-set tables and the controllers on the test mazes
-            reference = _bearing(
+            reference = _tested(
                 w,
                 subset,
                 out,
+                experiment,
                 ibug_dir=ibug_dir,
                 test_envs=test_envs,
                 render_envs=render_envs,
                 paper_files=paper_files,
             )
         else:
-            _no_bearing(w, subset, out, experiment, render_envs=render_envs)
+            _untested(w, subset, out, experiment, render_envs=render_envs)
     if w.headlines:
         w.blocks[summary_at:summary_at] = [H2("Summary"), *(Para(line) for line in w.headlines)]
     w.blocks.append(H2("Every run"))
@@ -273,17 +274,19 @@ def _provenance(w: _Writer, root: Path, runs: list[RunData], command: str | None
         w.blocks.append(Pre(text, f"run configuration {title}"))
 
 
-def _bearing(
+def _tested(
     w: _Writer,
     runs: list[RunData],
     out: Path,
+    experiment: str,
     *,
     ibug_dir: Path | None,
     test_envs: Path | None,
     render_envs: int,
     paper_files: list[Path],
 ) -> dict[str, Any]:
-    """The bearing sections; returns the I-Bug reference the winners are counted against."""
+    """The sections of an experiment with a test set (bearing); returns the I-Bug reference the winners
+    are counted against."""
     complete = [r for r in runs if r.complete]
     note = _incomplete_note(runs)
     test = test_set_of(runs, test_envs)
@@ -325,7 +328,7 @@ def _bearing(
         w.table(success_table)
         winners = winners_table(by_method(complete), reference)
         w.table(winners)
-        w.headlines += _bearing_headlines(success_table, winners, reference)
+        w.headlines += _tested_headlines(experiment, success_table, winners, reference)
         mean_png, median_png = fig.scatter_figures(
             {m: t for m, t in tests.items() if t}, reference, out, note
         )
@@ -339,7 +342,7 @@ def _bearing(
     else:
         w.say("No run has a test evaluation yet (tests run every --test-every generations).")
     if controllers and test is not None:  # controllers come from the test set
-        w.blocks.append(H2(f"bearing: controllers on the same {test.description}"))
+        w.blocks.append(H2(f"{experiment}: controllers on the same {test.description}"))
         w.table(controllers_table(controllers, test.description, PAPER_IBUG))
         w.headlines.append(
             f"On the {test.description}: "
@@ -358,11 +361,13 @@ def _bearing(
             )
         for path in render_controllers(controllers, test, out / "renders", render_envs):
             w.figure([path], f"Trajectories: {path.parent.name.replace('_', ' ')}.")
-    _networks(w, runs, out, "bearing")
+    _networks(w, runs, out, experiment)
     return reference
 
 
-def _bearing_headlines(success: Table, winners: Table, reference: dict[str, Any]) -> list[str]:
+def _tested_headlines(
+    experiment: str, success: Table, winners: Table, reference: dict[str, Any]
+) -> list[str]:
     """One line on test success at the last test generation, one on the winners (from the tables)."""
     lines = []
     methods = [h.removesuffix(" median %") for h in success.header if h.endswith(" median %")]
@@ -371,7 +376,7 @@ def _bearing_headlines(success: Table, winners: Table, reference: dict[str, Any]
         parts = [f"{m} {last[success.header.index(f'{m} median %')]:.1f} %" for m in methods]
         p = f" (Mann–Whitney p = {last[-2]:.3g})" if "Mann–Whitney p (two-sided)" in success.header else ""
         lines.append(
-            f"bearing, test success of the best tested genome at generation {last[0]}, median over "
+            f"{experiment}, test success of the best tested genome at generation {last[0]}, median over "
             f"runs: {', '.join(parts)}{p}; {reference['label']}: {100 * reference['success_rate']:.1f} %."
         )
     rows = [r for r in winners.rows if r[1] != ""]
@@ -379,17 +384,18 @@ def _bearing_headlines(success: Table, winners: Table, reference: dict[str, Any]
         text = ", ".join(f"{r[0]} {r[2]}/{r[1]} (2-metric) and {r[6]}/{r[1]} (3-metric)" for r in rows)
         fisher = winners.rows[-1] if winners.rows[-1][1] == "" else None
         p = f"; Fisher p = {fisher[2]:.3g} and {fisher[6]:.3g}" if fisher else ""
-        lines.append(f"bearing, runs with a winner against {reference['label']}: {text}{p}.")
+        lines.append(f"{experiment}, runs with a winner against {reference['label']}: {text}{p}.")
     return lines
 
 
-def _no_bearing(w: _Writer, runs: list[RunData], out: Path, experiment: str, *, render_envs: int) -> None:
+def _untested(w: _Writer, runs: list[RunData], out: Path, experiment: str, *, render_envs: int) -> None:
     """An experiment without a test set (no-bearing): maximum fitness so far and the solved runs."""
     note = _incomplete_note(runs)
+    n_trials = get_experiment(experiment).trials_per_generation
     w.figure(
         fig.max_so_far_figure(runs, out, note, experiment),
         "Maximum fitness so far of every run (a star where a run first solved the task: one genome "
-        "reached the goal in all 5 trials of a generation).",
+        f"reached the goal in all {n_trials} trials of a generation).",
         note,
     )
     solved = solved_table(by_method([r for r in runs if r.complete]), experiment)
@@ -402,7 +408,9 @@ def _no_bearing(w: _Writer, runs: list[RunData], out: Path, experiment: str, *, 
     )
     if render_envs > 0:
         for method, genome, grid in render_no_bearing(runs, out / "renders", experiment):
-            w.figure([grid], f"Trajectories of the {method} best genome ({genome.name}) on the 5 trials.")
+            w.figure(
+                [grid], f"Trajectories of the {method} best genome ({genome.name}) on the {n_trials} trials."
+            )
     _networks(w, runs, out, experiment)
 
 

@@ -30,6 +30,7 @@ class Controller:
     source: str  # the genome file or I-Bug directory, as shown in the report
     rows: list[dict[str, Any]]
     method: str = ""
+    drive: str = "network"  # how the genome drives the robot (experiment.controller; the run's controller)
 
     @property
     def success(self) -> np.ndarray:
@@ -62,8 +63,8 @@ class TestSet:
     limit: int | None
     trials: TrialSet
     description: str  # e.g. "48 mazes of kim209/envs"
-    note: str = ""  # runs that disagree on the test set
-    experiment: str = "bearing"  # the tested runs' experiment: the controller I/O of the genomes run on it
+    note: str  # runs that disagree on the test set ("" when they agree)
+    experiment: str  # the tested runs' experiment: the controller I/O of the genomes run on it
 
 
 def slug(text: str) -> str:
@@ -112,8 +113,10 @@ def ibug_on(test: TestSet, ibug_dir: Path | None, out: Path) -> Controller:
     return Controller(f"I-Bug 2 ({Path(ibug_dir).name})", "ibug", str(ibug_dir), [by_name[n] for n in names])
 
 
-def genome_on(path: Path, label: str, kind: str, test: TestSet, out: Path, method: str = "") -> Controller:
-    """Run a genome file on the test set (no renders) into `out`."""
+def genome_on(
+    path: Path, label: str, kind: str, test: TestSet, out: Path, method: str = "", drive: str = "network"
+) -> Controller:
+    """Run a genome file on the test set (no renders) into `out`, driven by controller `drive`."""
     from neatgru_controller.formats import load_genome
 
     from evolution_manager.evaluation.showcase import run_genome
@@ -126,8 +129,9 @@ def genome_on(path: Path, label: str, kind: str, test: TestSet, out: Path, metho
         label=label,
         render=False,
         write_trajectories=False,
+        controller=drive,
     )
-    return Controller(label, kind, str(path), summary["per_env"], method)
+    return Controller(label, kind, str(path), summary["per_env"], method, drive)
 
 
 def best_label(method: str, path: Path) -> str:
@@ -154,7 +158,8 @@ def compare_on_test_set(
         path = best_genome_path(group)
         if path is not None:
             label = best_label(method, path)
-            controllers.append(genome_on(path, label, "best", test, out / slug(label), method))
+            drive = group[0].config.controller  # the runs of one method share a controller
+            controllers.append(genome_on(path, label, "best", test, out / slug(label), method, drive))
     for path in paper_genomes:
         label = f"paper genome {path.stem}"
         controllers.append(genome_on(path, label, "paper", test, out / slug(label)))
@@ -186,14 +191,13 @@ def render_controllers(controllers: list[Controller], test: TestSet, out: Path, 
                 label=controller.label,
                 write_trajectories=False,
                 grid_title=f"{controller.label}, genome file {source.name}, on the {what}",
+                controller=controller.drive,
             )
         written.append(target / "grid.png")
     return written
 
 
-def render_no_bearing(
-    runs: list[RunData], out: Path, experiment: str = "no-bearing"
-) -> list[tuple[str, Path, Path]]:
+def render_no_bearing(runs: list[RunData], out: Path, experiment: str) -> list[tuple[str, Path, Path]]:
     """Each method's best genome of an experiment without a test set (no-bearing) on the task's trials
     (generation 1's): (method, genome file, grid.png)."""
     from neatgru_controller.formats import load_genome
@@ -209,7 +213,8 @@ def render_no_bearing(
         path = best_genome_path(group)
         if path is None:
             continue
-        task = make_task(experiment, group[0].config.seed)
+        drive = group[0].config.controller  # the runs of one method share a controller
+        task = make_task(experiment, group[0].config.seed, controller=drive)
         label = f"{method} best ({path.parent.parent.name}/{path.stem})"
         target = out / slug(f"{experiment} {label}")
         trials = get_experiment(experiment).trials_description
@@ -223,6 +228,7 @@ def render_no_bearing(
             time_limit_ticks=task.time_limit_ticks,
             write_trajectories=False,
             grid_title=f"{experiment}, {label}: genome {path.name}, on {trials}",
+            controller=drive,
         )
         written.append((method, path, target / "grid.png"))
     return written

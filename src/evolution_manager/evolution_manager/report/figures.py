@@ -131,9 +131,7 @@ def species_figure(runs: list[RunData], experiment: str, out: Path, note: str = 
     return [png, csv_path]
 
 
-def max_so_far_figure(
-    runs: list[RunData], out: Path, note: str = "", experiment: str = "no-bearing"
-) -> list[Path]:
+def max_so_far_figure(runs: list[RunData], out: Path, note: str, experiment: str) -> list[Path]:
     """An experiment without a test set (no-bearing): each run's maximum fitness so far (one line per
     run), solved runs marked."""
     figure = _figure()
@@ -158,9 +156,11 @@ def max_so_far_figure(
         if solved:
             ax.plot(solved[0], so_far[solved[0] - 1], marker="*", ms=11, color=color, mec="k", ls="")
         rows += [[run.name, method, int(g), float(v)] for g, v in zip(generations, so_far, strict=True)]
-    ax.plot(
-        [], [], marker="*", ms=11, color="white", mec="k", ls="", label="first generation solved (5/5 trials)"
-    )
+    from evolution_manager.experiment.registry import get_experiment
+
+    n = get_experiment(experiment).trials_per_generation
+    solved_label = f"first generation solved ({n}/{n} trials)"
+    ax.plot([], [], marker="*", ms=11, color="white", mec="k", ls="", label=solved_label)
     ax.set_xlabel("generation")
     ax.set_ylabel(fitness_units(experiment).replace("fitness", "maximum fitness so far"))
     ax.grid(alpha=0.3)

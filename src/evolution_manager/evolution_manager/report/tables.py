@@ -235,8 +235,10 @@ def runs_table(runs: list[RunData], reference: dict[str, Any] | None) -> Table:
     return Table("runs", "Every run", header, rows)
 
 
-def solved_table(groups: dict[str, list[RunData]], experiment: str = "no-bearing") -> Table:
-    """No-bearing: runs that solved the task (all 5 trials reached in one generation), per method."""
+def solved_table(groups: dict[str, list[RunData]], experiment: str) -> Table:
+    """An experiment without a test set (no-bearing): runs that solved the task (all its trials reached
+    in one generation), per method."""
+    n_trials = get_experiment(experiment).trials_per_generation
     header = [
         "method",
         "runs",
@@ -266,7 +268,8 @@ def solved_table(groups: dict[str, list[RunData]], experiment: str = "no-bearing
             ]
         )
     note = (
-        "Solved = one genome reached the goal in all 5 trials of a generation. 95 % intervals: Wilson score."
+        f"Solved = one genome reached the goal in all {n_trials} trials of a generation. "
+        "95 % intervals: Wilson score."
     )
     if len(counts) >= 2:
         (m1, (n1, k1)), (m2, (n2, k2)) = list(counts.items())[:2]

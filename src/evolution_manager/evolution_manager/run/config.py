@@ -7,10 +7,13 @@ may be resumed on another backend), and so is `generations` (so a finished run m
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
+import importlib
 import json
 import tomllib
-from dataclasses import asdict, dataclass, field, fields
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -24,61 +27,173 @@ METHODS = ("neat", "neat-gru")
 NOT_IN_DIGEST = ("backend", "workers", "generations")
 # Written to config.toml (and so in the digest) only when set to another value: the files and digests of
 # runs made before the option existed stay as they were.
-OMITTED_WHEN_DEFAULT = {"objective": "fitness"}
+OMITTED_WHEN_DEFAULT = {"objective": "fitness", "controller": "network"}
 
 
-@dataclass
+def option(
+    doc: str,
+    default: Any = dataclasses.MISSING,
+    *,
+    check: Callable[[Any], bool] | None = None,
+    expected: str = "",
+    choices: Callable[[], tuple[str, ...]] | None = None,
+    unset: Any = None,
+) -> Any:
+    """A RunConfig field with its metadata (as neat-python's ConfigParameter): `doc` (one line), its
+    range (`check`, stated as `expected`) or its `choices` (the names it may take, read when checked:
+    registries load plugins), and `unset`, the value that stands for None in config.toml and
+    campaign.toml (TOML has no null). None values are not checked."""
+    metadata = {"doc": doc, "check": check, "expected": expected, "choices": choices, "unset": unset}
+    if default is dataclasses.MISSING:
+        return field(metadata=metadata)
+    return field(default=default, metadata=metadata)
+
+
+def _registered(module: str, function: str) -> Callable[[], tuple[str, ...]]:
+    """The names of a registry, imported when first asked (`module.function()`)."""
+
+    def names() -> tuple[str, ...]:
+        return tuple(getattr(importlib.import_module(module), function)())
+
+    return names
+
+
+def _backends() -> dict[str, str]:
+    from evolution_manager.evaluation.evaluator import BACKENDS
+
+    return BACKENDS
+
+
+def _aggregations() -> tuple[str, ...]:
+    from evolution_manager.experiment.fitness import AGGREGATIONS
+
+    return tuple(AGGREGATIONS)
+
+
+def _max_time_limit_s() -> float:
+    from evolution_manager.experiment.bounds import MAX_TIME_LIMIT_S
+
+    return MAX_TIME_LIMIT_S
+
+
+@dataclass(frozen=True)
 class RunConfig:
-    """One run's options (`[run]`), resolved NEAT parameters (`[neat]`) and their sources."""
+    """One run's options (`[run]`), resolved NEAT parameters (`[neat]`) and their sources.
 
-    experiment: str
-    method: str
-    seed: int
-    # 0 = from the NEAT config (num_gens / pop_size), resolved once at start (run.settings)
-    generations: int = 0
-    population: int = 0
-    neat_config: str = ""  # preset name or file; "" = the paper's preset for experiment/method
-    backend: str = "inprocess"
-    workers: int = 0  # 0 = all cores
-    aggregation: str = "mean"
-    trials: int = 0  # 0 = from the NEAT config (num_trials; the experiment default 10 / 5)
-    time_limit_s: float = 0.0  # 0 = the experiment default (300 / 80)
-    checkpoint_every: int = 10
-    test_every: int = 25
-    test_envs: str = ""  # "" = ../shared/datasets/kim209/envs; "none" = no test evaluations
-    test_limit: int = 0  # 0 = every test environment
-    objective: str = "fitness"  # what the search maximises (evaluation.objective): the task's fitness
+    Frozen: change a copy (`dataclasses.replace`). None = unset: generations, population and trials come
+    from the NEAT config and the time limit from the experiment, resolved once at start (run.settings);
+    `config.toml` then holds the resolved values.
+    """
+
+    experiment: str = option(
+        "the experiment (experiment.registry)",
+        choices=_registered("evolution_manager.experiment.registry", "experiment_names"),
+    )
+    method: str = option("the search: neat or neat-gru", choices=lambda: METHODS)
+    seed: int = option("the run seed: every random draw of the run derives from it")
+    generations: int | None = option(
+        "generations (None: the NEAT config's num_gens)",
+        None,
+        check=lambda v: v >= 1,
+        expected=">= 1",
+        unset=0,
+    )
+    population: int | None = option(
+        "genomes per generation (None: the NEAT config's pop_size)",
+        None,
+        check=lambda v: v >= 2,
+        expected=">= 2",
+        unset=0,
+    )
+    neat_config: str | None = option(
+        "NEAT preset name or file (None: the experiment's preset for the method)", None, unset=""
+    )
+    backend: str = option(
+        "evaluation backend (evaluation.evaluator.BACKENDS)", "inprocess", choices=lambda: tuple(_backends())
+    )
+    workers: int | None = option(
+        "worker processes / nodes (None: all cores)", None, check=lambda v: v >= 1, expected=">= 1", unset=0
+    )
+    aggregation: str = option(
+        "how a genome's trial fitnesses combine", "mean", choices=lambda: tuple(_aggregations())
+    )
+    trials: int | None = option(
+        "trials per generation (None: the NEAT config's num_trials)",
+        None,
+        check=lambda v: v >= 1,
+        expected=">= 1",
+        unset=0,
+    )
+    time_limit_s: float | None = option(
+        "training episode limit in s (None: the experiment's)",
+        None,
+        check=lambda v: 0 < v <= _max_time_limit_s(),
+        expected="in (0, 3600] s",
+        unset=0.0,
+    )
+    checkpoint_every: int = option(
+        "generations between checkpoints", 10, check=lambda v: v >= 1, expected=">= 1"
+    )
+    test_every: int = option(
+        "generations between test evaluations", 25, check=lambda v: v >= 1, expected=">= 1"
+    )
+    test_envs: str = option(
+        'test environments ("": ../shared/datasets/kim209/envs; "none": no test evaluations)', ""
+    )
+    test_limit: int | None = option(
+        "test environments used (None: every one)", None, check=lambda v: v >= 1, expected=">= 1", unset=0
+    )
+    objective: str = option(
+        "what the search maximises (evaluation.objective)",
+        "fitness",
+        choices=_registered("evolution_manager.evaluation.objective", "objective_names"),
+    )
+    controller: str = option(
+        "how a genome drives a robot (experiment.controller)",
+        "network",
+        choices=_registered("evolution_manager.experiment.controller", "controller_names"),
+    )
     neat: dict[str, Any] = field(default_factory=dict)  # resolved NEAT parameters (filled at start)
     sources: dict[str, str] = field(default_factory=dict)  # where each resolved value came from
 
-    def validate(self, source: str = "config") -> RunConfig:
-        """Check every option; returns self, or ValueError naming `source` and the field."""
-        from evolution_manager.evaluation.evaluator import BACKENDS
-        from evolution_manager.evaluation.objective import objective_names
-        from evolution_manager.experiment.bounds import MAX_TIME_LIMIT_S
-        from evolution_manager.experiment.fitness import AGGREGATIONS
-        from evolution_manager.experiment.registry import experiment_names
+    @classmethod
+    def from_fields(cls, **values: Any) -> RunConfig:
+        """A config from its file form (config.toml's `[run]`, a campaign template): each field's `unset`
+        value (0, "") read as None."""
+        decoded = {key: _decode(key, value) for key, value in values.items()}
+        return cls(**decoded)
 
-        experiments, objectives = experiment_names(), objective_names()
-        checks = [
-            ("experiment", self.experiment in experiments, f"one of {', '.join(experiments)}"),
-            ("objective", self.objective in objectives, f"one of {', '.join(objectives)}"),
-            ("method", self.method in METHODS, f"one of {', '.join(METHODS)}"),
-            ("backend", self.backend in BACKENDS, f"one of {', '.join(BACKENDS)}"),
-            ("aggregation", self.aggregation in AGGREGATIONS, f"one of {', '.join(AGGREGATIONS)}"),
-            ("generations", self.generations >= 0, ">= 1 (0 = from the NEAT config)"),
-            ("population", self.population == 0 or self.population >= 2, ">= 2 (0 = from the NEAT config)"),
-            ("checkpoint_every", self.checkpoint_every >= 1, ">= 1"),
-            ("test_every", self.test_every >= 1, ">= 1"),
-            ("trials", self.trials >= 0, ">= 0"),
-            ("time_limit_s", 0 <= self.time_limit_s <= MAX_TIME_LIMIT_S, f"in 0..{MAX_TIME_LIMIT_S:g} s"),
-            ("workers", self.workers >= 0, ">= 0"),
-            ("test_limit", self.test_limit >= 0, ">= 0"),
-        ]
-        for name, ok, expected in checks:
-            if not ok:
-                raise ValueError(f"{source}: field {name!r} = {getattr(self, name)!r}, expected {expected}")
+    def file_fields(self) -> dict[str, Any]:
+        """The `[run]` fields in their file form (None written as the field's `unset` value)."""
+        return {
+            f.name: f.metadata["unset"] if getattr(self, f.name) is None else getattr(self, f.name)
+            for f in fields(self)
+            if f.name not in ("neat", "sources")
+        }
+
+    def validate(self, source: str = "config") -> RunConfig:
+        """Check every option (its metadata's `check`); returns self, or ValueError naming `source` and
+        the field."""
+        for f in fields(self):
+            value, meta = getattr(self, f.name), f.metadata
+            if value is None or not meta:
+                continue
+            if meta["choices"] is not None and value not in meta["choices"]():
+                raise ValueError(
+                    f"{source}: field {f.name!r} = {value!r}, expected one of {', '.join(meta['choices']())}"
+                )
+            if meta["check"] is not None and not meta["check"](value):
+                raise ValueError(f"{source}: field {f.name!r} = {value!r}, expected {meta['expected']}")
         return self
+
+    @property
+    def planned_generations(self) -> int:
+        """The generation count once resolved (ValueError before `run.settings` has resolved it)."""
+        if self.generations is None:
+            raise ValueError(
+                "config: field 'generations' is not resolved yet (run.settings.resolve_settings)"
+            )
+        return self.generations
 
     @property
     def tests_wanted(self) -> bool:
@@ -101,9 +216,8 @@ class RunConfig:
         """The `[run]`, `[neat]` (and `[sources]` when known) tables of `config.toml`."""
         run = {
             k: v
-            for k, v in asdict(self).items()
-            if k not in ("neat", "sources")
-            and (k not in OMITTED_WHEN_DEFAULT or v != OMITTED_WHEN_DEFAULT[k])
+            for k, v in self.file_fields().items()
+            if k not in OMITTED_WHEN_DEFAULT or v != OMITTED_WHEN_DEFAULT[k]
         }
         sources = {"sources": dict(self.sources)} if self.sources else {}
         return {"run": run, "neat": dict(self.neat), **sources}
@@ -151,14 +265,29 @@ class RunConfig:
         sources = data.get("sources", {})
         if not isinstance(sources, dict):
             raise ValueError(f"{path}: [sources] must be a table")
-        return cls(**values, neat=dict(data.get("neat", {})), sources=dict(sources)).validate(str(path))
+        config = cls.from_fields(**values, neat=dict(data.get("neat", {})), sources=dict(sources))
+        return config.validate(str(path))
 
 
-# The `[run]` fields and their types, from the annotations (what `RunConfig.load` accepts).
+# The `[run]` fields and their file types, from the annotations (what `RunConfig.load` accepts).
 _TYPES: dict[str, type] = {"str": str, "int": int, "float": float}
 _FIELD_TYPES: dict[str, type] = {
-    f.name: _TYPES[str(f.type)] for f in fields(RunConfig) if f.name not in ("neat", "sources")
+    f.name: _TYPES[str(f.type).removesuffix(" | None")]
+    for f in fields(RunConfig)
+    if f.name not in ("neat", "sources")
 }
+
+
+def _decode(key: str, value: Any) -> Any:
+    """A field's file value: its `unset` value (0, "") is None."""
+    meta = _FIELD_META.get(key)
+    unset = None if meta is None else meta["unset"]
+    if unset is not None and value == unset and not isinstance(value, bool):
+        return None
+    return value
+
+
+_FIELD_META = {f.name: f.metadata for f in fields(RunConfig)}
 
 
 def _toml_safe(node: Any) -> Any:

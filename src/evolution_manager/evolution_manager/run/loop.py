@@ -115,6 +115,7 @@ def task_for(config: RunConfig) -> Task:
         aggregation=config.aggregation,
         n_trials=config.trials or None,
         time_limit_s=config.time_limit_s or None,
+        controller=config.controller,
     )
 
 

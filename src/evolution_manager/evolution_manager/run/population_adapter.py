@@ -22,13 +22,15 @@ def resolve_neat_params(config: RunConfig) -> dict[str, Any]:
 
 
 def new_population(config: RunConfig) -> Any:
-    """A fresh Population of the run's `[neat]` parameters and seed, from the experiment's start genome."""
+    """A fresh Population of the run's `[neat]` parameters and seed, from the start genome of the run's
+    controller on its experiment (the experiment's own by default)."""
     from neatgru_controller.population import Population
 
+    from evolution_manager.experiment.controller import get_controller
     from evolution_manager.experiment.registry import get_experiment
 
     # Facts §1: bias + 15 sensors (bearing) or bias + range (no-bearing), each to the 2 wheels.
-    start = get_experiment(config.experiment).start_genome()
+    start = get_controller(config.controller).start_genome(get_experiment(config.experiment))
     return Population(_neat_from_dict(config.neat), int(config.seed), start=start)
 
 

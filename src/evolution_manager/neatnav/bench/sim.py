@@ -11,6 +11,14 @@ space per world, rays skipped when no wall square is in reach), `ratio_pymunk_en
 figure is the median over `--repeats` timed repeats, after a warm-up (numba compilation or cache load is
 reported separately). All runs replay the same precomputed forward-biased random wheel commands, so robots
 travel and hit walls.
+
+`episode_robot_steps_per_s` is the training workload in one call of the whole-episode kernel
+(`neatgru_controller.episodes`, all numba threads): `--robots` robots over the kim209 environments, the
+bearing task's sensors (EVOLVED_12 rays, range and bearing), each robot driven by one of `--robots / 10`
+NEAT-GRU genomes grown to about `--hidden` hidden/GRU nodes (`neatnav bench evolve`'s complex state), for
+full `--episode-ticks` episodes (robots stop when they crash or arrive: the rate counts the robot-ticks
+run). `episode_per_tick_robot_steps_per_s` is the same work on the per-tick path, and
+`episode_ratio` the first over the second.
 """
 
 from __future__ import annotations
@@ -43,6 +51,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pymunk-robots", type=int, default=20, help="robots in the pymunk ARGoS replica")
     parser.add_argument("--pymunk-ticks", type=int, default=50, help="ticks per pymunk repeat")
     parser.add_argument("--seed", type=int, default=0, help="seed of the wheel commands")
+    parser.add_argument(
+        "--episode-ticks", type=int, default=3000, help="episode limit of the whole-episode row"
+    )
+    parser.add_argument("--hidden", type=float, default=10.0, help="mean hidden+GRU nodes of its genomes")
 
 
 def _load_envs(directory: Path) -> list[Any]:
@@ -141,12 +153,48 @@ def _time_pymunk_loop(
     return statistics.median(rates)
 
 
+def _time_genome_episodes(
+    worlds: Any, world_index: np.ndarray, ticks: int, hidden: float, seed: int, repeats: int
+) -> dict[str, float]:
+    """Robot-ticks/s of the bearing training workload (module docstring) on both episode paths."""
+    from footbot_sim.engine import EpisodeParams
+    from neatgru_controller.episodes import run_genome_episodes
+    from neatgru_controller.policy import GenomePolicy
+    from neatgru_controller.task_io import task_io
+
+    from neatnav.bench.evolve import grown_population
+
+    n = world_index.size
+    genomes, mean_hidden, _gru = grown_population(max(1, n // 10), seed + 1, hidden)
+    net_index = (np.arange(n) * len(genomes) // n).astype(np.int32)
+    io = task_io("bearing")
+    params = EpisodeParams(success_radius_m=0.32, time_limit_ticks=ticks)
+    rates: dict[str, float] = {"hidden": mean_hidden}
+    for path in ("episode", "per-tick"):
+        run_genome_episodes(  # warm-up: compile or load the cache
+            worlds,
+            io.sensor_config,
+            params,
+            GenomePolicy.from_genomes(genomes, net_index[:16], "bearing"),
+            world_index[:16],
+            path=path,
+        )
+        samples = []
+        for _ in range(repeats):
+            policy = GenomePolicy.from_genomes(genomes, net_index, "bearing")
+            started = time.perf_counter()
+            results = run_genome_episodes(worlds, io.sensor_config, params, policy, world_index, path=path)
+            samples.append(float(results.steps.sum()) / (time.perf_counter() - started))
+        rates[path] = statistics.median(samples)
+    return rates
+
+
 def run(args: argparse.Namespace) -> int:
     """Time the engines and print the JSON report (module docstring); returns the exit status."""
     from footbot_sim.sensors import EVOLVED_12, IBUG_24
     from footbot_sim.world import WorldBatch
 
-    for name in ("robots", "ticks", "repeats", "pymunk_robots", "pymunk_ticks"):
+    for name in ("robots", "ticks", "repeats", "pymunk_robots", "pymunk_ticks", "episode_ticks"):
         if getattr(args, name) < 1:
             raise ValueError(f"bench sim: --{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
     envs = _load_envs(args.envs if args.envs is not None else default_envs_dir())
@@ -168,6 +216,9 @@ def run(args: argparse.Namespace) -> int:
     py_commands = wheel_commands(args.seed, args.pymunk_ticks, args.pymunk_robots)
     pymunk_loop = _time_pymunk_loop(worlds, EVOLVED_12, py_index, py_commands, args.repeats)
     pymunk_engine = _time_pymunk_engine(worlds, EVOLVED_12, py_index, py_commands, args.repeats)
+    episode = _time_genome_episodes(
+        worlds, world_index, args.episode_ticks, args.hidden, args.seed, min(args.repeats, 3)
+    )
     report = {
         "robot_steps_per_s": round(batched),
         "pymunk_loop_steps_per_s": round(pymunk_loop),
@@ -176,6 +227,11 @@ def run(args: argparse.Namespace) -> int:
         "ratio_pymunk_engine": round(batched / pymunk_engine, 1),
         "robot_steps_per_s_kinematic": round(kinematic),
         "robot_steps_per_s_ibug24": round(batched_ibug),
+        "episode_robot_steps_per_s": round(episode["episode"]),
+        "episode_per_tick_robot_steps_per_s": round(episode["per-tick"]),
+        "episode_ratio": round(episode["episode"] / episode["per-tick"], 2),
+        "episode_hidden_nodes": round(episode["hidden"], 1),
+        "episode_ticks": args.episode_ticks,
         "physics": "argos",
         "sensors": "EVOLVED_12",
         "robots": args.robots,

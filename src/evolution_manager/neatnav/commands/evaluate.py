@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from neatnav.argtypes import existing_file, experiment_names, positive_float
+from neatnav.argtypes import controller_names, existing_file, experiment_names, positive_float
 from neatnav.parsers import add_time_limit_s
 
 
@@ -51,6 +51,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--experiment",
         choices=experiment_names(),
         help="controller I/O (default: by input count, 16 bearing, 2 no-bearing)",
+    )
+    parser.add_argument(
+        "--controller",
+        choices=controller_names(),
+        default="network",
+        help="how the genomes drive the robots: the experiment's network, or one of $NEATNAV_CONTROLLERS",
     )
     add_time_limit_s(
         parser, default=None, help_text="episode limit in seconds (default: 300 bearing, 80 no-bearing)"
@@ -155,6 +161,7 @@ def run(args: argparse.Namespace) -> int:
         write_trajectories=not args.no_trajectories,
         render=not args.no_render and _renderer_available(),
         progress=not args.quiet,
+        controller=args.controller,
     )
     _write_genome_table(args.out / "genomes.csv", summaries)
     _print_table(summaries, experiment)

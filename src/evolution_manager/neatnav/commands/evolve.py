@@ -11,7 +11,14 @@ from typing import Any
 from evolution_manager.evaluation.evaluator import BACKENDS
 from evolution_manager.run.config import METHODS
 
-from neatnav.argtypes import experiment_names, non_negative_int, objective_names, positive_int, time_limit_s
+from neatnav.argtypes import (
+    controller_names,
+    experiment_names,
+    non_negative_int,
+    objective_names,
+    positive_int,
+    time_limit_s,
+)
 from neatnav.ray_options import add_ray_address, join_ray
 
 
@@ -92,6 +99,12 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
         choices=objective_names(),
         default="fitness",
         help="what the search maximises: the task's fitness, or an objective of $NEATNAV_OBJECTIVES",
+    )
+    parser.add_argument(
+        "--controller",
+        choices=controller_names(),
+        default="network",
+        help="how a genome drives a robot: the experiment's network, or a controller of $NEATNAV_CONTROLLERS",
     )
     parser.add_argument(
         "--checkpoint-every",
@@ -214,6 +227,7 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
         population=args.population or 0,
         aggregation=args.aggregation,
         objective=args.objective,
+        controller=args.controller,
         trials=args.trials or 0,
         time_limit_s=args.time_limit_s or 0.0,
         checkpoint_every=args.checkpoint_every,
