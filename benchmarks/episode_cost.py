@@ -46,7 +46,7 @@ def _cpu(fn: Any, repeats: int) -> float:
 
 
 def measure(genomes: list[Any], envs: list[Any], ticks: int, every: int, repeats: int) -> dict[str, float]:
-    from footbot_sim.engine import EpisodeParams, EpisodeStepper, RobotState, new_state, observe
+    from footbot_sim.engine import STATE_ARRAYS, EpisodeParams, EpisodeStepper, RobotState, new_state, observe
     from footbot_sim.sensors import SensorConfig
     from footbot_sim.world import WorldBatch
     from neatgru_controller.episodes import run_genome_episodes
@@ -90,7 +90,7 @@ def measure(genomes: list[Any], envs: list[Any], ticks: int, every: int, repeats
         obs = stepper.observation()
         if tick % every == 0:
             running = np.flatnonzero(~state.done)
-            sub = RobotState(*(getattr(state, name)[running].copy() for name in _STATE_FIELDS))
+            sub = RobotState(*(getattr(state, name)[running].copy() for name in STATE_ARRAYS))
             sub_command = command[running]
 
             def physics(sub: RobotState = sub, sub_command: np.ndarray = sub_command) -> None:
@@ -128,22 +128,6 @@ def measure(genomes: list[Any], envs: list[Any], ticks: int, every: int, repeats
     out["overhead_episode_ns"] = out["episode_ns"] - work
     out["speed_up"] = out["per_tick_ns"] / out["episode_ns"]
     return out
-
-
-_STATE_FIELDS = (
-    "world",
-    "x",
-    "y",
-    "yaw",
-    "collided",
-    "done",
-    "success",
-    "steps",
-    "path_length",
-    "vx",
-    "vy",
-    "omega",
-)
 
 
 def _copy(state: Any) -> Any:

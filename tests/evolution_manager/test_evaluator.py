@@ -6,7 +6,9 @@ import json
 
 import numpy as np
 import pytest
-from evolution_manager.evaluation.evaluator import ProcessEvaluator, make_evaluator, split_evenly
+from evolution_manager.evaluation.chunked import split_evenly
+from evolution_manager.evaluation.evaluator import make_evaluator
+from evolution_manager.evaluation.processes import ProcessEvaluator
 from evolution_manager.evaluation.work import decode_outcomes, encode_work, run_work
 from toy_components import ToyPopulation, ToyTask
 

@@ -175,3 +175,15 @@ def test_a_toy_controller_needs_one_module(tmp_path: Path) -> None:
     assert "controller" not in (tmp_path / "plain" / "config.toml").read_text()  # the default: as before
     rows = {run: (tmp_path / run / "generations.csv").read_text().splitlines() for run in ("steer", "plain")}
     assert len(rows["steer"]) == 3 and rows["steer"][1:] != rows["plain"][1:]
+
+    # `neatnav evaluate` drives a genome file through it too
+    from neatgru_controller.formats import save_genome
+
+    save_genome(genomes[1], tmp_path / "g1.json")
+    evaluate = ["evaluate", "--genome", str(tmp_path / "g1.json"), "--experiment", "no-bearing"]
+    quiet = ["--time-limit-s", "3", "--no-render", "--no-trajectories", "--quiet"]
+    finals = {}
+    for name in ("steer", "network"):
+        assert main([*evaluate, *quiet, "--controller", name, "--out", str(tmp_path / f"eval_{name}")]) == 0
+        finals[name] = json.loads((tmp_path / f"eval_{name}" / "g1" / "summary.json").read_text())
+    assert finals["steer"]["final_distance_m"] != finals["network"]["final_distance_m"]

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from evolution_manager.evaluation.evaluator import ProcessEvaluator, make_evaluator
+from evolution_manager.evaluation.evaluator import make_evaluator
+from evolution_manager.evaluation.processes import ProcessEvaluator
 from evolution_manager.experiment.fitness import bearing_fitness
 from evolution_manager.experiment.tasks import ibug_metrics, load_test_set, make_task
 from neatgru_controller.formats import load_genome

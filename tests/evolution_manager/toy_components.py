@@ -8,7 +8,7 @@ loop, checkpoints, resume and the evaluator backends can be checked for exact re
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -118,7 +118,7 @@ def toy_hooks(sleep_s: float = 0.0) -> Hooks:
         new_population=lambda c: ToyPopulation(c.population, c.seed),
         restore_population=lambda c, s: ToyPopulation.from_state(s),
         make_task=make_task,
-        resolve_neat=lambda c: {"toy": True},
+        resolve=lambda c: replace(c, neat={"toy": True}),
     )
 
 

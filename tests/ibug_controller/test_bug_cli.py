@@ -7,10 +7,14 @@ import csv
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from footbot_sim.experiment import read_per_env_csv
 from neatnav.cli import main
+
+# A genome's result on the 209 mazes, as the replication report keeps it (the experiment format).
+PAPER_G1 = Path(__file__).resolve().parents[2] / "results" / "controllers" / "paper_genome_g1"
 
 
 @pytest.fixture(scope="module")
@@ -22,7 +26,7 @@ def mazes(kim209_dir) -> list[str]:
 def bugs_run(mazes, tmp_path_factory):
     out = tmp_path_factory.mktemp("bugs")
     args = ["bugs", "--envs", *mazes, "--algorithms", "com,alg2,ibug2", "--noise", "fn:1", "--noise"]
-    args += ["odometry:0.1", "--time-limit-s", "60", "--out", str(out), "--quiet"]
+    args += ["odometry:0.1", "--time-limit-s", "60", "--out", str(out), "--quiet", "--compare", str(PAPER_G1)]
     assert main(args) == 0
     return out
 
@@ -91,6 +95,10 @@ def test_report_table_and_scatter(bugs_run, tmp_path) -> None:
     ]
     files = write_comparison(rows, tmp_path)
     assert all(f.is_file() for f in files) and "| Alg2 | bug | 3 |" in (tmp_path / "bug_zoo.md").read_text()
+    # `--compare`: the same table and scatter beside the run, with the genome's row
+    table = (bugs_run / "comparison" / "bug_zoo.md").read_text()
+    assert (bugs_run / "comparison" / "bug_zoo.png").is_file()
+    assert "| I-Bug 2 | ibug | 3 |" in table and "| paper_genome_g1 | evolved | 209 | 94.7 |" in table
 
 
 @pytest.mark.parametrize(

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from footbot_sim.engine import EpisodeParams, EpisodeStepper, check_wheels, new_state
+from footbot_sim.engine import EpisodeParams, EpisodeStepper, RobotState, check_wheels, new_state
 from footbot_sim.policy import BatchedPolicy, episode_params_for
 from footbot_sim.sensors import SensorConfig
 from footbot_sim.world import WorldBatch
@@ -41,6 +41,27 @@ class EpisodeResults:
     def n(self) -> int:
         """Number of robots."""
         return int(self.success.shape[0])
+
+    @classmethod
+    def of_finished(
+        cls,
+        worlds: WorldBatch,
+        state: RobotState,
+        non_finite_commands: np.ndarray,
+        trajectories: list[np.ndarray] | None = None,
+    ) -> EpisodeResults:
+        """The outcomes held by a finished batch `state` (copies: the state may be reused)."""
+        goal = worlds.goal[state.world]
+        return cls(
+            success=state.success.copy(),
+            collided=state.collided.copy(),
+            steps=state.steps.copy(),
+            path_length_m=state.path_length.copy(),
+            final_distance_m=np.hypot(goal[:, 0] - state.x, goal[:, 1] - state.y),
+            trajectories=trajectories,
+            world_index=state.world.copy(),
+            non_finite_commands=non_finite_commands,
+        )
 
 
 def run_episodes(
@@ -97,14 +118,4 @@ def run_episodes(
             np.column_stack([x_all[: state.steps[k] + 1, k], y_all[: state.steps[k] + 1, k]])
             for k in range(n)
         ]
-    goal = worlds.goal[state.world]
-    return EpisodeResults(
-        success=state.success.copy(),
-        collided=state.collided.copy(),
-        steps=state.steps.copy(),
-        path_length_m=state.path_length.copy(),
-        final_distance_m=np.hypot(goal[:, 0] - state.x, goal[:, 1] - state.y),
-        trajectories=trajectories,
-        world_index=state.world.copy(),
-        non_finite_commands=non_finite,
-    )
+    return EpisodeResults.of_finished(worlds, state, non_finite, trajectories)

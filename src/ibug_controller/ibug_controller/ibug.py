@@ -273,6 +273,30 @@ def reset_batch(mem: np.ndarray, fol: np.ndarray) -> None:
         reset_row(fol, i)
 
 
+def ibug_sensors(sensors: Any, owner: str) -> Any:
+    """`sensors` (None: the preset IBUG_24) checked to be I-Bug's: 24 beams, goal range and bearing."""
+    if sensors is None:
+        from footbot_sim.sensors import IBUG_24
+
+        sensors = IBUG_24
+    n_rays = len(sensors.ray_angles)
+    if n_rays != N_BEAMS or not sensors.range or not sensors.bearing:
+        raise ValueError(
+            f"{owner}: sensors must be the 24-beam preset IBUG_24 (range and bearing), got {n_rays} rays"
+        )
+    return sensors
+
+
+IBUG_OBSERVATION = ("proximity", "range_cm", "bearing", "yaw", "done")  # the fields I-Bug reads
+
+
+def observation_arrays(obs: Any, *names: str) -> list[np.ndarray]:
+    """The named fields of a footbot_sim observation as the kernels take them (C-contiguous float64;
+    `done` bool)."""
+    kinds = {"done": np.bool_}
+    return [np.ascontiguousarray(getattr(obs, k), dtype=kinds.get(k, np.float64)) for k in names]
+
+
 class IBugPolicy:
     """I-Bug 2 as a footbot_sim BatchedPolicy: reset(n) -> IBugState; act(state, obs) -> wheels cm/s.
 
@@ -286,15 +310,7 @@ class IBugPolicy:
     episode_settings: Mapping[str, Any] = MappingProxyType({"max_wheel_cm_s": None})
 
     def __init__(self, sensors: Any = None, params: IBugParams | None = None) -> None:
-        if sensors is None:
-            from footbot_sim.sensors import IBUG_24
-
-            sensors = IBUG_24
-        n_rays = len(sensors.ray_angles)
-        if n_rays != N_BEAMS:
-            raise ValueError(f"IBugPolicy: sensors must be the 24-beam preset IBUG_24, got {n_rays} rays")
-        if not sensors.range or not sensors.bearing:
-            raise ValueError("IBugPolicy: sensors must provide the goal range and bearing (IBUG_24)")
+        sensors = ibug_sensors(sensors, type(self).__name__)
         self.sensors = sensors
         self.params = params or IBugParams()
         self.last_twist: np.ndarray = np.zeros((0, 2))  # (v, w) of the last act, for inspection
@@ -309,14 +325,15 @@ class IBugPolicy:
         """One tick for every robot: (state, wheel speeds float64 [N, 2] in cm/s, not saturated)."""
         n = pstate.memory.shape[0]
         twist = np.zeros((n, 2))
+        prox, range_cm, bearing, yaw, done = observation_arrays(obs, *IBUG_OBSERVATION)
         ibug_batch(
             pstate.memory,
             pstate.follower,
-            np.ascontiguousarray(obs.proximity, dtype=np.float64),
-            np.asarray(obs.range_cm, dtype=np.float64),
-            np.asarray(obs.bearing, dtype=np.float64),
-            np.asarray(obs.yaw, dtype=np.float64),
-            np.asarray(obs.done, dtype=np.bool_),
+            prox,
+            range_cm,
+            bearing,
+            yaw,
+            done,
             NOMINAL_WEDGE_ANGLES,
             self.params.wall_distance_m,
             self.params.follower.distance_m,

@@ -104,17 +104,7 @@ def run_genome_episodes(
             episode_kernel.run_episodes_threaded(*groups)
     else:
         episode_kernel.run_episodes_serial(*groups)
-    goal = worlds.goal[state.world]
-    return EpisodeResults(
-        success=state.success.copy(),
-        collided=state.collided.copy(),
-        steps=state.steps.copy(),
-        path_length_m=state.path_length.copy(),
-        final_distance_m=np.hypot(goal[:, 0] - state.x, goal[:, 1] - state.y),
-        trajectories=None,
-        world_index=state.world.copy(),
-        non_finite_commands=non_finite,
-    )
+    return EpisodeResults.of_finished(worlds, state, non_finite)
 
 
 class _FirstReadings:

@@ -154,19 +154,3 @@ def make_evaluator(backend: str, workers: int | None = None) -> Evaluator:
     """The backend `backend` (one of BACKENDS) with `workers` processes / nodes (None: the cores)."""
     cls = backend_class(backend)
     return cls() if cls is InProcessEvaluator else cls(workers)  # type: ignore[call-arg]
-
-
-# The backends' former home: their names still import from here (loaded on first use, PEP 562).
-_MOVED = {
-    "ChunkedEvaluator": "evolution_manager.evaluation.chunked",
-    "_ChunkedEvaluator": "evolution_manager.evaluation.chunked",
-    "split_evenly": "evolution_manager.evaluation.chunked",
-    "ProcessEvaluator": "evolution_manager.evaluation.processes",
-    "RosEvaluator": "evolution_manager.evaluation.ros_backend",
-}
-
-
-def __getattr__(name: str) -> Any:
-    if name in _MOVED:
-        return getattr(importlib.import_module(_MOVED[name]), name.lstrip("_"))
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

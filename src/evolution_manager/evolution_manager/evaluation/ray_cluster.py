@@ -3,8 +3,12 @@
 `connect(address)` joins an existing cluster (`ray start --head` elsewhere) or, with no address, starts a
 local Ray owned by this process: loopback only, no dashboard UI, no usage stats, token authentication with
 a fresh per-session token (nothing written under ~/.ray). A local Ray is fate-shared with this process: a
-small reaper process (Linux) kills what Ray leaves behind when this process dies, even by SIGKILL (Ray's
-own agents outlive their raylet). `submit_tasks` submits tasks and waits for them, resubmitting a task whose
+small reaper process (Linux), started before Ray, kills what Ray leaves behind when this process dies, even
+by SIGKILL and even during Ray's start-up (Ray's own agents outlive their raylet). Signals: SIGTERM is an
+interrupt (KeyboardInterrupt) from `connect` on, as SIGINT is, instead of Ray's `sys.exit(15)` and its
+C++ stack dump; SIGINT or SIGTERM during Ray's start-up stops Ray and then interrupts, and during its
+shut-down they are held until it is done (no "Exception ignored in atexit callback").
+`submit_tasks` submits tasks and waits for them, resubmitting a task whose
 worker or node died, with a logged warning; an error raised by the task itself is re-raised unchanged.
 
 Ray is imported here only, and only when one of these functions runs, so that importing the evaluators or
@@ -17,6 +21,7 @@ import atexit
 import contextlib
 import logging
 import os
+import re
 import secrets
 import select
 import signal
@@ -36,7 +41,11 @@ CONNECT_TIMEOUT_S = 25.0  # an unreachable cluster: a one-line error within 30 s
 TASK_RETRIES = 3  # resubmissions of one task after its worker or node died
 _SESSION_ENV = "NEATNAV_RAY_SESSION"  # marks every process of a local Ray this process started
 
-_state: dict[str, Any] = {"reaper": None, "atexit": False}
+_SESSION_DIR = re.compile(r"/session_[0-9_-]+_([0-9]+)(?:/|$)")  # Ray's session_<date>_<driver pid>
+_QUIET = "RAY_DISABLE_FAILURE_SIGNAL_HANDLER"  # Ray's C++ handler: a stack dump on SIGTERM
+_STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+_state: dict[str, Any] = {"reaper": None, "atexit": False, "sigterm": None}
 
 
 class RayConnectError(ValueError):
@@ -73,35 +82,92 @@ def connect(
     address = address or os.environ.get("RAY_ADDRESS") or None
     if "ray" in sys.modules and sys.modules["ray"].is_initialized():
         return False
+    _sigterm_interrupts()
+    os.environ.setdefault(_QUIET, "1")  # no C++ stack dump on SIGTERM (read by every process Ray starts)
     if address is None:
         _start_local(num_cpus)
     else:  # num_cpus: a cluster has the CPUs its nodes were started with
         _probe(address, min(5.0, timeout_s))
-        _with_deadline(lambda: ray_module().init(address=address, logging_level="ERROR"), address, timeout_s)
-    if not _state["atexit"]:  # registered after Ray's own exit hook, so it runs before it
-        atexit.register(shutdown)
-        _state["atexit"] = True
+        ray = _ray_with_exit_hook()
+        _with_deadline(lambda: ray.init(address=address, logging_level="ERROR"), address, timeout_s)
     return True
 
 
-def shutdown() -> None:
-    """Disconnect (and stop a local Ray this process started); no-op when not connected."""
-    ray = sys.modules.get("ray")
-    if ray is not None and ray.is_initialized():
-        ray.shutdown()
-    _state.pop("session", None)
-    reaper = _state.pop("reaper", None)
-    if reaper is not None:
-        with contextlib.suppress(OSError):  # "now": Ray is down, kill what it left at once (no grace period)
-            reaper.stdin.write(b"now\n")
-            reaper.stdin.close()
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            reaper.wait(timeout=10)
+def _ray_with_exit_hook() -> Any:
+    """`ray_module()`, with `shutdown` registered at exit once, after Ray's own hook (set at import), so
+    that it runs before it."""
+    ray = ray_module()
+    if not _state["atexit"]:
+        atexit.register(shutdown, interrupt=False)
+        _state["atexit"] = True
+    return ray
 
 
-def cluster_cpus() -> int:
-    """CPUs of the cluster this process is connected to (at least 1)."""
-    return max(1, int(ray_module().cluster_resources().get("CPU", 1)))
+def shutdown(*, interrupt: bool = True) -> None:
+    """Disconnect (and stop a local Ray this process started); no-op when not connected.
+
+    SIGINT and SIGTERM wait until Ray is down (an interrupted shut-down leaves processes and tracebacks);
+    one that came meanwhile is then raised as KeyboardInterrupt, unless `interrupt` is False (at exit:
+    the process is ending anyway).
+    """
+    with _signals_held() as held:
+        ray = sys.modules.get("ray")
+        if ray is not None and ray.is_initialized():
+            ray.shutdown()
+        _state.pop("session", None)
+        reaper = _state.pop("reaper", None)
+        if reaper is not None:
+            with contextlib.suppress(OSError):  # "now": Ray is down, kill what it left at once (no grace)
+                reaper.stdin.write(b"now\n")
+                reaper.stdin.close()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                reaper.wait(timeout=10)
+    previous = _state["sigterm"]
+    if previous is not None and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, previous)  # what it was before `connect`
+        _state["sigterm"] = None
+    if held and interrupt:
+        raise KeyboardInterrupt(f"signal {held[0]}")
+
+
+def _interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def _sigterm_interrupts() -> None:
+    """SIGTERM raises KeyboardInterrupt in this process (main thread only), as SIGINT does: the CLI's clean
+    stop, instead of dying silently (before Ray) or by Ray's `sys.exit(15)`. Undone by `shutdown`."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    current = signal.getsignal(signal.SIGTERM)
+    if current is _interrupt:
+        return
+    if _state["sigterm"] is None:
+        _state["sigterm"] = signal.SIG_DFL if _is_ray_exit(current) or current is None else current
+    signal.signal(signal.SIGTERM, _interrupt)
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[list[int]]:
+    """SIGINT and SIGTERM during the block are noted in the list yielded, not acted upon (main thread only;
+    the handlers are restored after it)."""
+    held: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield held
+        return
+    previous = {sig: signal.signal(sig, lambda signum, frame: held.append(signum)) for sig in _STOP_SIGNALS}
+    try:
+        yield held
+    finally:
+        for sig, handler in previous.items():
+            ray_exit = sig == signal.SIGTERM and _is_ray_exit(handler)  # set by ray.init in the block
+            signal.signal(sig, _interrupt if ray_exit and _state["sigterm"] is not None else handler)
+
+
+def _is_ray_exit(handler: Any) -> bool:
+    """ray.init's SIGTERM handler (`sys.exit(15)` wherever it lands)."""
+    module, name = getattr(handler, "__module__", ""), getattr(handler, "__qualname__", "")
+    return str(module).startswith("ray.") and str(name).startswith("init.")
 
 
 def _start_local(num_cpus: int | None) -> None:
@@ -112,9 +178,12 @@ def _start_local(num_cpus: int | None) -> None:
         # A token in the environment (inherited by Ray's processes) instead of one written to ~/.ray.
         os.environ["RAY_AUTH_MODE"] = "token"
         os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
+    ray = _ray_with_exit_hook()
     marker = secrets.token_hex(8)
+    # The reaper before Ray: a SIGKILL during ray.init must not leave Ray's agents behind (they outlive
+    # the raylet that fate-shares with this process). It does not carry the marker: it is not Ray's.
+    _state["reaper"], _state["session"] = _start_reaper(marker), (marker, [])
     os.environ[_SESSION_ENV] = marker
-    ray = ray_module()
     constants = sys.modules.get("ray._private.ray_constants")
     if constants is not None:  # ray was imported before the variable was set (read once, at import)
         constants.__dict__["ENABLE_RAY_CLUSTER"] = False
@@ -129,16 +198,36 @@ def _start_local(num_cpus: int | None) -> None:
             logging_level="ERROR",
             _system_config={"worker_niceness": 0},
         )
+    except (KeyboardInterrupt, SystemExit):  # SIGINT, or SIGTERM (ray.init's handler exits) mid start-up
+        _abandon_start(ray)
+        raise KeyboardInterrupt("interrupted while Ray started") from None
     except Exception as exc:  # any failure to start is reported as one line
+        _abandon_start(ray)
         raise RayConnectError(f"local Ray: {one_line(exc)}") from None
     finally:
         os.environ.pop(_SESSION_ENV, None)  # processes started later by this one are not Ray's
-    gcs = ray.get_runtime_context().gcs_address
+    with _signals_held() as held:  # until the session is noted and the reaper told (then SIGTERM: _interrupt)
+        gcs = ray.get_runtime_context().gcs_address
+        if gcs.startswith("127.0.0.1:"):
+            _state["session"] = (marker, raylets_of(marker))
+            reaper = _state["reaper"]
+            if reaper is not None:
+                with contextlib.suppress(OSError):  # Ray is up: the reaper may look less often
+                    reaper.stdin.write(b"up\n")
+                    reaper.stdin.flush()
     if not gcs.startswith("127.0.0.1:"):
-        ray.shutdown()
+        shutdown(interrupt=False)
         raise RayConnectError(f"local Ray: bound to {gcs}, not to loopback; nothing was run")
-    raylets = raylets_of(marker)
-    _state["reaper"], _state["session"] = _start_reaper(marker, raylets), (marker, raylets)
+    if held:
+        shutdown(interrupt=False)
+        raise KeyboardInterrupt("interrupted while Ray started")
+
+
+def _abandon_start(ray: Any) -> None:
+    """Stop what a failed or interrupted `ray.init` started (Ray's own shutdown, then the reaper's)."""
+    with _signals_held(), contextlib.suppress(Exception):  # a half-started Ray may fail to stop: reaped
+        ray.shutdown()
+    shutdown(interrupt=False)
 
 
 def _probe(address: str, timeout_s: float) -> None:
@@ -249,34 +338,61 @@ def local_session() -> tuple[str, list[int]] | None:
     return _state.get("session")
 
 
-def reap(marker: str, raylets: list[int]) -> None:
-    """The reaper's body: until stdin closes, note the raylets' children (the agents, the workers); then
-    kill every process of the local Ray `marker` and every noted child still alive.
+def session_dir_processes(driver: int) -> list[int]:
+    """PIDs of this user's processes (but `driver` and this one) with a file open in a Ray session
+    directory that `driver` created (`session_<date>_<driver pid>`): Ray's agents, whose environment and
+    parent no longer tell them once their raylet is gone."""
+    uid, found = os.getuid(), []
+    for name in os.listdir("/proc") if sys.platform.startswith("linux") else []:
+        if not name.isdigit() or int(name) in (driver, os.getpid()):
+            continue
+        with contextlib.suppress(OSError):  # gone, or not ours to read
+            if os.stat(f"/proc/{name}").st_uid != uid:
+                continue
+            for fd in os.listdir(f"/proc/{name}/fd"):
+                with contextlib.suppress(OSError):
+                    match = _SESSION_DIR.search(os.readlink(f"/proc/{name}/fd/{fd}"))
+                    if match is not None and int(match.group(1)) == driver:
+                        found.append(int(name))
+                        break
+    return found
 
-    "now" on stdin: this process shut Ray down, kill what is left at once; a bare end of file: it died,
-    SIGTERM first and a grace period for Ray's own shutdown, then SIGKILL.
+
+def reap(marker: str, driver: int) -> None:
+    """The reaper's body: until stdin closes, note the children of the raylets of the local Ray `marker`
+    (the agents, the workers); then kill every process of that Ray, every noted child still alive and every
+    process with a file in the session directory of `driver` (the process that started Ray).
+
+    It runs from before `ray.init`: every 0.1 s while Ray starts (its agents appear, and a SIGKILL of the
+    driver takes their raylet along at any moment), every 2 s once "up" arrives on stdin. "now" on stdin:
+    the driver shut Ray down, kill what is left at once; a bare end of file: the driver died, SIGTERM first
+    and a grace period for Ray's own shutdown, then SIGKILL.
     """
     known: dict[int, str] = {}
     received = b""
     while True:
-        known.update(children(raylets))
-        if select.select([0], [], [], 2.0)[0]:  # a /proc scan every 2 s: ~0.1 % of a core
+        known.update(children(raylets_of(marker)))
+        interval = 2.0 if b"up" in received else 0.1  # a /proc scan every 2 s: ~0.1 % of a core
+        if select.select([0], [], [], interval)[0]:
             chunk = os.read(0, 64)
             received += chunk
             if not chunk:
                 break
-    now = received.strip() == b"now"
+    now = b"now" in received
     for sig, wait_s in (() if now else ((signal.SIGTERM, 3.0),)) + ((signal.SIGKILL, 0.0),):
-        for pid in set(session_processes(marker)) | set(still_alive(known)):
+        targets = set(session_processes(marker)) | set(still_alive(known))
+        targets |= set(session_dir_processes(driver))
+        for pid in targets - {driver}:
             with contextlib.suppress(OSError):  # already gone
                 os.kill(pid, sig)
         time.sleep(wait_s)
 
 
-def _start_reaper(marker: str, raylets: list[int]) -> subprocess.Popen[bytes] | None:
+def _start_reaper(marker: str) -> subprocess.Popen[bytes] | None:
     if not sys.platform.startswith("linux"):
         return None
-    code = f"from evolution_manager.evaluation.ray_cluster import reap; reap({marker!r}, {raylets!r})"
+    code = f"from evolution_manager.evaluation.ray_cluster import reap; reap({marker!r}, {os.getpid()})"
+    env = {key: value for key, value in os.environ.items() if key != _SESSION_ENV}
     # Own session: a Ctrl-C in the terminal must not kill the reaper before it has reaped.
     return subprocess.Popen(
         [sys.executable, "-c", code],
@@ -285,6 +401,7 @@ def _start_reaper(marker: str, raylets: list[int]) -> subprocess.Popen[bytes] | 
         stderr=subprocess.DEVNULL,
         start_new_session=True,
         close_fds=True,
+        env=env,
     )
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from neatgru_controller.genome import Genome
@@ -18,9 +18,13 @@ from evolution_manager.experiment.controller import Controller, get_controller
 from evolution_manager.experiment.registry import get_experiment
 from evolution_manager.experiment.tasks import TEST_RADIUS_M, TEST_TIME_LIMIT_TICKS, TrialSet
 
+if TYPE_CHECKING:
+    from footbot_sim.environment import Environment
+    from footbot_sim.policy import BatchedPolicy
+
 
 def run_genome(
-    genome: Any,
+    genome: Genome,
     experiment: str | Experiment,
     trials: TrialSet,
     out_dir: Path,
@@ -45,7 +49,7 @@ def run_genome(
         success_radius_m=success_radius_m, time_limit_ticks=time_limit_ticks, max_wheel_cm_s=io.max_wheel_cm_s
     )
 
-    def make_policy(n: int) -> Any:
+    def make_policy(n: int) -> BatchedPolicy:
         return drive.make_policy(spec, [genome], np.zeros(n, dtype=np.int32))
 
     return run_experiment(
@@ -81,7 +85,7 @@ def run_ibug(
     )
 
 
-def _reference_lengths(trials: TrialSet, envs: list[Any]) -> list[float]:
+def _reference_lengths(trials: TrialSet, envs: list[Environment]) -> list[float]:
     """A* where known; the no-bearing arena has none, so its ratio uses the straight start-goal line."""
     lengths = []
     for astar, env in zip(trials.astar_m, envs, strict=True):
@@ -90,7 +94,7 @@ def _reference_lengths(trials: TrialSet, envs: list[Any]) -> list[float]:
     return lengths
 
 
-def _per_trial_environments(trials: TrialSet) -> list[Any]:
+def _per_trial_environments(trials: TrialSet) -> list[Environment]:
     """One environment per trial, its start pose set (the no-bearing trials share one arena)."""
     import dataclasses
 
@@ -109,7 +113,7 @@ def run_genomes(
     names: list[str],
     sources: list[str],
     experiment: str | Experiment,
-    envs: list[Any],
+    envs: list[Environment],
     out_dir: Path,
     *,
     success_radius_m: float,

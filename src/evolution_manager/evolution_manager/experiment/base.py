@@ -28,6 +28,7 @@ from neatgru_controller.task_io import TaskIO
 from evolution_manager.experiment.trials import Outcomes, TrialRecipe, TrialSet
 
 if TYPE_CHECKING:
+    from footbot_sim.environment import Environment
     from footbot_sim.policy import BatchedPolicy
     from neatgru_controller.genome import Genome
 
@@ -93,7 +94,7 @@ class Experiment:
         return GenomePolicy.from_genomes(list(genomes), net_index, self.name)
 
     # ---- `neatnav evaluate` -------------------------------------------------------------------------------
-    def evaluation_environments(self) -> list[Any] | None:
+    def evaluation_environments(self) -> list[Environment] | None:
         """The environments `neatnav evaluate` runs, or None: the user gives them (`--envs`)."""
         return None
 

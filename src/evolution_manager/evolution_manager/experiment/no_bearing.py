@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from neatgru_controller.task_io import NO_BEARING as NO_BEARING_IO
@@ -18,6 +18,9 @@ from neatgru_controller.task_io import NO_BEARING as NO_BEARING_IO
 from evolution_manager.experiment.base import Experiment
 from evolution_manager.experiment.fitness import no_bearing_fitness
 from evolution_manager.experiment.trials import Outcomes, TrialRecipe, TrialSet
+
+if TYPE_CHECKING:
+    from footbot_sim.environment import Environment
 
 NO_BEARING_TICKS = 800  # 80 s
 NO_BEARING_YAWS = (0.0, math.pi / 2, math.pi, 3 * math.pi / 2, 5 * math.pi / 4)  # facts §4, runs use 5
@@ -40,7 +43,7 @@ def arena_trials(n_trials: int) -> TrialSet:
     )
 
 
-def no_bearing_environments() -> list[Any]:
+def no_bearing_environments() -> list[Environment]:
     """The no-bearing trials as environments: the 10 m arena, one per start yaw (named yaw_<degrees>)."""
     from footbot_sim.environment import empty_arena
 
@@ -63,7 +66,7 @@ class ArenaExperiment(Experiment):
         """f2 per trial (facts §7)."""
         return no_bearing_fitness(outcomes.final_distance_m, outcomes.collided)
 
-    def evaluation_environments(self) -> list[Any]:
+    def evaluation_environments(self) -> list[Environment]:
         """The empty 10 m arena at its five start yaws."""
         return no_bearing_environments()
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from footbot_sim.constants import MAX_WHEEL_CM_S, TICKS_PER_S
@@ -35,6 +35,9 @@ from evolution_manager.experiment.no_bearing import (
 )
 from evolution_manager.experiment.registry import get_experiment
 from evolution_manager.experiment.trials import Outcomes, SimOptions, TrialSet, trial_seed
+
+if TYPE_CHECKING:
+    from footbot_sim.environment import Environment
 
 TRAINING_RADIUS_M = 0.32  # facts §7
 TEST_RADIUS_M = 1.0
@@ -288,7 +291,7 @@ def load_test_set(directory: Path, limit: int | None = None) -> TrialSet:
     )
 
 
-def _astar_for(directory: Path, paths: list[Path], envs: list[Any]) -> np.ndarray:
+def _astar_for(directory: Path, paths: list[Path], envs: list[Environment]) -> np.ndarray:
     table_path = directory.parent / "astar_lengths.txt"
     table: list[float] = []
     if table_path.exists():

@@ -59,8 +59,8 @@ class ManagerNode(Node):
         return self.get_parameter(name).value
 
     def _on_evaluate(self, request: Evaluate.Request, response: Evaluate.Response) -> Evaluate.Response:
-        from evolution_manager.evaluation.evaluator import RosEvaluator
         from evolution_manager.evaluation.requests import RequestError, check_evaluate
+        from evolution_manager.evaluation.ros_backend import RosEvaluator
         from evolution_manager.experiment.tasks import make_task
 
         try:

@@ -10,7 +10,8 @@ maze's own, as in the rest of the report.
     rows = comparison_rows(bugs_dir=Path("runs/bugs209"), others=[Path("runs/eval/g1"), ...])
     write_comparison(rows, Path("out/bug_zoo"))   # bug_zoo.csv, bug_zoo.md, bug_zoo.png
 
-Not yet wired into `report.build.build_report` (a hook there would pass its controllers' directories).
+`neatnav bugs --compare DIR ...` writes them beside a bug run; not yet wired into
+`report.build.build_report` (a hook there would pass its controllers' directories).
 """
 
 from __future__ import annotations
@@ -99,8 +100,8 @@ def scatter(rows: Sequence[dict[str, Any]], png: Path) -> Path:
     return png
 
 
-def write_comparison(rows: Sequence[dict[str, Any]], out_dir: Path) -> list[Path]:
-    """bug_zoo.csv, bug_zoo.md and bug_zoo.png in out_dir."""
+def write_comparison(rows: Sequence[dict[str, Any]], out_dir: Path, *, render: bool = True) -> list[Path]:
+    """bug_zoo.csv, bug_zoo.md and (with `render`) bug_zoo.png in out_dir."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with (out / "bug_zoo.csv").open("w", newline="") as handle:
@@ -108,4 +109,5 @@ def write_comparison(rows: Sequence[dict[str, Any]], out_dir: Path) -> list[Path
         writer.writeheader()
         writer.writerows({k: r[k] for k in COLUMNS} for r in rows)
     (out / "bug_zoo.md").write_text(markdown(rows))
-    return [out / "bug_zoo.csv", out / "bug_zoo.md", scatter(rows, out / "bug_zoo.png")]
+    files = [out / "bug_zoo.csv", out / "bug_zoo.md"]
+    return files + [scatter(rows, out / "bug_zoo.png")] if render else files

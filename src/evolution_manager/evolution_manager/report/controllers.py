@@ -87,9 +87,9 @@ def test_set_of(runs: list[RunData], override: Path | None) -> TestSet | None:
     directory = override or (Path(first.test_envs) if first.test_envs else default_test_envs_dir())
     if not directory.is_dir():
         return None
-    trials = load_test_set(directory, first.test_limit or None)
+    trials = load_test_set(directory, first.test_limit)
     description = maze_set(trials.environments)
-    return TestSet(directory, first.test_limit or None, trials, description, note, first.experiment)
+    return TestSet(directory, first.test_limit, trials, description, note, first.experiment)
 
 
 def ibug_on(test: TestSet, ibug_dir: Path | None, out: Path) -> Controller:

@@ -2,7 +2,7 @@
 
 A run is a directory holding config.toml (and generations.csv once a generation finished; test_evals.csv
 when it was tested). Every run found is read as far as its files are whole, and marked:
-- `complete`: DONE is there and generations.csv holds generations 1..config.generations;
+- `complete`: DONE is there and generations.csv holds generations 1..config.planned_generations;
 - `incomplete`: still running or killed (no DONE, fewer generations), or a table is cut short or holds
   a malformed row; `notes` says which, naming the file and line. Rows after the first bad one are not
   used, so no figure is drawn from half-read rows; the report lists every incomplete run and says which
@@ -132,9 +132,11 @@ def load_run(run_dir: Path, root: Path) -> RunData:
     if gens_path.exists() or gens_path.is_symlink():
         generations, notes = read_table(gens_path, GENERATION_NUMERIC, sequential=True)
         # a generation row is written once per generation: more of them than planned is damage too
-        if len(generations) > config.generations:
-            notes.append(f"generations.csv: {len(generations)} rows for {config.generations} generations")
-            generations = generations[: config.generations]
+        if len(generations) > config.planned_generations:
+            notes.append(
+                f"generations.csv: {len(generations)} rows for {config.planned_generations} generations"
+            )
+            generations = generations[: config.planned_generations]
     tests: list[dict[str, str]] = []
     tests_path = run_dir / "test_evals.csv"
     if tests_path.exists() or tests_path.is_symlink():
@@ -148,9 +150,9 @@ def load_run(run_dir: Path, root: Path) -> RunData:
     notes += best_notes
     done = len(generations)
     if not (run_dir / "DONE").exists():
-        notes.insert(0, f"in progress or stopped: {done} of {config.generations} generations")
-    elif done < config.generations:
-        notes.insert(0, f"DONE, but only {done} of {config.generations} generations readable")
+        notes.insert(0, f"in progress or stopped: {done} of {config.planned_generations} generations")
+    elif done < config.planned_generations:
+        notes.insert(0, f"DONE, but only {done} of {config.planned_generations} generations readable")
     rel = run_dir.relative_to(root).as_posix() if run_dir != root else run_dir.name
     return RunData(run_dir, config, generations, tests, notes, printable(rel), best_file)
 

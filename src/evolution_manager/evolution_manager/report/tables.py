@@ -220,7 +220,7 @@ def runs_table(runs: list[RunData], reference: dict[str, Any] | None) -> Table:
                 run.config.method,
                 run.config.seed,
                 len(run.generations),
-                run.config.generations,
+                run.config.planned_generations,
                 run.status,
                 best,
                 len(run.tests),

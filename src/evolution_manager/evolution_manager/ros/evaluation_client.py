@@ -1,4 +1,4 @@
-"""RosEvaluationClient: the manager side of the ROS backend (used by evaluator.RosEvaluator).
+"""RosEvaluationClient: the manager side of the ROS backend (used by evaluation.ros_backend.RosEvaluator).
 
 `run(requests)` sends each work item (a dict, evaluation.work) to a live `sim_worker_node`, re-dispatches
 batches whose worker stopped sending heartbeats or ran past `batch_timeout_s`, and returns the replies in

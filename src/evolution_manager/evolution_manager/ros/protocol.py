@@ -1,6 +1,6 @@
 """The protocol of the ROS-worker backend: topics, message codec and the batch scheduler (no rclpy).
 
-`evolution_manager.evaluation.evaluator.RosEvaluator` (backend "ros") implements the Evaluator interface by
+`evolution_manager.evaluation.ros_backend.RosEvaluator` (backend "ros") implements the Evaluator interface by
 sending the same JSON work items as the multi-process backend (evolution_manager.evaluation.work) to worker
 nodes through `evolution_manager.ros.evaluation_client.RosEvaluationClient`. This module holds the part that
 needs no ROS: the wire format and the scheduler that assigns batches to live workers, times them out and

@@ -49,7 +49,9 @@ class CampaignSpec:
         for index in range(self.runs):
             seed = self.first_seed + index
             for method in self.methods:
-                config = RunConfig(experiment=self.experiment, method=method, seed=seed, **self.template)
+                config = RunConfig.from_fields(
+                    experiment=self.experiment, method=method, seed=seed, **self.template
+                )
                 out.append((Path(method) / f"seed_{seed:03d}", config.validate("campaign")))
         return out
 
@@ -105,7 +107,7 @@ def run_one(run_dir: str, config_dict: dict[str, Any]) -> tuple[str, str]:
     if path.exists() and any(path.iterdir()):
         # A kill between mkdir and config.toml leaves only the directory: nothing to resume yet.
         raise ValueError(f"{path}: holds files but no config.toml; remove it to restart this run")
-    start_run(RunConfig(**config_dict), path, progress=quiet)
+    start_run(RunConfig.from_fields(**config_dict), path, progress=quiet)
     return run_dir, "finished"
 
 
@@ -179,7 +181,7 @@ def _planned_generations(run_dir: str, config_dict: dict[str, Any]) -> int:
         return int(RunConfig.load(path).generations or 0)
     from evolution_manager.run.settings import resolve_settings
 
-    return int(resolve_settings(RunConfig(**config_dict)).run["generations"])
+    return int(resolve_settings(RunConfig.from_fields(**config_dict)).run["generations"])
 
 
 def make_spec(
@@ -195,7 +197,7 @@ def make_spec(
     base = RunConfig(experiment=experiment, method=methods[0], seed=first_seed)
     fields = {
         k: v
-        for k, v in asdict(replace(base, **template)).items()
+        for k, v in replace(base, **template).file_fields().items()
         if k not in ("experiment", "method", "seed", "neat", "sources")
         and v is not None  # TOML has no null
         and not (k in OMITTED_WHEN_DEFAULT and v == OMITTED_WHEN_DEFAULT[k])  # campaign.toml as before

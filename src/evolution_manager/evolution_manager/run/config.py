@@ -12,13 +12,14 @@ import hashlib
 import importlib
 import json
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import tomli_w
 
+from evolution_manager.experiment.bounds import MAX_TIME_LIMIT_S
 from evolution_manager.run.atomic import atomic_write_text
 
 METHODS = ("neat", "neat-gru")
@@ -68,12 +69,6 @@ def _aggregations() -> tuple[str, ...]:
     from evolution_manager.experiment.fitness import AGGREGATIONS
 
     return tuple(AGGREGATIONS)
-
-
-def _max_time_limit_s() -> float:
-    from evolution_manager.experiment.bounds import MAX_TIME_LIMIT_S
-
-    return MAX_TIME_LIMIT_S
 
 
 @dataclass(frozen=True)
@@ -127,8 +122,8 @@ class RunConfig:
     time_limit_s: float | None = option(
         "training episode limit in s (None: the experiment's)",
         None,
-        check=lambda v: 0 < v <= _max_time_limit_s(),
-        expected="in (0, 3600] s",
+        check=lambda v: 0 < v <= MAX_TIME_LIMIT_S,
+        expected=f"in (0, {MAX_TIME_LIMIT_S:g}] s",
         unset=0.0,
     )
     checkpoint_every: int = option(
@@ -172,15 +167,16 @@ class RunConfig:
         }
 
     def validate(self, source: str = "config") -> RunConfig:
-        """Check every option (its metadata's `check`); returns self, or ValueError naming `source` and
-        the field."""
+        """Check every option against its metadata (`choices`, `check`); returns self, or ValueError
+        naming `source` and the field."""
         for f in fields(self):
             value, meta = getattr(self, f.name), f.metadata
             if value is None or not meta:
                 continue
-            if meta["choices"] is not None and value not in meta["choices"]():
+            choices = meta["choices"]() if meta["choices"] is not None else None
+            if choices is not None and value not in choices:
                 raise ValueError(
-                    f"{source}: field {f.name!r} = {value!r}, expected one of {', '.join(meta['choices']())}"
+                    f"{source}: field {f.name!r} = {value!r}, expected one of {', '.join(choices)}"
                 )
             if meta["check"] is not None and not meta["check"](value):
                 raise ValueError(f"{source}: field {f.name!r} = {value!r}, expected {meta['expected']}")
@@ -281,13 +277,13 @@ _FIELD_TYPES: dict[str, type] = {
 def _decode(key: str, value: Any) -> Any:
     """A field's file value: its `unset` value (0, "") is None."""
     meta = _FIELD_META.get(key)
-    unset = None if meta is None else meta["unset"]
+    unset = meta.get("unset") if meta is not None else None
     if unset is not None and value == unset and not isinstance(value, bool):
         return None
     return value
 
 
-_FIELD_META = {f.name: f.metadata for f in fields(RunConfig)}
+_FIELD_META: dict[str, Mapping[str, Any]] = {f.name: f.metadata for f in fields(RunConfig)}
 
 
 def _toml_safe(node: Any) -> Any:

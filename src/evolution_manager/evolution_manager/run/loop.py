@@ -91,7 +91,8 @@ class Hooks:
     new_population: Callable[[RunConfig], Search] = popa.new_population
     restore_population: Callable[[RunConfig, dict[str, Any]], Search] = popa.restore_population
     make_task: Callable[[RunConfig], Task] = field(default=lambda c: task_for(c))
-    resolve_neat: Callable[[RunConfig], dict[str, Any]] = popa.resolve_neat_params
+    # the run's settings resolved (NEAT parameters, population, generations, ...): a resolved copy
+    resolve: Callable[[RunConfig], RunConfig] = popa.resolve_run_settings
 
 
 @dataclass(frozen=True)
@@ -113,8 +114,8 @@ def task_for(config: RunConfig) -> Task:
         config.experiment,
         config.seed,
         aggregation=config.aggregation,
-        n_trials=config.trials or None,
-        time_limit_s=config.time_limit_s or None,
+        n_trials=config.trials,
+        time_limit_s=config.time_limit_s,
         controller=config.controller,
     )
 
@@ -183,8 +184,7 @@ def start_run(
     hooks = hooks or Hooks()
     out_dir = Path(out_dir)
     check_new_run_dir(out_dir)  # not empty: RunDirBusyError naming a live writer, else a plain refusal
-    config.validate("command line")
-    config.neat = hooks.resolve_neat(config)
+    config = hooks.resolve(config.validate("command line"))
     run = Evolution(config, out_dir, hooks, progress, reporters)
     run.begin_fresh()  # builds the population before anything is written: a bad config leaves no dir
 
@@ -235,20 +235,20 @@ def _resume_run(
         raise FileNotFoundError(f"{out_dir}: run directory does not exist")
     config = RunConfig.load(out_dir / "config.toml")
     if backend:
-        config.backend = backend
+        config = replace(config, backend=backend)
     if workers is not None:
-        config.workers = workers
-    planned = config.generations
+        config = replace(config, workers=workers or None)  # 0: all cores
+    planned = config.planned_generations
     if generations is not None and generations != planned:
         if generations < planned:
             raise RunDirError(
                 f"{out_dir}: the run plans {planned} generations; --generations {generations} "
                 "cannot shorten it"
             )
-        extend_generations(config, generations)
+        config = extend_generations(config, generations)
     run = Evolution(config, out_dir, hooks, progress, reporters)
     run.begin_resume()
-    if config.generations != planned:  # validated: now record the new length
+    if config.planned_generations != planned:  # validated: now record the new length
         config.save(out_dir / "config.toml")
         (out_dir / "DONE").unlink(missing_ok=True)
         RunLogReporter(run.runlog).event(run.state.generation, f"extend to {generations}")
@@ -256,14 +256,14 @@ def _resume_run(
     return run.loop(stop_after)
 
 
-def extend_generations(config: RunConfig, generations: int) -> None:
-    """Set the run's generation count (and its NEAT alias num_gens) to `generations`, in memory."""
-    config.generations = int(generations)
-    if "num_gens" in config.neat:
-        config.neat["num_gens"] = int(generations)
-    for key in ("run.generations", "neat.num_gens"):
-        if key in config.sources:
-            config.sources[key] = "option --generations (extension of the run)"
+def extend_generations(config: RunConfig, generations: int) -> RunConfig:
+    """`config` with the generation count (and its NEAT alias num_gens) set to `generations`."""
+    neat = {**config.neat, "num_gens": int(generations)} if "num_gens" in config.neat else dict(config.neat)
+    reason = "option --generations (extension of the run)"
+    sources = {
+        k: reason if k in ("run.generations", "neat.num_gens") else v for k, v in config.sources.items()
+    }
+    return replace(config, generations=int(generations), neat=neat, sources=sources)
 
 
 # ---- the loop -------------------------------------------------------------------------------------------
@@ -282,7 +282,7 @@ class Evolution:
         self.dir = out_dir
         self.hooks = hooks
         stream = progress if progress is not None else sys.stderr
-        self.out = StdoutReporter(stream, out_dir, config.generations)
+        self.out = StdoutReporter(stream, out_dir, config.planned_generations)
         self.task = hooks.make_task(config)
         self.state = LoopState()
         self.population: Search | None = None
@@ -322,7 +322,7 @@ class Evolution:
         generation = found[0] if found else 0
         if found:  # every loop field against the checkpoint and config.toml, before any file is touched
             where = f"{self.dir}/checkpoints"
-            check_loop_state(found[1].get("loop"), generation, self.config.generations, where)
+            check_loop_state(found[1].get("loop"), generation, self.config.planned_generations, where)
         # Validate every file first; only then rewrite anything (a corrupt run dir stays untouched).
         generations_text = truncated_text(
             self.dir / "generations.csv", GENERATION_COLUMNS, generation, required=generation
@@ -340,7 +340,7 @@ class Evolution:
                 raise RunDirError(f"{self.dir}/checkpoints: {problem}") from None
         else:
             population, loop = self.hooks.new_population(self.config), LoopState()
-        if (self.dir / "DONE").exists() and loop.generation >= self.config.generations:
+        if (self.dir / "DONE").exists() and loop.generation >= self.config.planned_generations:
             self.population, self.state = population, loop
             return
         rewrite(self.dir / "generations.csv", generations_text)
@@ -370,21 +370,23 @@ class Evolution:
     def loop(self, stop_after: int | None = None) -> Path:
         """Run the remaining generations; `stop_after` (tests) stops early after that generation."""
         config = self.config
-        if self.state.generation >= config.generations:
-            self.out.say(f"neatnav evolve: {self.dir} is already complete ({config.generations} generations)")
+        if self.state.generation >= config.planned_generations:
+            self.out.say(
+                f"neatnav evolve: {self.dir} is already complete ({config.planned_generations} generations)"
+            )
             return self.dir
         self._reporters = self._make_reporters()
         try:
-            self._evaluator = make_evaluator(config.backend, config.workers or None)
+            self._evaluator = make_evaluator(config.backend, config.workers)
             self._warm_up()
-            while self.state.generation < config.generations:
+            while self.state.generation < config.planned_generations:
                 generation = self.state.generation + 1
                 self._one_generation(generation)
-                if generation % config.checkpoint_every == 0 and generation < config.generations:
+                if generation % config.checkpoint_every == 0 and generation < config.planned_generations:
                     self._checkpoint()
                 if stop_after is not None and generation >= stop_after:
                     return self.dir
-                if stop_requested() and generation < config.generations:  # SIGINT / SIGTERM
+                if stop_requested() and generation < config.planned_generations:  # SIGINT / SIGTERM
                     self._checkpoint()
                     self.out.say(
                         f"neatnav evolve: stopped after generation {generation}; "
@@ -477,7 +479,7 @@ class Evolution:
     def test_set(self) -> TrialSet:
         """The test environments, loaded once."""
         if self._test_set is None:
-            self._test_set = load_test_set(self.test_envs_dir, self.config.test_limit or None)
+            self._test_set = load_test_set(self.test_envs_dir, self.config.test_limit)
         return self._test_set
 
     def _test_evaluation(self, generation: int) -> None:

@@ -5,16 +5,18 @@ Keeping these calls together means a change in the search package's API touches 
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from evolution_manager.run.config import RunConfig
 
+if TYPE_CHECKING:
+    from neatgru_controller.config import Config
 
-def resolve_neat_params(config: RunConfig) -> dict[str, Any]:
-    """The NEAT parameters of the run (a preset name, a TOML file or an original .ne file).
 
-    Resolves the run's population, generations, trials and time limit once, in place, with their sources
-    (defaults < preset < --config file < options; see evolution_manager.run.settings).
+def resolve_run_settings(config: RunConfig) -> RunConfig:
+    """The run resolved: its NEAT parameters (a preset name, a TOML file or an original .ne file) and its
+    population, generations, trials and time limit, with their sources (defaults < preset < --config
+    file < options; see evolution_manager.run.settings), in a copy of `config`.
     """
     from evolution_manager.run.settings import apply_settings, resolve_settings
 
@@ -46,7 +48,7 @@ def population_state(population: Any) -> dict[str, Any]:
     return population.state_dict()
 
 
-def species_count(population: Any) -> int:
+def species_count(population: object) -> int:
     """Number of species in `population` (0 when it reports none)."""
     for name in ("species_count", "n_species"):
         value = getattr(population, name, None)
@@ -56,7 +58,7 @@ def species_count(population: Any) -> int:
     return len(species) if species is not None else 0
 
 
-def _neat_from_dict(data: dict[str, Any]) -> Any:
+def _neat_from_dict(data: dict[str, Any]) -> Config:
     from neatgru_controller.config import config_from_mapping
 
     return config_from_mapping(data, source="config.toml [neat]")

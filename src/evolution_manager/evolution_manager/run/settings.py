@@ -10,7 +10,7 @@ A run's population size, generation count and trials per generation exist both a
    ap_4_nb, ap_5_nb), whose pop_size / num_gens / num_trials match those defaults;
 3. the `--config` file: only the keys it sets (a TOML `[neat]` table; its own `preset = "…"` key, else the
    paper's preset, supplies the rest; an original `.ne` file sets every key);
-4. options: the run options that are set (not None / 0), e.g. the command-line flags.
+4. options: the run options that are set (not None), e.g. the command-line flags.
 Where no `--config` is given, an experiment whose own generations or trials (`Experiment.generations`,
 `trials_per_generation`) differ from its preset's num_gens / num_trials gets its own (not the paper's:
 their presets agree with them).
@@ -22,7 +22,7 @@ gives one note (the CLI prints it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -92,7 +92,7 @@ def resolve_settings(config: RunConfig) -> ResolvedSettings:
     own = {"generations": experiment.generations, "trials": experiment.trials_per_generation}
     for option, flag, key in ALIASES:
         given = getattr(config, option)
-        if given:  # 0 (or None) = not set
+        if given is not None:
             value, source = int(given), f"option {flag}"
             if explicit is not None and neat_sources[key] == explicit and neat[key] != value:
                 notes.append(f"{flag} {value} overrides {key} = {neat[key]} from {explicit}")
@@ -108,7 +108,7 @@ def resolve_settings(config: RunConfig) -> ResolvedSettings:
             f"{where}: pop_size / --population = {run['population']}: a population needs at "
             f"least {MIN_POPULATION} genomes"
         )
-    if config.time_limit_s:
+    if config.time_limit_s is not None:
         run["time_limit_s"], sources["run.time_limit_s"] = float(config.time_limit_s), "option --time-limit-s"
     else:
         run["time_limit_s"] = experiment.time_limit_s
@@ -116,9 +116,6 @@ def resolve_settings(config: RunConfig) -> ResolvedSettings:
     return ResolvedSettings(neat, run, sources, notes)
 
 
-def apply_settings(config: RunConfig, resolved: ResolvedSettings) -> dict[str, Any]:
-    """Write the resolved run options and sources into `config`; returns the resolved `[neat]` dict."""
-    for option, value in resolved.run.items():
-        setattr(config, option, value)
-    config.sources = dict(resolved.sources)
-    return dict(resolved.neat)
+def apply_settings(config: RunConfig, resolved: ResolvedSettings) -> RunConfig:
+    """`config` with the resolved run options, `[neat]` table and sources (a copy: RunConfig is frozen)."""
+    return replace(config, **resolved.run, neat=dict(resolved.neat), sources=dict(resolved.sources))

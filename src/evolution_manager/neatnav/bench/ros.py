@@ -136,7 +136,7 @@ def _evaluation_seconds(
     repeats: int,
     genome_path: Path,
 ) -> list[float]:
-    from evolution_manager.evaluation.evaluator import RosEvaluator
+    from evolution_manager.evaluation.ros_backend import RosEvaluator
     from evolution_manager.experiment.tasks import make_task
     from neatgru_controller.formats import load_genome
 

@@ -7,7 +7,10 @@
 Options as `neatnav ibug` (--envs | --generate, --out, --walls, ...) plus the zoo's. Writes per_maze.csv,
 summary.json, summary.md (printed too), success_vs_noise.png, ratio_boxplot.png,
 ratio_<kind>.png and noise_free/<algorithm>/ (the `neatnav ibug` files, with the trajectory grid); see
-ibug_controller.bugs.outputs. Heavy modules are imported only in run(), so --help answers fast.
+ibug_controller.bugs.outputs. `--compare DIR` (repeatable; e.g. results/controllers/paper_genome_g1, a
+genome's `neatnav evaluate` slice) adds comparison/bug_zoo.{csv,md,png}: every bug algorithm and those
+controllers, success against traj/A* mean and median (evolution_manager.report.bug_zoo). Heavy modules are
+imported only in run(), so --help answers fast.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ import time
 
 from footbot_sim.constants import TICKS_PER_S
 
-from neatnav.argtypes import non_negative_int
+from neatnav.argtypes import existing_dir, non_negative_int
 from neatnav.commands import ibug
 
 # Mirrors of ibug_controller.bugs.policy (kept here so that --help imports no numba); a test holds them equal.
@@ -94,17 +97,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(Bug2/Alg1 M-line in one frame), wrapped-turn (Alg1/Alg2 180-degree turn on wrapped headings), "
         "wf-rotate-first (WF turns to the goal first, the January 2018 code)",
     )
+    parser.add_argument(
+        "--compare",
+        type=existing_dir,
+        action="append",
+        default=[],
+        metavar="DIR",
+        help="a controller's result directory (summary.json in the experiment format, e.g. "
+        "results/controllers/paper_genome_g1) to set beside the bugs in comparison/bug_zoo.{csv,md,png}; "
+        "repeatable",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
-    from footbot_sim.envset import load_environment_set, read_astar_file
     from ibug_controller.bugs.outputs import markdown, write_outputs
     from ibug_controller.bugs.policy import BugParams
     from ibug_controller.bugs.runner import run_bugs
 
     started = time.perf_counter()
-    envs = load_environment_set(args.envs, args.generate, args.seed)
-    astar = read_astar_file(args.astar_file, len(envs)) if args.astar_file else None
+    envs, astar = ibug.environments(args)
     runs = run_bugs(
         envs,
         args.algorithms,
@@ -122,6 +133,13 @@ def run(args: argparse.Namespace) -> int:
         args.out, runs, render=not args.no_render, write_trajectories=not args.no_trajectories
     )
     print(markdown(summary), end="")
+    if args.compare:
+        from evolution_manager.report.bug_zoo import comparison_rows, write_comparison
+        from evolution_manager.report.bug_zoo import markdown as comparison_table
+
+        rows = comparison_rows(args.out, args.compare)
+        write_comparison(rows, args.out / "comparison", render=not args.no_render)
+        print("\n" + comparison_table(rows), end="")
     print(
         f"results in {args.out}; wall time {time.perf_counter() - started:.1f} s "
         f"(simulation {runs.wall_s:.1f} s, {runs.robot_steps} robot-steps)"

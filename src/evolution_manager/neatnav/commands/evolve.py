@@ -169,7 +169,7 @@ def run(args: argparse.Namespace) -> int:
         method=args.method,
         seed=args.seed,
         backend=args.backend or "inprocess",
-        workers=args.workers or 0,
+        workers=args.workers or None,  # 0: all cores
         **run_settings(args),
     )
     print_overrides(config, "evolve")
@@ -222,16 +222,16 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
     if neat_config and Path(neat_config).exists():
         neat_config = str(Path(neat_config).resolve())
     return dict(
-        neat_config=neat_config,
-        generations=args.generations or 0,  # 0: from the NEAT config (evolution_manager.run.settings)
-        population=args.population or 0,
+        neat_config=neat_config or None,
+        generations=args.generations,  # None: from the NEAT config (evolution_manager.run.settings)
+        population=args.population,
         aggregation=args.aggregation,
         objective=args.objective,
         controller=args.controller,
-        trials=args.trials or 0,
-        time_limit_s=args.time_limit_s or 0.0,
+        trials=args.trials,
+        time_limit_s=args.time_limit_s,
         checkpoint_every=args.checkpoint_every,
         test_every=args.test_every,
         test_envs=test_envs,
-        test_limit=args.test_limit,
+        test_limit=args.test_limit or None,  # 0: every test environment
     )

@@ -13,6 +13,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from footbot_sim.constants import TICKS_PER_S
 
@@ -79,13 +80,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def run(args: argparse.Namespace) -> int:
+def environments(args: argparse.Namespace) -> tuple[list[Any], list[float] | None]:
+    """The environments (--envs | --generate, --seed) and their A* lengths (--astar-file, else None)."""
     from footbot_sim.envset import load_environment_set, read_astar_file
+
+    envs = load_environment_set(args.envs, args.generate, args.seed)
+    return envs, read_astar_file(args.astar_file, len(envs)) if args.astar_file else None
+
+
+def run(args: argparse.Namespace) -> int:
     from ibug_controller.runner import run_ibug
 
     started = time.perf_counter()
-    envs = load_environment_set(args.envs, args.generate, args.seed)
-    astar = read_astar_file(args.astar_file, len(envs)) if args.astar_file else None
+    envs, astar = environments(args)
     summary = run_ibug(
         envs,
         args.out,

@@ -14,61 +14,12 @@
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
-
 from ibug_controller.bugs import bug2
 from ibug_controller.bugs import common as c
+from ibug_controller.bugs import machine as m
 
-BEARING_TOLERANCE = bug2.BEARING_TOLERANCE
-SLOPE_TOLERANCE = 0.02
+SLOPE_TOLERANCE = 0.02  # Bug2: 0.1
 
-
-@njit(cache=True)
-def tick(
-    mem: np.ndarray,
-    fol: np.ndarray,
-    hp: np.ndarray,
-    i: int,
-    prox: np.ndarray,
-    range_cm: float,
-    bearing: float,
-    x: float,
-    y: float,
-    psi: float,
-    angles: np.ndarray,
-    cfg: np.ndarray,
-    noise: np.ndarray,
-    seed: np.uint64,
-) -> tuple[float, float]:
-    """One Alg1 tick of robot i -> (v, w) in twist units."""
-    t, rho, beta = c.begin_tick(mem, i, range_cm, bearing, psi, noise, seed)
-    bug2.m_line_start(mem, i, t, x, y, cfg)
-    state = int(mem[i, c.STATE])
-    if state == c.FORWARD:
-        if c.hit_distance(mem, i, prox, angles) < cfg[c.CFG_D] + c.HIT_MARGIN_M:
-            c.hit_with_recognition(mem, hp, i, rho, noise, seed)
-    elif state == c.WALL_FOLLOWING:
-        if bug2.may_leave(mem, i, rho, SLOPE_TOLERANCE):
-            c.store_hit_point(mem, hp, i)
-            c.leave_wall(mem, fol, i, beta, t, cfg)
-        else:
-            c.maybe_turn_around(mem, hp, i, psi, noise, seed)
-    elif state == c.ROTATE_180 or state == c.TURN_COMP:
-        c.turn_around_transitions(mem, i, psi, cfg)
-    elif abs(beta) < BEARING_TOLERANCE:
-        c.facing_goal_again(mem, i)
-        c.enter(mem, i, c.FORWARD, t)
-    state = int(mem[i, c.STATE])
-    v = 0.0
-    w = 0.0
-    if state == c.FORWARD:
-        v = 1.0
-    elif state == c.WALL_FOLLOWING:
-        v, w = c.follow(mem, fol, i, prox, psi, cfg)
-    elif state == c.ROTATE_180 or state == c.TURN_COMP:
-        w = -mem[i, c.DIRECTION] * c.TURN_W
-    else:
-        v, w = c.turn_to_bearing(beta)
-    c.end_tick(mem, i, v, range_cm)
-    return v, w
+RULES = m.rules(
+    **{**bug2.CHOICES, "hit_margin_m": c.HIT_MARGIN_M, "slope_tolerance": SLOPE_TOLERANCE, "hit_points": True}
+)

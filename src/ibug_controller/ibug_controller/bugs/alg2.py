@@ -11,64 +11,12 @@ With p_FN = 1 it behaves as Com1 (paper §5.3).
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+from ibug_controller.bugs import com1
+from ibug_controller.bugs import machine as m
 
-from ibug_controller.bugs import common as c
+STRAIGHT_TICKS = 23.0  # Com1: 20
+ARC_OFFSET_M = 0.3  # Com1: 0.4
 
-BEARING_TOLERANCE = 0.05
-STRAIGHT_TICKS = 23.0
-ARC_OFFSET_M = 0.3
-LEAVE_MIN_MOVE_M = 0.05
-
-
-@njit(cache=True)
-def tick(
-    mem: np.ndarray,
-    fol: np.ndarray,
-    hp: np.ndarray,
-    i: int,
-    prox: np.ndarray,
-    range_cm: float,
-    bearing: float,
-    x: float,
-    y: float,
-    psi: float,
-    angles: np.ndarray,
-    cfg: np.ndarray,
-    noise: np.ndarray,
-    seed: np.uint64,
-) -> tuple[float, float]:
-    """One Alg2 tick of robot i -> (v, w) in twist units."""
-    t, rho, beta = c.begin_tick(mem, i, range_cm, bearing, psi, noise, seed)
-    d = cfg[c.CFG_D]
-    state = int(mem[i, c.STATE])
-    if state == c.FORWARD:
-        if c.hit_distance(mem, i, prox, angles) < d + c.HIT_MARGIN_M:
-            c.hit_with_recognition(mem, hp, i, rho, noise, seed)
-    elif state == c.WALL_FOLLOWING:
-        closer = rho < mem[i, c.D_HIT]
-        if c.front_lost(mem, i, prox) and closer and c.away_from_hit(mem, i, LEAVE_MIN_MOVE_M):
-            c.store_hit_point(mem, hp, i)
-            c.leave_wall(mem, fol, i, beta, t, cfg)
-        else:
-            c.maybe_turn_around(mem, hp, i, psi, noise, seed)
-    elif state == c.ROTATE_180 or state == c.TURN_COMP:
-        c.turn_around_transitions(mem, i, psi, cfg)
-    else:
-        if abs(beta) < BEARING_TOLERANCE:
-            c.facing_goal_again(mem, i)
-        c.arc_turn_transitions(mem, i, beta, c.hit_distance(mem, i, prox, angles), d, BEARING_TOLERANCE)
-    state = int(mem[i, c.STATE])
-    v = 0.0
-    w = 0.0
-    if state == c.FORWARD:
-        v = 1.0
-    elif state == c.WALL_FOLLOWING:
-        v, w = c.follow(mem, fol, i, prox, psi, cfg)
-    elif state == c.ROTATE_180 or state == c.TURN_COMP:
-        w = -mem[i, c.DIRECTION] * c.TURN_W
-    else:
-        v, w = c.arc_turn(mem, i, t, d, STRAIGHT_TICKS, ARC_OFFSET_M)
-    c.end_tick(mem, i, v, range_cm)
-    return v, w
+RULES = m.rules(
+    **{**com1.CHOICES, "straight_ticks": STRAIGHT_TICKS, "arc_offset_m": ARC_OFFSET_M, "hit_points": True}
+)

@@ -13,70 +13,22 @@
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+from typing import Any
 
-from ibug_controller.bugs import common as c
+from ibug_controller.bugs import machine as m
 
 BEARING_TOLERANCE = 0.05
 SLOPE_TOLERANCE = 0.1
 LEAVE_MIN_MOVE_M = 0.5
+HIT_MARGIN_M = 0.0  # the hit is d_wall < d_ref
 
-
-@njit(cache=True)
-def m_line_start(mem: np.ndarray, i: int, t: float, x: float, y: float, cfg: np.ndarray) -> None:
-    """On the first tick, fix the M-line (Bug2 and Alg1)."""
-    if t == 1.0:
-        c.set_reference_slope(mem, i, x, y, cfg[c.CFG_CORRECTED_MLINE] != 0.0)
-
-
-@njit(cache=True)
-def may_leave(mem: np.ndarray, i: int, rho: float, slope_tolerance: float) -> bool:
-    """Bug2's leave rule (Alg1's with its own slope tolerance)."""
-    return (
-        c.on_m_line(mem, i, slope_tolerance)
-        and rho < mem[i, c.D_HIT]
-        and c.away_from_hit(mem, i, LEAVE_MIN_MOVE_M)
-    )
-
-
-@njit(cache=True)
-def tick(
-    mem: np.ndarray,
-    fol: np.ndarray,
-    hp: np.ndarray,
-    i: int,
-    prox: np.ndarray,
-    range_cm: float,
-    bearing: float,
-    x: float,
-    y: float,
-    psi: float,
-    angles: np.ndarray,
-    cfg: np.ndarray,
-    noise: np.ndarray,
-    seed: np.uint64,
-) -> tuple[float, float]:
-    """One Bug2 tick of robot i -> (v, w) in twist units."""
-    t, rho, beta = c.begin_tick(mem, i, range_cm, bearing, psi, noise, seed)
-    m_line_start(mem, i, t, x, y, cfg)
-    state = int(mem[i, c.STATE])
-    if state == c.FORWARD:
-        if c.hit_distance(mem, i, prox, angles) < cfg[c.CFG_D]:
-            c.record_hit(mem, i, rho, t)
-    elif state == c.WALL_FOLLOWING:
-        if may_leave(mem, i, rho, SLOPE_TOLERANCE):
-            c.leave_wall(mem, fol, i, beta, t, cfg)
-    elif abs(beta) < BEARING_TOLERANCE:
-        c.enter(mem, i, c.FORWARD, t)
-    state = int(mem[i, c.STATE])
-    v = 0.0
-    w = 0.0
-    if state == c.FORWARD:
-        v = 1.0
-    elif state == c.WALL_FOLLOWING:
-        v, w = c.follow(mem, fol, i, prox, psi, cfg)
-    else:
-        v, w = c.turn_to_bearing(beta)
-    c.end_tick(mem, i, v, range_cm)
-    return v, w
+CHOICES: dict[str, Any] = {
+    "leave": m.LEAVE_M_LINE,
+    "distance_memory": True,
+    "leave_min_move_m": LEAVE_MIN_MOVE_M,
+    "rotation": m.ROTATE_IN_PLACE,
+    "bearing_tolerance": BEARING_TOLERANCE,
+    "hit_margin_m": HIT_MARGIN_M,
+    "slope_tolerance": SLOPE_TOLERANCE,
+}
+RULES = m.rules(**CHOICES)

@@ -12,54 +12,23 @@ free, with no distance memory.
 
 from __future__ import annotations
 
-import numpy as np
-from numba import njit
+from typing import Any
 
-from ibug_controller.bugs import common as c
+from ibug_controller.bugs import machine as m
 
 BEARING_TOLERANCE = 0.1  # 0.05 at 02889c1
 STRAIGHT_TICKS = 23.0
 ARC_OFFSET_M = 0.2
 LEAVE_MIN_MOVE_M = 0.05
 
-
-@njit(cache=True)
-def tick(
-    mem: np.ndarray,
-    fol: np.ndarray,
-    hp: np.ndarray,
-    i: int,
-    prox: np.ndarray,
-    range_cm: float,
-    bearing: float,
-    x: float,
-    y: float,
-    psi: float,
-    angles: np.ndarray,
-    cfg: np.ndarray,
-    noise: np.ndarray,
-    seed: np.uint64,
-) -> tuple[float, float]:
-    """One Com tick of robot i -> (v, w) in twist units."""
-    t, rho, beta = c.begin_tick(mem, i, range_cm, bearing, psi, noise, seed)
-    d = cfg[c.CFG_D]
-    state = int(mem[i, c.STATE])
-    if state == c.FORWARD:
-        if c.hit_distance(mem, i, prox, angles) < d + c.HIT_MARGIN_M:
-            c.record_hit(mem, i, rho, t)
-    elif state == c.WALL_FOLLOWING:
-        if c.front_lost(mem, i, prox) and c.away_from_hit(mem, i, LEAVE_MIN_MOVE_M):
-            c.leave_wall(mem, fol, i, beta, t, cfg)
-    elif c.arc_turn_transitions(mem, i, beta, c.hit_distance(mem, i, prox, angles), d, BEARING_TOLERANCE):
-        c.record_hit(mem, i, rho, t)
-    state = int(mem[i, c.STATE])
-    v = 0.0
-    w = 0.0
-    if state == c.FORWARD:
-        v = 1.0
-    elif state == c.WALL_FOLLOWING:
-        v, w = c.follow(mem, fol, i, prox, psi, cfg)
-    else:
-        v, w = c.arc_turn(mem, i, t, d, STRAIGHT_TICKS, ARC_OFFSET_M)
-    c.end_tick(mem, i, v, range_cm)
-    return v, w
+CHOICES: dict[str, Any] = {
+    "leave": m.LEAVE_FRONT_FREE,
+    "distance_memory": False,
+    "leave_min_move_m": LEAVE_MIN_MOVE_M,
+    "rotation": m.ROTATE_ARC,
+    "bearing_tolerance": BEARING_TOLERANCE,
+    "straight_ticks": STRAIGHT_TICKS,
+    "arc_offset_m": ARC_OFFSET_M,
+    "rotation_hit_records": True,
+}
+RULES = m.rules(**CHOICES)

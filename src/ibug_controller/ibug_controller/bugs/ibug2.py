@@ -16,13 +16,10 @@ from ibug_controller.bugs import common as c
 def tick(
     mem: np.ndarray,
     fol: np.ndarray,
-    hp: np.ndarray,
     i: int,
     prox: np.ndarray,
     range_cm: float,
     bearing: float,
-    x: float,
-    y: float,
     psi: float,
     angles: np.ndarray,
     cfg: np.ndarray,

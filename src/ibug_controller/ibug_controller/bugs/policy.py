@@ -19,7 +19,7 @@ from numba import njit
 
 from ibug_controller import ibug as ib
 from ibug_controller import wall_follower as wfm
-from ibug_controller.bugs import alg1, alg2, bug2, com, com1, ibug2, wf
+from ibug_controller.bugs import alg1, alg2, bug2, com, com1, ibug2, machine, wf
 from ibug_controller.bugs import common as c
 from ibug_controller.robust_fit import NOMINAL_WEDGE_ANGLES
 
@@ -49,6 +49,12 @@ NOISE_APPLIES = {
     "fn": ("alg1", "alg2"),
     "fp": ("alg1", "alg2"),
 }
+
+
+# The shared machine's rules row of each algorithm (machine.py), by id; WF and I-Bug 2 have their own ticks.
+RULES = np.zeros((len(ALGORITHMS), machine.N_RULES))
+for _name, _module in (("com", com), ("com1", com1), ("bug2", bug2), ("alg1", alg1), ("alg2", alg2)):
+    RULES[ALGORITHMS.index(_name)] = _module.RULES
 
 
 def algorithm_id(name: str) -> int:
@@ -149,39 +155,6 @@ class BugState:
 
 
 @njit(cache=True)
-def _robot_tick(
-    a: int,
-    mem: np.ndarray,
-    fol: np.ndarray,
-    hp: np.ndarray,
-    i: int,
-    prox: np.ndarray,
-    range_cm: float,
-    bearing: float,
-    x: float,
-    y: float,
-    psi: float,
-    angles: np.ndarray,
-    cfg: np.ndarray,
-    noise: np.ndarray,
-    seed: np.uint64,
-) -> tuple[float, float]:
-    if a == WF:
-        return wf.tick(mem, fol, hp, i, prox, range_cm, bearing, x, y, psi, angles, cfg, noise, seed)
-    if a == COM:
-        return com.tick(mem, fol, hp, i, prox, range_cm, bearing, x, y, psi, angles, cfg, noise, seed)
-    if a == COM1:
-        return com1.tick(mem, fol, hp, i, prox, range_cm, bearing, x, y, psi, angles, cfg, noise, seed)
-    if a == BUG2:
-        return bug2.tick(mem, fol, hp, i, prox, range_cm, bearing, x, y, psi, angles, cfg, noise, seed)
-    if a == ALG1:
-        return alg1.tick(mem, fol, hp, i, prox, range_cm, bearing, x, y, psi, angles, cfg, noise, seed)
-    if a == ALG2:
-        return alg2.tick(mem, fol, hp, i, prox, range_cm, bearing, x, y, psi, angles, cfg, noise, seed)
-    return ibug2.tick(mem, fol, hp, i, prox, range_cm, bearing, x, y, psi, angles, cfg, noise, seed)
-
-
-@njit(cache=True)
 def bug_batch(
     algorithm: np.ndarray,
     mem: np.ndarray,
@@ -198,6 +171,7 @@ def bug_batch(
     cfg: np.ndarray,
     noise: np.ndarray,
     seeds: np.ndarray,
+    rules: np.ndarray,
     twist_out: np.ndarray,
 ) -> None:
     """One tick of every robot not done: (v, w) twist units into `twist_out` [N, 2]; done robots (0, 0)."""
@@ -206,23 +180,16 @@ def bug_batch(
             twist_out[i, 0] = 0.0
             twist_out[i, 1] = 0.0
             continue
-        v, w = _robot_tick(
-            algorithm[i],
-            mem,
-            fol,
-            hp,
-            i,
-            prox[i],
-            range_cm[i],
-            bearing[i],
-            x[i],
-            y[i],
-            yaw[i],
-            angles,
-            cfg[i],
-            noise[i],
-            seeds[i],
-        )
+        a = algorithm[i]
+        p, cf, nz, sd = prox[i], cfg[i], noise[i], seeds[i]
+        if a == WF:
+            v, w = wf.tick(mem, fol, i, p, range_cm[i], bearing[i], yaw[i], cf, nz, sd)
+        elif a == IBUG2:
+            v, w = ibug2.tick(mem, fol, i, p, range_cm[i], bearing[i], yaw[i], angles, cf, nz, sd)
+        else:
+            v, w = machine.tick(
+                mem, fol, hp, i, p, range_cm[i], bearing[i], x[i], y[i], yaw[i], angles, cf, nz, sd, rules[a]
+            )
         twist_out[i, 0] = v
         twist_out[i, 1] = w
 
@@ -246,6 +213,10 @@ def _per_robot(value: Any, n: int, width: int, what: str) -> np.ndarray:
     return np.array(array, dtype=np.float64, order="C")  # a private, writable copy (config rows mutate)
 
 
+# The observation fields the zoo reads (I-Bug's and the true position, for the Bug2/Alg1 M-line).
+OBSERVATION = ("proximity", "range_cm", "bearing", "x", "y", "yaw", "done")
+
+
 class BugPolicy:
     """The zoo as a footbot_sim BatchedPolicy: reset(n) -> BugState; act(state, obs) -> wheels cm/s.
 
@@ -266,13 +237,7 @@ class BugPolicy:
         params: BugParams | Sequence[BugParams] | None = None,
         sensors: Any = None,
     ) -> None:
-        if sensors is None:
-            from footbot_sim.sensors import IBUG_24
-
-            sensors = IBUG_24
-        n_rays = len(sensors.ray_angles)
-        if n_rays != ib.N_BEAMS or not sensors.range or not sensors.bearing:
-            raise ValueError(f"BugPolicy: sensors must be the 24-beam preset IBUG_24 (got {n_rays} rays)")
+        sensors = ib.ibug_sensors(sensors, type(self).__name__)
         self.sensors = sensors
         self.algorithms = algorithms
         if isinstance(algorithms, str):
@@ -320,22 +285,24 @@ class BugPolicy:
         """One tick for every robot: (state, wheel speeds float64 [N, 2] in cm/s, not saturated)."""
         n = pstate.memory.shape[0]
         twist = np.zeros((n, 2))
+        prox, range_cm, bearing, x, y, yaw, done = ib.observation_arrays(obs, *OBSERVATION)
         bug_batch(
             pstate.algorithm,
             pstate.memory,
             pstate.follower,
             pstate.hit_points,
-            np.ascontiguousarray(obs.proximity, dtype=np.float64),
-            np.asarray(obs.range_cm, dtype=np.float64),
-            np.asarray(obs.bearing, dtype=np.float64),
-            np.asarray(obs.x, dtype=np.float64),
-            np.asarray(obs.y, dtype=np.float64),
-            np.asarray(obs.yaw, dtype=np.float64),
-            np.asarray(obs.done, dtype=np.bool_),
+            prox,
+            range_cm,
+            bearing,
+            x,
+            y,
+            yaw,
+            done,
             NOMINAL_WEDGE_ANGLES,
             pstate.config,
             pstate.noise,
             pstate.seeds,
+            RULES,
             twist,
         )
         self.last_twist = twist
