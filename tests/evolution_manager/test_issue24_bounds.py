@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -260,3 +261,50 @@ def test_replay_refuses_bad_topic_names_and_types() -> None:
     with pytest.raises(ValueError, match="PACKAGE/msg/NAME"):
         message_class("os/system")
     assert check_topic("/bot0/odom") == "/bot0/odom"
+
+
+@pytest.mark.parametrize("physics", ["argos", "kinematic"])
+@pytest.mark.parametrize("speed", [1e6, 1e30, 1e300])
+def test_the_unclamped_engine_returns_from_a_step_whatever_the_wheel_speed(
+    physics: str, speed: float, kim209_dir: Path
+) -> None:
+    """Before: without the wheel clamp (I-Bug's settings) a step with 1e6 cm/s (ARGoS physics) or 1e30
+    (kinematic) never returned. Now every loop of the kernels is bounded: the step returns, stays finite."""
+    from footbot_sim.engine import EpisodeParams
+    from footbot_sim.environment import load_environment
+    from footbot_sim.sensors import IBUG_24
+    from footbot_sim.world import WorldBatch
+
+    from footbot_sim import engine
+
+    worlds = WorldBatch.from_environments([load_environment(kim209_dir / "rand_env_2.png")])
+    params = EpisodeParams(max_wheel_cm_s=None, physics=physics)
+    state, _ = engine.reset(worlds, IBUG_24, np.zeros(1, dtype=np.int32))
+    started = time.monotonic()
+    for _ in range(3):
+        state, obs = engine.step(worlds, IBUG_24, params, state, np.array([[speed, speed / 2]]))
+    assert time.monotonic() - started < 30.0  # milliseconds once compiled (numba's cache)
+    assert np.isfinite([state.x[0], state.y[0], state.yaw[0]]).all()
+    assert np.isfinite(obs.proximity).all()
+
+
+def test_the_makefile_fixes_no_domain_id() -> None:
+    """Before: the Makefile exported ROS_DOMAIN_ID ?= 57, so two launches started through make shared a
+    domain. Now make leaves it unset (each launch derives its own from its pid:
+    ros.processes.default_domain_id) and still exports LOCALHOST discovery."""
+    import shutil
+    import subprocess
+
+    make = shutil.which("make")
+    assert make is not None, "make is needed to read the Makefile's exports"
+    repo = Path(__file__).resolve().parents[2]
+    env = {key: value for key, value in os.environ.items() if key != "ROS_DOMAIN_ID"}
+    rule = 'print-ros-env: ; @echo "[$(ROS_DOMAIN_ID)] [$(ROS_AUTOMATIC_DISCOVERY_RANGE)]"'
+    out = subprocess.run(
+        [make, "-s", "--no-print-directory", "-C", str(repo), "--eval", rule, "print-ros-env"],
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert out.stdout.split() == ["[]", "[LOCALHOST]"], out.stdout

@@ -86,12 +86,13 @@ def test_ibug2_is_neatnav_ibug(bugs_run, mazes, tmp_path) -> None:
 def test_report_table_and_scatter(bugs_run, tmp_path) -> None:
     from evolution_manager.report.bug_zoo import comparison_rows, write_comparison
 
-    rows = comparison_rows(bugs_run, others=[bugs_run / "noise_free" / "alg2"])
+    rows = comparison_rows(bugs_run, others=[bugs_run / "noise_free" / "alg2", PAPER_G1])
     assert [(r["label"], r["kind"]) for r in rows] == [
         ("Com", "bug"),
         ("Alg2", "bug"),
         ("I-Bug 2", "ibug"),
-        ("alg2", "evolved"),
+        ("alg2", "bug"),  # a bug's result directory: the bug bridge's unclamped wheels
+        ("paper_genome_g1", "evolved"),
     ]
     files = write_comparison(rows, tmp_path)
     assert all(f.is_file() for f in files) and "| Alg2 | bug | 3 |" in (tmp_path / "bug_zoo.md").read_text()
@@ -133,3 +134,36 @@ def test_help_is_fast_and_mirrors_the_library() -> None:
 
     assert cli.ALGORITHMS == policy.ALGORITHMS and tuple(policy.NOISE_KINDS) == cli.NOISE_KINDS
     assert tuple(policy.VARIANTS) == cli.VARIANTS and cli.DISTANCES == policy.DISTANCES
+
+
+def test_a_genome_under_the_zoos_distance_noise(mazes, tmp_path) -> None:
+    """--genome: noise free it is the plain genome run (evolved settings, the mazes' own walls); under
+    --noise distance it gets the zoo's goal-distance noise on its range input, in the same tables."""
+    import numpy as np
+    from conftest import shared_path
+    from footbot_sim.engine import EpisodeParams
+    from footbot_sim.envset import load_environment_set
+    from footbot_sim.episode import run_episodes
+    from footbot_sim.sensors import EVOLVED_12
+    from footbot_sim.world import WorldBatch
+    from neatgru_controller.formats import load_genome
+    from neatgru_controller.policy import GenomePolicy
+
+    genome = shared_path("genomes", "bearing_neat_gru", "g1")
+    args = ["bugs", "--envs", *mazes[:2], "--algorithms", "com1", "--noise", "distance:3", "--genome"]
+    args += [str(genome), "--time-limit-s", "60", "--out", str(tmp_path), "--quiet", "--no-render"]
+    assert main(args) == 0
+    rows = [r for r in csv.DictReader((tmp_path / "per_maze.csv").open()) if r["algorithm"] == "g1"]
+    assert [(r["noise"], r["level"]) for r in rows] == [("none", "0")] * 2 + [("distance", "3")] * 2
+    envs = load_environment_set(mazes[:2])
+    policy = GenomePolicy.from_genomes([load_genome(genome)], np.zeros(2, dtype=np.int32), "bearing")
+    plain = run_episodes(
+        WorldBatch.from_environments(envs), EVOLVED_12, EpisodeParams(time_limit_ticks=600), policy, [0, 1]
+    )
+    assert [int(r["steps"]) for r in rows[:2]] == plain.steps.tolist()
+    assert [float(r["path_m"]) for r in rows[:2]] == pytest.approx(plain.path_length_m.tolist(), abs=1e-6)
+    assert [r["path_m"] for r in rows[2:]] != [r["path_m"] for r in rows[:2]]  # the noise changed the runs
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert {f["algorithm"] for f in summary["logistic_fits"]} == {"com1", "g1"}
+    assert "| g1 |" in (tmp_path / "summary.md").read_text()
+    assert not (tmp_path / "noise_free" / "g1").exists()  # the zoo's experiment folders only

@@ -138,3 +138,53 @@ def test_bad_noise_is_refused(text: str, message: str) -> None:
 def test_noise_parses() -> None:
     assert parse_noise("odometry:0.05,0.10,0.15,0.20") == NoiseSweep("odometry", (0.05, 0.1, 0.15, 0.2))
     assert parse_noise("fn:0,1").algorithms == ("alg1", "alg2")
+
+
+class _Recorder:
+    """A stand-in controller that records the goal range it is shown and stands still."""
+
+    episode_settings = {"max_wheel_cm_s": None}
+
+    def __init__(self) -> None:
+        self.seen: list[np.ndarray] = []
+
+    def reset(self, n: int) -> int:
+        return n
+
+    def act(self, pstate: int, obs) -> tuple[int, np.ndarray]:
+        self.seen.append(np.array(obs.range_cm))
+        return pstate, np.zeros((pstate, 2))
+
+
+def test_range_noise_on_any_controller_is_the_zoos_distance_noise() -> None:
+    from ibug_controller.bugs.range_noise import RangeNoisePolicy
+
+    sigma = 0.5
+    inner = _Recorder()
+    policy = RangeNoisePolicy(inner, [0.0, sigma], [int(SEED), int(SEED)])
+    noisy_bot = facing_goal("com1", noise=noise_row("distance", sigma), seed=int(SEED))
+    clean_bot = facing_goal("com1", seed=int(SEED))
+    state = policy.reset(2)
+    zoo_errors = []
+    for _ in range(2):  # the two ticks facing_goal already made
+        state, _ = policy.act(state, _obs(2, 800.0))
+    for _ in range(1500):
+        state, _ = policy.act(state, _obs(2, 800.0))
+        noisy_bot.tick(yaw=GOAL_BEARING0)
+        clean_bot.tick(yaw=GOAL_BEARING0)
+        zoo_errors.append(noisy_bot.mem[c.RHO] - clean_bot.mem[c.RHO])
+    seen = np.array(inner.seen)
+    assert np.all(seen[:, 0] == 800.0)  # sigma 0: the observation untouched, bit for bit
+    errors_m = (seen[2:, 1] - 800.0) / 100.0
+    assert errors_m == pytest.approx(np.array(zoo_errors), abs=1e-9)  # the same draws as Com1's rho
+    assert errors_m.std() == pytest.approx(sigma, rel=0.06) and abs(errors_m.mean()) < 0.04
+    assert dict(policy.episode_settings) == {"max_wheel_cm_s": None}
+    with pytest.raises(ValueError, match="every sigma must be a finite number >= 0"):
+        RangeNoisePolicy(inner, [-0.1], [1])
+
+
+def _obs(n: int, range_cm: float):
+    from bugbot import Obs
+
+    zeros = np.zeros(n)
+    return Obs(np.zeros((n, 24)), np.full(n, range_cm), zeros, zeros, zeros, zeros, zeros > 0, zeros > 0)

@@ -3,6 +3,7 @@ drives the simulator node over DDS (loopback, a domain of its own) exactly as th
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import subprocess
@@ -18,8 +19,12 @@ REPO = Path(__file__).resolve().parents[2]
 TICKS = 400
 
 
+_DOMAINS = itertools.count()
+
+
 def _ros_env() -> tuple[dict[str, str], int]:
-    domain = 100 + (os.getpid() * 11 + 3) % 120
+    """The environment of a domain of its own: one per call (test) and pytest process."""
+    domain = 100 + (os.getpid() * 11 + 3 + next(_DOMAINS)) % 120
     env = dict(os.environ)
     env.update(ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain), PYTHONUNBUFFERED="1")
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")

@@ -286,3 +286,129 @@ def test_launch_record_exits_cleanly_on_sigterm(tmp_path: Path, kim209_dir: Path
     assert "Traceback" not in err and "ExternalShutdownException" not in err, err
     assert launcher.returncode == 130 and "interrupted" in err, err
     assert children and not any(alive(pid) for pid in children)
+
+
+def _foreign_simulator(tmp_path: Path, environment: Path, domain: int) -> subprocess.Popen[bytes]:
+    """Another simulator on the same domain and robot name: another maze, real time, resetting itself."""
+    params = ["environment:=" + str(environment), "lockstep:=false", "auto_reset:=true", "min_subscribers:=0"]
+    args = [sys.executable, "-m", "footbot_sim.nodes.simulator_node", "--ros-args"]
+    for param in params:
+        args += ["-p", param]
+    log = (tmp_path / "foreign.log").open("wb")
+    return subprocess.Popen(args, env=ros_env(domain), stdout=log, stderr=subprocess.STDOUT)
+
+
+def _launch(tmp_path: Path, environment: Path, domain: int, *more: str) -> subprocess.Popen[str]:
+    command = [*CLI, "launch", "--env", str(environment), "--controller", "ibug", "--domain-id", str(domain)]
+    command += ["--log-dir", str(tmp_path / "logs"), "--timeout", "120", *more]
+    return subprocess.Popen(
+        command, env=ros_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+
+
+def _one_line_duplicate_error(launcher: subprocess.Popen[str], domain: int) -> tuple[str, str]:
+    """(the error line, all of stderr) of a launch that refused a second simulator."""
+    _, err = launcher.communicate(timeout=180)
+    last = err.strip().splitlines()[-1] if err.strip() else ""
+    assert launcher.returncode == 2, err
+    assert "Traceback" not in err, err
+    assert last.startswith("neatnav launch: error: another simulator "), err
+    assert f"ROS_DOMAIN_ID={domain}" in last and "--domain-id" in last, last
+    return last, err
+
+
+def test_launch_refuses_a_second_simulator_on_its_domain(tmp_path: Path, kim209_dir: Path) -> None:
+    """Before: launch reset and followed both simulators (ticks 2705 -> 183 -> 2138, the other one's time
+    limit reported, never ending); now a one-line error naming the other node, before the reset."""
+    domain = domain_id()
+    foreign = _foreign_simulator(tmp_path, kim209_dir / "rand_env_3.png", domain)
+    try:
+        launcher = _launch(tmp_path, kim209_dir / "rand_env_2.png", domain)
+        try:
+            last, err = _one_line_duplicate_error(launcher, domain)
+        finally:
+            if launcher.poll() is None:
+                launcher.kill()
+        assert foreign.poll() is None  # the other simulator is not ours to stop
+    finally:
+        stop_nodes(foreign)
+    assert "/simulator" in last, last
+    assert "tick" not in err, err  # refused before the reset: neither simulator ran a tick for us
+    children = [
+        int(p)
+        for p in subprocess.run(
+            ["pgrep", "-P", str(launcher.pid)], capture_output=True, text=True
+        ).stdout.split()
+    ]
+    assert not children  # launch stopped its own nodes
+
+
+def test_launch_stops_when_a_second_simulator_joins_mid_episode(tmp_path: Path, kim209_dir: Path) -> None:
+    """A simulator that appears while the episode runs (real time: a 300 s episode) ends it with the same
+    one-line error within seconds instead of interleaving its ticks."""
+    domain = domain_id()
+    launcher = _launch(tmp_path, kim209_dir / "rand_env_2.png", domain, "--rate", "1")
+    foreign = None
+    try:
+        assert launcher.stderr is not None
+        deadline = time.monotonic() + 180
+        while "tick" not in (line := launcher.stderr.readline()):  # the first progress line: running
+            assert line and time.monotonic() < deadline, "launch ended before its episode ran"
+        foreign = _foreign_simulator(tmp_path, kim209_dir / "rand_env_3.png", domain)
+        started = time.monotonic()
+        _one_line_duplicate_error(launcher, domain)
+        assert time.monotonic() - started < 60
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+        if foreign is not None:
+            stop_nodes(foreign)
+
+
+def test_an_ibug_mode_simulator_refuses_huge_wheel_speeds_and_keeps_serving(
+    tmp_path: Path, kim209_dir: Path
+) -> None:
+    """Before: three `[1e6, 5e5]` on wheel_speeds_cm_s put the unclamped (I-Bug) simulator at 100 % CPU,
+    deaf to its services and to SIGINT. Now each is refused in one logged line and the node runs on."""
+    import rclpy
+    from rosutil import call
+    from std_msgs.msg import Float64MultiArray
+
+    from neatnav_interfaces.srv import GetEpisodeStatus
+
+    domain = domain_id()
+    log = tmp_path / "sim.log"
+    params = [
+        f"environment:={kim209_dir / 'rand_env_2.png'}",
+        "sensors:=ibug_24",
+        "max_wheel_cm_s:=-1.0",  # as `neatnav launch --controller ibug` starts it: no wheel clamp
+        "lockstep:=false",
+        "min_subscribers:=0",
+    ]
+    args = [sys.executable, "-m", "footbot_sim.nodes.simulator_node", "--ros-args"]
+    for param in params:
+        args += ["-p", param]
+    sim = subprocess.Popen(args, env=ros_env(domain), stdout=log.open("wb"), stderr=subprocess.STDOUT)
+    rclpy.init(domain_id=domain)
+    node = rclpy.create_node("hostile_driver")
+    try:
+        status = node.create_client(GetEpisodeStatus, "/bot0/episode_status")
+        before = call(node, status, GetEpisodeStatus.Request())
+        wheels = node.create_publisher(Float64MultiArray, "/bot0/wheel_speeds_cm_s", 10)
+        deadline = time.monotonic() + 30
+        while wheels.get_subscription_count() < 1:
+            assert time.monotonic() < deadline, "the simulator never subscribed to its wheel speeds"
+            rclpy.spin_once(node, timeout_sec=0.05)
+        for _ in range(3):
+            wheels.publish(Float64MultiArray(data=[1e6, 5e5]))
+            rclpy.spin_once(node, timeout_sec=0.1)
+        _wait_for_log(log, "rejected message (3 so far)")
+        after = call(node, status, GetEpisodeStatus.Request())  # still serving
+        assert after.available and after.status.tick > before.status.tick  # type: ignore[attr-defined]
+        assert all(abs(v) < 1e3 for v in (after.status.x, after.status.y))  # type: ignore[attr-defined]
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        codes = stop_nodes(sim)
+    assert codes == [0], log.read_text(errors="replace")  # SIGINT still ends it
+    assert "within ±1000 cm/s" in log.read_text(errors="replace")

@@ -170,6 +170,11 @@ def _is_ray_exit(handler: Any) -> bool:
     return str(module).startswith("ray.") and str(name).startswith("init.")
 
 
+def cluster_cpus() -> int:
+    """CPUs of the cluster this process is connected to (at least 1)."""
+    return max(1, int(ray_module().cluster_resources().get("CPU", 1)))
+
+
 def _start_local(num_cpus: int | None) -> None:
     # Single-node mode: Ray then uses 127.0.0.1 as the node address, and every server of a node whose
     # address is 127.0.0.1 listens on loopback only (read when ray is imported, inherited by its processes).

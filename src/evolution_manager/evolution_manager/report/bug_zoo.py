@@ -28,11 +28,17 @@ BUG_ORDER = ("wf", "com", "com1", "bug2", "alg1", "alg2", "ibug2")
 BUG_LABELS = {"wf": "WF", "com": "Com", "com1": "Com1", "bug2": "Bug2", "alg1": "Alg1", "alg2": "Alg2"}
 
 
-def _summary_row(directory: Path, label: str, kind: str) -> dict[str, Any]:
+def _summary_row(directory: Path, label: str | None = None, kind: str | None = None) -> dict[str, Any]:
+    """A result directory's row; by default labelled with the directory's name, of kind "bug" when it ran
+    with the bug bridge's unclamped wheels (`neatnav ibug`: params.max_wheel_cm_s null), else "evolved"."""
     # The same summary.json checks as the I-Bug row of the report (discovery.load_ibug), plus the count.
     data = load_ibug(directory)
     if not isinstance(data.get("n"), int):
         raise ValueError(f"{directory / 'summary.json'}: field 'n' is missing or not an integer")
+    params = data.get("params")
+    unclamped = isinstance(params, dict) and "max_wheel_cm_s" in params and params["max_wheel_cm_s"] is None
+    label = label or directory.name
+    kind = kind or ("bug" if unclamped else "evolved")
     return {"label": label, "kind": kind, "source": str(directory), **{k: data[k] for k in COLUMNS[2:6]}}
 
 
@@ -51,8 +57,7 @@ def comparison_rows(bugs_dir: Path | None = None, others: Sequence[Path] = ()) -
             rows.append(
                 _summary_row(free / name, "I-Bug 2" if name == "ibug2" else BUG_LABELS.get(name, name), kind)
             )
-    for directory in others:
-        rows.append(_summary_row(Path(directory), Path(directory).name, "evolved"))
+    rows += [_summary_row(Path(directory)) for directory in others]
     return rows
 
 

@@ -4,6 +4,12 @@ Messages are recorded as the raw CDR bytes that arrived (like rosbag2), with sim
 own stamp, else the latest /clock: `evolution_manager.ros.bag.SimTimeLog`) and each topic's offered QoS as
 channel metadata. /tf_static and /map are latched: subscribed transient-local, they arrive on matching.
 
+One simulator and one controller per episode: before the reset and every half second while it runs, the
+watcher counts the publishers of the simulator's topics (/clock, /tf, /map, `<robot>/status`, ...), the
+servers of its services and the publishers of the command topics, and ends the episode with a one-line
+`DuplicateNodeError` naming the extra nodes when another simulator or controller shares the domain (its
+ticks would interleave with ours, its time limit would end our episode).
+
 In lockstep the recording is complete by construction (`acknowledge`): once every per-tick topic of a tick
 and both latched topics are written, the watcher publishes [episode, tick] on `<robot>/recorded_tick`, and
 the simulator (parameter wait_for_recorder) does not step before it has that acknowledgement.
@@ -12,6 +18,7 @@ the simulator (parameter wait_for_recorder) does not step before it has that ack
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import threading
 import time
@@ -108,6 +115,14 @@ def offered_qos(profile: QoSProfile) -> dict[str, Any]:
     }
 
 
+CHECK_EVERY_S = 0.5  # how often a running episode looks for a second simulator or controller
+SETTLE_S = 0.5  # discovery time given to the graph before the reset (a second node's endpoints)
+
+
+class DuplicateNodeError(ValueError):
+    """Another simulator or controller publishes or serves what this episode uses (one line)."""
+
+
 @dataclass
 class EpisodeOutcome:
     """How one launched episode ended."""
@@ -132,6 +147,7 @@ class EpisodeWatcher(Node):
     ) -> None:
         super().__init__("neatnav_launch")
         self.robot = robot
+        self.sensors = sensors
         self.recorder = recorder
         self.status: dict[str, Any] | None = None
         self.last_message_at = time.monotonic()
@@ -201,6 +217,43 @@ class EpisodeWatcher(Node):
         self.ack_pub.publish(UInt32MultiArray(data=[episode, tick]))
         self._fresh.clear()
         self._frame = None
+
+    def _publisher_nodes(self, topic: str) -> list[str]:
+        """Full names of the nodes publishing `topic` (one entry per publisher)."""
+        infos = self.get_publishers_info_by_topic(topic)
+        return sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos)
+
+    def _server_nodes(self, service: str) -> list[str]:
+        """Full names of the nodes that serve `service` (resolved: absolute)."""
+        names = []
+        for name, namespace in self.get_node_names_and_namespaces():
+            with contextlib.suppress(Exception):  # a node that left meanwhile
+                served = self.get_service_names_and_types_by_node(name, namespace)
+                if any(served_name == service for served_name, _ in served):
+                    names.append(f"{namespace.rstrip('/')}/{name}")
+        return sorted(names)
+
+    def check_alone(self) -> None:
+        """DuplicateNodeError when a second publisher of a simulator topic or a command topic, or a second
+        server of a simulator service, is on the domain (one line naming the topic and the nodes)."""
+        domain = os.environ.get("ROS_DOMAIN_ID", "0")
+        advice = f"on ROS_DOMAIN_ID={domain}: give this episode a domain of its own (--domain-id)"
+        own = [topic for topic, *_ in episode_topics(self.robot, self.sensors)]
+        for topic in own[:-COMMAND_TOPICS]:  # what the simulator alone publishes
+            if self.count_publishers(topic) > 1:
+                nodes = ", ".join(self._publisher_nodes(topic))
+                raise DuplicateNodeError(f"another simulator publishes {topic} ({nodes}) {advice}")
+        for service in episode_services(self.robot):
+            if self.count_services(service) > 1:
+                nodes = ", ".join(self._server_nodes(service))
+                raise DuplicateNodeError(f"another simulator serves {service} ({nodes}) {advice}")
+        commands = own[-COMMAND_TOPICS:]
+        publishers = [node for topic in commands for node in self._publisher_nodes(topic)]
+        if sum(self.count_publishers(topic) for topic in commands) > 1:
+            topics = " and ".join(commands)
+            raise DuplicateNodeError(
+                f"another controller publishes {topics} ({', '.join(publishers)}) {advice}"
+            )
 
     def dropped_ticks(self, final_tick: int) -> dict[str, int]:
         """Per stamped topic, the ticks of 0..final_tick that never reached the recorder (none: {})."""
@@ -284,9 +337,17 @@ def watch_episode(
         deadline = time.monotonic() + ready_timeout_s
         while not node.ready(recorder is not None):
             check()
+            node.check_alone()
             if time.monotonic() > deadline:
                 raise TimeoutError(f"nodes of robot {robot!r} did not come up within {ready_timeout_s:.0f} s")
             rclpy.spin_once(node, timeout_sec=0.05)
+        # Before the reset (a second simulator would reset and run too), once discovery has settled: the
+        # endpoints of a node that ran before ours may be announced after our own simulator's.
+        settled = time.monotonic() + SETTLE_S
+        while time.monotonic() < settled:
+            node.check_alone()
+            rclpy.spin_once(node, timeout_sec=0.05)
+        node.check_alone()
         future = node.reset_client.call_async(ResetEpisode.Request())
         rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
         started = time.monotonic()
@@ -294,8 +355,12 @@ def watch_episode(
         timed_out = False
         node.status = None
         seen: dict[str, Any] | None = None
+        checked = time.monotonic()
         while node.status is None or not node.status.get("done"):
             check()
+            if time.monotonic() - checked > CHECK_EVERY_S:
+                node.check_alone()
+                checked = time.monotonic()
             if progress is not None and node.status is not None and node.status is not seen:
                 seen = node.status
                 progress(seen)

@@ -18,11 +18,14 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
+from typing import Any
 
 from footbot_sim.constants import TICKS_PER_S
 
-from neatnav.argtypes import existing_dir, non_negative_int
+from neatnav.argtypes import existing_dir, existing_file, non_negative_int
 from neatnav.commands import ibug
+from neatnav.commands.evaluate import genome_names
 
 # Mirrors of ibug_controller.bugs.policy (kept here so that --help imports no numba); a test holds them equal.
 ALGORITHMS = ("wf", "com", "com1", "bug2", "alg1", "alg2", "ibug2")
@@ -98,6 +101,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "wf-rotate-first (WF turns to the goal first, the January 2018 code)",
     )
     parser.add_argument(
+        "--genome",
+        type=existing_file,
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="an evolved bearing genome (original or JSON file; repeatable) run on the same mazes (their own "
+        "walls, clamped wheels), noise free and under the --noise distance levels on its range input: the "
+        "zoo's goal-distance noise, same seeds (rows named after the file, as `neatnav evaluate` does)",
+    )
+    parser.add_argument(
         "--compare",
         type=existing_dir,
         action="append",
@@ -129,6 +142,10 @@ def run(args: argparse.Namespace) -> int:
         record_trajectories=not (args.no_trajectories and args.no_render),
         progress=not args.quiet,
     )
+    for path, name in zip(args.genome, genome_names(list(args.genome)), strict=True):
+        rows, steps = genome_under_range_noise(args, path, name, envs, astar)
+        runs.rows += rows
+        runs.robot_steps += steps
     summary = write_outputs(
         args.out, runs, render=not args.no_render, write_trajectories=not args.no_trajectories
     )
@@ -146,3 +163,41 @@ def run(args: argparse.Namespace) -> int:
     )
     sys.stdout.flush()
     return 0
+
+
+def genome_under_range_noise(
+    args: argparse.Namespace, path: Path, name: str, envs: list[Any], astar: list[float] | None
+) -> tuple[list[dict[str, Any]], int]:
+    """--genome: one bearing genome noise free and at each `distance` level of --noise (ibug_controller.bugs
+    .runner.run_range_noise), with the evolved controllers' settings (wheel clamp, the mazes' own walls)."""
+    import numpy as np
+    from footbot_sim.engine import EpisodeParams
+    from ibug_controller.bugs.runner import run_range_noise
+    from neatgru_controller.formats import load_genome
+    from neatgru_controller.policy import GenomePolicy
+    from neatgru_controller.task_io import infer_task_io
+
+    genome = load_genome(path)
+    io = infer_task_io(len(genome.input_ids), str(path))
+    if not io.uses_bearing:
+        raise ValueError(f"--genome: {path} is a {io.experiment} genome; the mazes need a bearing genome")
+    levels = next((sweep.levels for sweep in args.noise if sweep.kind == "distance"), ())
+    episode = EpisodeParams(
+        success_radius_m=args.success_radius_m,
+        time_limit_ticks=int(round(args.time_limit_s * TICKS_PER_S)),
+        max_wheel_cm_s=io.max_wheel_cm_s,
+    )
+
+    def make_policy(n: int) -> GenomePolicy:
+        return GenomePolicy.from_genomes([genome], np.zeros(n, dtype=np.int32), io.experiment)
+
+    return run_range_noise(
+        name,
+        make_policy,
+        io.sensor_config,
+        envs,
+        episode,
+        levels,
+        seed=args.noise_seed,
+        astar_lengths_m=astar,
+    )

@@ -112,6 +112,13 @@ def normal(seed: np.uint64, counter: float, stream: int) -> float:
 
 
 @njit(cache=True)
+def normal_batch(seeds: np.ndarray, counter: float, stream: int, out: np.ndarray) -> None:
+    """out[k] = `normal(seeds[k], counter, stream)` for every robot k."""
+    for k in range(seeds.shape[0]):
+        out[k] = normal(seeds[k], counter, stream)
+
+
+@njit(cache=True)
 def reset_robot(mem: np.ndarray, i: int, initial_state: int) -> None:
     """A new episode for row i: I-Bug's reset (first rotation pending, d_hit = 1000), wall on the left."""
     reset_row(mem, i)

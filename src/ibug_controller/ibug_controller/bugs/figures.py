@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ibug_controller.bugs import study
-from ibug_controller.bugs.policy import LABELS
+from ibug_controller.bugs.policy import label
 from ibug_controller.bugs.runner import NOISE_FREE
 
 COLOURS = {
@@ -26,6 +26,14 @@ COLOURS = {
     "alg2": "#9467bd",
     "ibug2": "#8c564b",
 }
+OTHER_COLOURS = ("#e377c2", "#bcbd22", "#17becf", "#000000", "#aec7e8", "#ffbb78")
+
+
+def colour_of(name: str) -> str:
+    """An algorithm's colour; another controller's from OTHER_COLOURS by a stable hash of its name."""
+    return COLOURS.get(name) or OTHER_COLOURS[sum(name.encode()) % len(OTHER_COLOURS)]
+
+
 UNITS = {"odometry": "odometry σ (m per tick)", "distance": "goal-distance σ (m)", "fn": "p_FN", "fp": "p_FP"}
 
 
@@ -56,8 +64,8 @@ def success_vs_noise(path: Path, summary: dict[str, Any], kinds: Sequence[str]) 
         for fit in (f for f in summary["logistic_fits"] if f["noise"] == kind):
             xs = [point["level"] for point in fit["curve"]]
             ys = [100 * point["success_rate"] for point in fit["curve"]]
-            colour = COLOURS[fit["algorithm"]]
-            ax.plot(xs, ys, "o-", color=colour, label=LABELS[fit["algorithm"]], lw=1.5, ms=4)
+            colour = colour_of(fit["algorithm"])
+            ax.plot(xs, ys, "o-", color=colour, label=label(fit["algorithm"]), lw=1.5, ms=4)
             if fit["slope"] is not None and np.isfinite(fit["slope"]):
                 grid = np.linspace(min(xs), max(xs), 50)
                 ax.plot(
@@ -91,7 +99,7 @@ def ratio_boxplot(path: Path, rows: Sequence[dict[str, Any]]) -> None:
         ax = fig.add_subplot(1, 2, j + 1)
         data = [[r[key] for r in free if r["algorithm"] == a] for a in algorithms]
         ax.boxplot(data, showfliers=True, flierprops={"markersize": 2})
-        ax.set_xticks(range(1, len(algorithms) + 1), [LABELS[a] for a in algorithms], fontsize=8)
+        ax.set_xticks(range(1, len(algorithms) + 1), [label(a) for a in algorithms], fontsize=8)
         if key == "ratio_study":
             for k, a in enumerate(algorithms):
                 if a in study.MEDIAN_RATIO:
@@ -126,9 +134,9 @@ def ratio_by_level(path: Path, rows: Sequence[dict[str, Any]], kind: str) -> Non
             )
             shade = 0.25 + 0.75 * (j + 1) / len(levels)
             for patch in box["boxes"]:
-                patch.set_facecolor(COLOURS[a])
+                patch.set_facecolor(colour_of(a))
                 patch.set_alpha(shade)
-    ax.set_xticks(range(1, len(algorithms) + 1), [LABELS[a] for a in algorithms], fontsize=8)
+    ax.set_xticks(range(1, len(algorithms) + 1), [label(a) for a in algorithms], fontsize=8)
     ax.set_ylabel("path / A* (study convention)")
     ax.set_title(
         f"{kind} noise, levels {', '.join(f'{lv:g}' for lv in levels)} (lighter = lower)", fontsize=9

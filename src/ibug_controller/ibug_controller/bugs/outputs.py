@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from ibug_controller.bugs import study
-from ibug_controller.bugs.policy import LABELS
+from ibug_controller.bugs.policy import ALGORITHMS, label
 from ibug_controller.bugs.runner import NOISE_FREE, BugRuns
 
 CSV_COLUMNS = (
@@ -191,7 +191,7 @@ def markdown(summary: dict[str, Any]) -> str:
             continue
         rel = e.get("median_relative_delta")
         cells = [
-            LABELS[e["algorithm"]],
+            label(e["algorithm"]),
             f"{100 * e['success_rate']:.1f}",
             _fmt(e.get("study_success_percent"), ".1f"),
             _fmt(e.get("success_delta_points"), "+.1f"),
@@ -222,13 +222,13 @@ def markdown(summary: dict[str, Any]) -> str:
                 f"{fit['study_intercept']:.3f}, {fit['study_slope']:.3f}" if "study_slope" in fit else "-"
             )
             lines.append(
-                f"| {LABELS[fit['algorithm']]} | "
+                f"| {label(fit['algorithm'])} | "
                 + " | ".join(cells)
                 + f" | {_fmt(fit['intercept'], '.3f')}, {_fmt(fit['slope'], '.3f')} | {published} |"
             )
         skipped = summary["noise_skipped"].get(kind)
         if skipped:
-            lines.append(f"\nNot reached by {kind} noise: {', '.join(LABELS[a] for a in skipped)}.")
+            lines.append(f"\nNot reached by {kind} noise: {', '.join(label(a) for a in skipped)}.")
     return "\n".join(lines) + "\n"
 
 
@@ -271,7 +271,7 @@ def write_outputs(
             params=runs.params,
             write_trajectories=write_trajectories,
             render=render,
-            grid_title=f"{LABELS[algorithm]} (noise free), traj/A* = (path + 1 m)/A*",
+            grid_title=f"{label(algorithm)} (noise free), traj/A* = (path + 1 m)/A*",
         )
     if render:
         figures.draw_all(out, summary, runs.rows)
@@ -281,6 +281,6 @@ def write_outputs(
 def _noise_free_by_algorithm(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]:
     by: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
-        if r["noise"] == NOISE_FREE:
+        if r["noise"] == NOISE_FREE and r["algorithm"] in ALGORITHMS:  # the zoo's (a --genome ran elsewhere)
             by.setdefault(r["algorithm"], []).append(r)
     return by

@@ -35,6 +35,13 @@ LABELS = {
     "alg2": "Alg2",
     "ibug2": "I-Bug 2",
 }
+
+
+def label(name: str) -> str:
+    """The display name of an algorithm (LABELS), or `name` itself (a controller set beside the zoo)."""
+    return LABELS.get(name, name)
+
+
 # Named corrected variants (never on by default): the option -> its configuration column.
 VARIANTS = {
     "corrected-mline": c.CFG_CORRECTED_MLINE,  # Bug2/Alg1: M-line slope from the goal offset alone

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -87,6 +87,77 @@ class BugRuns:
     skipped: dict[str, list[str]] = field(default_factory=dict)  # noise kind -> algorithms it does not reach
 
 
+def outcome_rows(
+    results: Any, robots: Sequence[tuple[str, str, float, int]], envs: Sequence[Any], astar: np.ndarray
+) -> list[dict[str, Any]]:
+    """One row per robot k = (algorithm, noise, level, env index) of `results` (an EpisodeResults)."""
+    rows = []
+    for k, (a, kind, level, e) in enumerate(robots):
+        path = float(results.path_length_m[k])
+        rows.append(
+            {
+                "algorithm": a,
+                "noise": kind,
+                "level": float(level),
+                "env": envs[e].name,
+                "success": bool(results.success[k]),
+                "steps": int(results.steps[k]),
+                "path_m": path,
+                "astar_m": float(astar[e]),
+                "ratio_study": path / float(astar[e]),
+                "ratio_paper": (path + 1.0) / float(astar[e]),
+                "collided": bool(results.collided[k]),
+                "final_distance_m": float(results.final_distance_m[k]),
+            }
+        )
+    return rows
+
+
+def astar_lengths(envs: Sequence[Any], astar_lengths_m: Sequence[float] | None) -> np.ndarray:
+    """The given A* lengths (one per environment), else the original C++ A* of each."""
+    if astar_lengths_m is None:
+        from footbot_sim.astar import astar_original_m
+
+        return np.array([astar_original_m(env) for env in envs], dtype=np.float64)
+    astar = np.asarray(astar_lengths_m, dtype=np.float64)
+    if astar.shape != (len(envs),):
+        raise ValueError(f"bugs: {astar.size} A* lengths for {len(envs)} environments")
+    return astar
+
+
+def run_range_noise(
+    name: str,
+    make_policy: Callable[[int], Any],
+    sensors: Any,
+    envs: Sequence[Any],
+    episode: Any,
+    levels: Sequence[float],
+    *,
+    seed: int = 0,
+    astar_lengths_m: Sequence[float] | None = None,
+) -> tuple[list[dict[str, Any]], int]:
+    """Any controller (`make_policy(n)`: a BatchedPolicy for n robots) noise free and under the zoo's
+    goal-distance noise at each level (m), on `envs` as given, one batch; rows as `run_bugs` (algorithm =
+    `name`, noise "none" then "distance") and the robot-steps. The seeds are the zoo's (run seed, maze), so
+    robot k reads the error sequence that Com1 and Alg2 read on that maze."""
+    from footbot_sim.episode import run_episodes
+    from footbot_sim.world import WorldBatch
+
+    from ibug_controller.bugs.range_noise import RangeNoisePolicy
+
+    NoiseSweep("distance", tuple(levels))  # the same checks as --noise distance:...
+    astar = astar_lengths(envs, astar_lengths_m)
+    settings = [(NOISE_FREE, 0.0)] + [("distance", float(level)) for level in levels]
+    robots = [(name, kind, level, e) for kind, level in settings for e in range(len(envs))]
+    env_seeds = [robot_seed(seed, env.name) for env in envs]
+    policy = RangeNoisePolicy(
+        make_policy(len(robots)), [level for _, _, level, _ in robots], [env_seeds[e] for *_, e in robots]
+    )
+    index = np.array([e for *_, e in robots], dtype=np.int32)
+    results = run_episodes(WorldBatch.from_environments(list(envs)), sensors, episode, policy, index)
+    return outcome_rows(results, robots, envs, astar), int(results.steps.sum())
+
+
 def _check_algorithms(algorithms: Sequence[str]) -> list[str]:
     names = list(dict.fromkeys(algorithms))
     unknown = [a for a in names if a not in ALGORITHMS]
@@ -129,14 +200,7 @@ def run_bugs(
     envs = with_walls(list(envs), walls)
     if not envs:
         raise ValueError("bugs: no environments to run")
-    if astar_lengths_m is None:
-        from footbot_sim.astar import astar_original_m
-
-        astar = np.array([astar_original_m(env) for env in envs], dtype=np.float64)
-    else:
-        astar = np.asarray(astar_lengths_m, dtype=np.float64)
-        if astar.shape != (len(envs),):
-            raise ValueError(f"bugs: {astar.size} A* lengths for {len(envs)} environments")
+    astar = astar_lengths(envs, astar_lengths_m)
     bug_params = params or BugParams()
     episode = EpisodeParams(
         success_radius_m=success_radius_m, time_limit_ticks=int(time_limit_ticks), max_wheel_cm_s=None
@@ -185,24 +249,7 @@ def run_bugs(
         if bar is not None:
             bar.close()
         robot_steps += int(results.steps.sum())
-        for k, (a, level, e) in enumerate(robots):
-            path = float(results.path_length_m[k])
-            rows.append(
-                {
-                    "algorithm": a,
-                    "noise": kind,
-                    "level": float(level),
-                    "env": envs[e].name,
-                    "success": bool(results.success[k]),
-                    "steps": int(results.steps[k]),
-                    "path_m": path,
-                    "astar_m": float(astar[e]),
-                    "ratio_study": path / float(astar[e]),
-                    "ratio_paper": (path + 1.0) / float(astar[e]),
-                    "collided": bool(results.collided[k]),
-                    "final_distance_m": float(results.final_distance_m[k]),
-                }
-            )
+        rows += outcome_rows(results, [(a, kind, level, e) for a, level, e in robots], envs, astar)
         if record and results.trajectories is not None:
             trajectories = {
                 a: results.trajectories[j * n_env : (j + 1) * n_env] for j, a in enumerate(batch_algorithms)
