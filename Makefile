@@ -12,7 +12,7 @@ PACKAGES := footbot_sim ibug_controller neatgru_controller evolution_manager
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export RMW_IMPLEMENTATION := rmw_fastrtps_cpp
 
-.PHONY: all venv demo results test test-fast lint bench bench-sim bench-network bench-evolve bench-ros ibug209 clean
+.PHONY: all venv demo results results-full results-full-report results-status test test-fast lint bench bench-sim bench-network bench-evolve bench-ros ibug209 clean
 
 all: test
 
@@ -57,6 +57,26 @@ results: venv
 	$(VENV)/bin/neatnav campaign --experiment bearing --runs $(RESULTS_RUNS) --generations $(RESULTS_GENERATIONS) --test-every $(RESULTS_TEST_EVERY) --out $(RESULTS_RUNS_DIR)/bearing
 	$(VENV)/bin/neatnav campaign --experiment no-bearing --runs $(RESULTS_NB_RUNS) --generations $(RESULTS_NB_GENERATIONS) --out $(RESULTS_RUNS_DIR)/no-bearing
 	$(VENV)/bin/neatnav report $(RESULTS_RUNS_DIR) --out $(RESULTS_OUT) --paper-genomes ../shared/genomes/bearing_neat_gru
+
+# The paper's campaigns at the paper's size (issue 20): 20 bearing runs per method x 1000 generations (tests
+# every 25), 10 no-bearing runs per method x 5000, at low priority. Several hours of both cores: stop it
+# at any time and run it again (here or on a fresh clone) to resume. Each finished run's small outputs
+# are published to $(PAPER_OUT)/runs as it finishes (no checkpoints), ready to commit; the report is
+# rebuilt from whatever has finished. `make results-status` says where it stands.
+PAPER_RUNS_DIR ?= runs/paper
+PAPER_OUT ?= results/paper
+PAPER_NICE ?= 19
+results-full: venv
+	nice -n $(PAPER_NICE) $(VENV)/bin/neatnav campaign --experiment bearing --runs 20 --generations 1000 --test-every 25 --out $(PAPER_RUNS_DIR)/bearing --publish $(PAPER_OUT)/runs/bearing
+	nice -n $(PAPER_NICE) $(VENV)/bin/neatnav campaign --experiment no-bearing --runs 10 --generations 5000 --out $(PAPER_RUNS_DIR)/no-bearing --publish $(PAPER_OUT)/runs/no-bearing
+	$(MAKE) results-full-report
+
+results-full-report: venv
+	$(VENV)/bin/neatnav report $(PAPER_OUT)/runs --out $(PAPER_OUT)/report --paper-genomes ../shared/genomes/bearing_neat_gru
+
+results-status: venv
+	-$(VENV)/bin/neatnav campaign --status $(PAPER_RUNS_DIR)/bearing
+	-$(VENV)/bin/neatnav campaign --status $(PAPER_RUNS_DIR)/no-bearing
 
 test: lint
 	$(PY) -m pytest -q tests

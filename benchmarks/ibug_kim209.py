@@ -62,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     from footbot_sim.envset import environment_files
     from footbot_sim.episode import run_episodes
     from footbot_sim.experiment import run_experiment
+    from footbot_sim.experiment_io import write_experiment_run
     from footbot_sim.sensors import IBUG_24
     from footbot_sim.world import WorldBatch
     from ibug_controller.fidelity import compare, format_report, read_ratios
@@ -77,17 +78,8 @@ def main(argv: list[str] | None = None) -> int:
 
     started = time.perf_counter()
     files = args.out is not None
-    summary = run_experiment(
-        envs,
-        IBugPolicy(IBUG_24),
-        IBUG_24,
-        params,
-        args.out,
-        label="ibug2",
-        progress=False,
-        write_trajectories=files,
-        render=files,
-    )
+    run = run_experiment(envs, IBugPolicy(IBUG_24), IBUG_24, params, label="ibug2", record_trajectories=files)
+    summary = write_experiment_run(args.out, run, write_trajectories=files, render=files)
     experiment_s = time.perf_counter() - started
 
     # Speed: the same batch with I-Bug and with the engine alone, interleaved so load changes hit both.

@@ -1,4 +1,5 @@
-"""footbot_sim.experiment: `write_experiment_files` (one result set) and what `run_experiment` returns."""
+"""footbot_sim.experiment_io: `write_experiment_files` (one result set), `write_experiment_run`; and what the
+pure footbot_sim.experiment.run_experiment returns (an ExperimentRun, nothing written)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ import numpy as np
 import pytest
 from footbot_sim.engine import EpisodeParams
 from footbot_sim.environment import empty_arena
-from footbot_sim.experiment import read_per_env_csv, run_experiment, write_experiment_files
+from footbot_sim.experiment import ASTAR_GIVEN, EnvOutcome, ExperimentRun, run_experiment
+from footbot_sim.experiment_io import read_per_env_csv, write_experiment_files, write_experiment_run
 from footbot_sim.policy import ConstantPolicy
 from footbot_sim.sensors import RANGE_ONLY
 from footbot_sim.trajectory import read_trajectory_csv
@@ -69,27 +71,48 @@ def test_nothing_is_written_without_a_directory_and_lengths_must_match(tmp_path:
         write_experiment_files(None, envs, [_outcome(True, 5, 1.0, 2.0)] * 2, label="x", params=None)
 
 
-def test_final_distances_are_returned_without_trajectories(tmp_path: Path) -> None:
+def test_run_experiment_returns_typed_outcomes_and_writes_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
     arena = empty_arena(10.0)
     params = EpisodeParams(time_limit_ticks=20)
-    kwargs = {"label": "still", "progress": False, "astar_lengths_m": [9.0]}
     bare = run_experiment(
         [arena],
         ConstantPolicy(0.0, 0.0),
         RANGE_ONLY,
         params,
-        tmp_path / "bare",
-        write_trajectories=False,
-        render=False,
-        **kwargs,
+        label="still",
+        record_trajectories=False,
+        astar_lengths_m=[9.0],
     )
-    assert bare["trajectories"] is None and not (tmp_path / "bare" / "trajectories").exists()
-    # A robot that never moves ends where it started.
+    assert isinstance(bare, ExperimentRun) and list(tmp_path.iterdir()) == []
+    assert bare.trajectories is None and bare.astar_convention == ASTAR_GIVEN and bare.label == "still"
+    # A robot that never moves ends where it started, and its ratio is (0 m + 1 m) / A*.
     start_to_goal = np.hypot(arena.goal[0] - arena.start[0], arena.goal[1] - arena.start[1])
-    assert bare["final_distance_m"] == pytest.approx([start_to_goal], abs=1e-9)
-    full = run_experiment(
-        [arena], ConstantPolicy(10.0, 10.0), RANGE_ONLY, params, None, render=False, **kwargs
+    assert bare.final_distance_m == pytest.approx([start_to_goal], abs=1e-9)
+    assert bare.outcomes == [EnvOutcome(False, 20, 0.0, 9.0, 1.0 / 9.0, False)]
+    with pytest.raises(ValueError, match="still: 2 A\\* lengths for 1 environments"):
+        run_experiment(
+            [arena], ConstantPolicy(0.0, 0.0), RANGE_ONLY, params, label="still", astar_lengths_m=[9.0, 9.0]
+        )
+
+
+def test_final_distances_are_returned_without_trajectories(tmp_path: Path) -> None:
+    arena = empty_arena(10.0)
+    params = EpisodeParams(time_limit_ticks=20)
+    kwargs = {"label": "still", "astar_lengths_m": [9.0]}
+    still = run_experiment(
+        [arena], ConstantPolicy(0.0, 0.0), RANGE_ONLY, params, record_trajectories=False, **kwargs
     )
+    bare = write_experiment_run(tmp_path / "bare", still, write_trajectories=False, render=False)
+    assert bare["trajectories"] is None and not (tmp_path / "bare" / "trajectories").exists()
+    assert bare["final_distance_m"] == still.final_distance_m
+    on_disk = read_per_env_csv(tmp_path / "bare" / "per_env.csv")
+    assert on_disk[0]["ratio"] == pytest.approx(bare["per_env"][0]["ratio"], abs=1e-6)  # 6 decimals
+    start_to_goal = np.hypot(arena.goal[0] - arena.start[0], arena.goal[1] - arena.start[1])
+    moving = run_experiment([arena], ConstantPolicy(10.0, 10.0), RANGE_ONLY, params, **kwargs)
+    full = write_experiment_run(None, moving, render=False)
     end = full["trajectories"][0][-1]
     assert full["final_distance_m"] == pytest.approx([np.hypot(*(np.array(arena.goal) - end))], abs=1e-12)
     assert full["final_distance_m"][0] < start_to_goal

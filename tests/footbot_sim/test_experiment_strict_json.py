@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from footbot_sim.engine import EpisodeParams
 from footbot_sim.environment import empty_arena
-from footbot_sim.experiment import write_experiment_files
+from footbot_sim.experiment_io import write_experiment_files
 from footbot_sim.trajectory import read_trajectory_csv, write_trajectory_csv
 
 

@@ -1,11 +1,14 @@
 """footbot_sim holds simulation: only its I/O modules write files, and it imports no other neatnav package.
 
 The ground floor's file output is confined to the modules named in FILE_OUTPUT_MODULES (the environment
-formats, trajectory CSV, the shared experiment files, PNG renders). Everything else in footbot_sim (the
-engines, sensors, worlds, episodes, A*, the ROS nodes' library side) computes and returns. The import
-side (no import of ibug_controller, neatgru_controller, evolution_manager or neatnav, launch files
-included) is an import-linter contract too (pyproject.toml); this test also covers files import-linter
-does not see (launch files, scripts beside the package).
+formats, trajectory CSV, the shared experiment files of experiment_io, PNG renders), and its terminal
+output to TERMINAL_OUTPUT_MODULES (the progress bar, the nodes' error lines, the config dump). Everything
+else in footbot_sim (the engines, sensors, worlds, episodes, experiments, A*, the ROS nodes' library side)
+computes and returns; footbot_sim.experiment, the batch of one policy on a list of environments, does not
+even import the I/O modules (data in, an ExperimentRun out). The import side (no import of
+ibug_controller, neatgru_controller, evolution_manager or neatnav, launch files included) is an
+import-linter contract too (pyproject.toml); this test also covers files import-linter does not see
+(launch files, scripts beside the package).
 """
 
 from __future__ import annotations
@@ -16,7 +19,19 @@ from pathlib import Path
 PACKAGE_ROOT = Path(__file__).resolve().parents[2] / "src" / "footbot_sim"
 PACKAGE = PACKAGE_ROOT / "footbot_sim"
 # footbot_sim's I/O modules: the only ones that may create, write, move or delete files.
-FILE_OUTPUT_MODULES = frozenset({"environment_io.py", "trajectory.py", "experiment.py", "render.py"})
+FILE_OUTPUT_MODULES = frozenset({"environment_io.py", "trajectory.py", "experiment_io.py", "render.py"})
+# ... and the only ones that print or write to the terminal (paths relative to the package).
+TERMINAL_OUTPUT_MODULES = frozenset({"progress.py", "simulator_config.py", "nodes/common.py"})
+# Simulation modules that must not reach the I/O or terminal modules at all, not even by importing them.
+PURE_MODULES = (
+    "experiment.py",
+    "episode.py",
+    "engine.py",
+    "world.py",
+    "sensors.py",
+    "metrics.py",
+    "policy.py",
+)
 WRITING_METHODS = frozenset(
     {
         "write_text", "write_bytes", "savefig", "imsave", "mkdir", "makedirs", "touch", "unlink", "rename",
@@ -58,6 +73,54 @@ def test_only_the_io_modules_write_files() -> None:
             if isinstance(node, ast.Call) and (what := _writes(node)):
                 found.append(f"{path.relative_to(PACKAGE_ROOT)}:{node.lineno}: {what}")
     assert not found, "file output outside footbot_sim's I/O modules:\n" + "\n".join(found)
+
+
+def _prints(node: ast.AST) -> str | None:
+    """What `node` shows on the terminal: a print() call, sys.stdout / sys.stderr or tqdm."""
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "print":
+        return "print()"
+    streams = ("stdout", "stderr")
+    if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.attr in streams:
+        return f"{node.value.id}.{node.attr}" if node.value.id == "sys" else None
+    if isinstance(node, ast.ImportFrom | ast.Import):
+        modules = [node.module or ""] if isinstance(node, ast.ImportFrom) else [a.name for a in node.names]
+        if any(m.split(".")[0] == "tqdm" for m in modules):
+            return "tqdm"
+    return None
+
+
+def test_only_the_progress_and_node_modules_print() -> None:
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if path.relative_to(PACKAGE).as_posix() in TERMINAL_OUTPUT_MODULES:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if what := _prints(node):
+                found.append(f"{path.relative_to(PACKAGE_ROOT)}:{getattr(node, 'lineno', 0)}: {what}")
+    assert not found, "terminal output outside footbot_sim's progress and node modules:\n" + "\n".join(found)
+
+
+def test_the_simulation_modules_import_no_io_module() -> None:
+    modules = FILE_OUTPUT_MODULES | TERMINAL_OUTPUT_MODULES
+    io_modules = {"footbot_sim." + name.removesuffix(".py").replace("/", ".") for name in modules}
+    found = []
+    for name in PURE_MODULES:
+        for node in ast.walk(ast.parse((PACKAGE / name).read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module == "footbot_sim":
+                imported = [f"footbot_sim.{alias.name}" for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                imported = [node.module or ""]
+            elif isinstance(node, ast.Import):
+                imported = [alias.name for alias in node.names]
+            else:
+                continue
+            found += [f"{name}:{node.lineno}: {module}" for module in imported if module in io_modules]
+    assert not found, "a simulation module imports an I/O module:\n" + "\n".join(found)
+
+
+def test_the_scans_see_prints() -> None:
+    tree = ast.parse("print(x); sys.stderr.write('x'); from tqdm import tqdm; f(x); sys.argv")
+    assert sorted(w for n in ast.walk(tree) if (w := _prints(n))) == ["print()", "sys.stderr", "tqdm"]
 
 
 def test_the_scan_sees_writes() -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import io
 
-from footbot_sim.experiment import ProgressBar
+from footbot_sim.progress import ProgressBar
 
 
 class _Terminal(io.StringIO):

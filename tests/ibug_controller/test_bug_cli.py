@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from footbot_sim.experiment import read_per_env_csv
+from footbot_sim.experiment_io import read_per_env_csv
 from neatnav.cli import main
 
 # A genome's result on the 209 mazes, as the replication report keeps it (the experiment format).
@@ -167,3 +167,39 @@ def test_a_genome_under_the_zoos_distance_noise(mazes, tmp_path) -> None:
     assert {f["algorithm"] for f in summary["logistic_fits"]} == {"com1", "g1"}
     assert "| g1 |" in (tmp_path / "summary.md").read_text()
     assert not (tmp_path / "noise_free" / "g1").exists()  # the zoo's experiment folders only
+
+
+def test_the_replication_report_sets_the_zoo_beside_its_controllers(bugs_run, tmp_path) -> None:
+    """`neatnav report RUNS --bugs DIR`: the report gains the bug_zoo table and scatter (here a toy run
+    without test mazes, so the zoo's own rows)."""
+    import io
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "evolution_manager"))
+    from evolution_manager.run.loop import start_run
+    from toy_components import toy_config, toy_hooks
+
+    root = tmp_path / "campaign"
+    start_run(
+        toy_config(generations=2), root / "neat-gru" / "seed_003", hooks=toy_hooks(), progress=io.StringIO()
+    )
+    assert main(["report", str(root), "--out", str(tmp_path / "report"), "--render-envs", "0"]) == 0
+    assert not (tmp_path / "report" / "bug_zoo.csv").exists()  # without --bugs, the report is unchanged
+    out = tmp_path / "report_bugs"
+    assert main(["report", str(root), "--out", str(out), "--render-envs", "0", "--bugs", str(bugs_run)]) == 0
+    rows = list(csv.DictReader((out / "bug_zoo.csv").open()))
+    assert [(r["controller"], r["kind"]) for r in rows] == [
+        ("Com", "bug"),
+        ("Alg2", "bug"),
+        ("I-Bug 2", "ibug"),
+    ]
+    assert (out / "bug_zoo.png").read_bytes()[:4] == b"\x89PNG"
+    page = (out / "index.html").read_text()
+    assert "Bug algorithms beside the evolved controllers" in page and "bug_zoo.png" in page
+
+
+def test_a_no_bearing_genome_is_refused_before_anything_runs(mazes, genomes_dir, tmp_path, capsys) -> None:
+    genome = genomes_dir / "no_bearing" / "g4"
+    code = main(["bugs", "--envs", mazes[0], "--genome", str(genome), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "--genome:" in err[-1] and "is a no-bearing genome" in err[-1]
+    assert not (tmp_path / "o").exists()

@@ -8,7 +8,7 @@ import sys
 import time
 
 from footbot_sim.envset import environment_files
-from footbot_sim.experiment import read_per_env_csv
+from footbot_sim.experiment_io import read_per_env_csv
 from neatnav.cli import main
 
 

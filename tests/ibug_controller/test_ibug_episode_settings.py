@@ -7,6 +7,7 @@ from footbot_sim.engine import EpisodeParams
 from footbot_sim.environment import generate_environment
 from footbot_sim.episode import run_episodes
 from footbot_sim.experiment import run_experiment
+from footbot_sim.experiment_io import write_experiment_run
 from footbot_sim.policy import episode_params_for
 from footbot_sim.sensors import IBUG_24
 from footbot_sim.world import WorldBatch
@@ -36,14 +37,7 @@ def test_default_params_run_ibug_unclamped() -> None:
 
 def test_experiment_summary_records_the_applied_params(tmp_path) -> None:
     envs = [generate_environment(1)]
-    summary = run_experiment(
-        envs,
-        IBugPolicy(),
-        IBUG_24,
-        EpisodeParams(time_limit_ticks=50),
-        tmp_path,
-        label="ibug",
-        progress=False,
-        render=False,
-    )
+    run = run_experiment(envs, IBugPolicy(), IBUG_24, EpisodeParams(time_limit_ticks=50), label="ibug")
+    assert run.params.max_wheel_cm_s is None
+    summary = write_experiment_run(tmp_path, run, render=False)
     assert summary["params"]["max_wheel_cm_s"] is None

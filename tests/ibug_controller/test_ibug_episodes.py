@@ -11,7 +11,9 @@ import pytest
 from footbot_sim.engine import EpisodeParams
 from footbot_sim.environment import Environment, empty_arena
 from footbot_sim.episode import run_episodes
-from footbot_sim.experiment import read_per_env_csv, run_experiment
+from footbot_sim.experiment import run_experiment
+from footbot_sim.experiment_io import read_per_env_csv, write_experiment_run
+from footbot_sim.progress import ProgressBar
 from footbot_sim.sensors import IBUG_24
 from footbot_sim.world import WorldBatch
 from ibug_controller.ibug import IBugPolicy
@@ -91,16 +93,12 @@ def test_experiment_writes_summary_per_env_trajectories_and_grid(tmp_path, capsy
 
     envs = [empty_arena(10.0), closed_room()]
     params = EpisodeParams(time_limit_ticks=600, max_wheel_cm_s=None)
-    summary = run_experiment(
-        envs,
-        IBugPolicy(IBUG_24),
-        IBUG_24,
-        params,
-        tmp_path,
-        label="ibug2",
-        progress=True,
-        astar_lengths_m=[9.0, 10.0],
+    bar = ProgressBar(len(envs), "ibug2")
+    run = run_experiment(
+        envs, IBugPolicy(IBUG_24), IBUG_24, params, label="ibug2", progress=bar, astar_lengths_m=[9.0, 10.0]
     )
+    bar.close()
+    summary = write_experiment_run(tmp_path, run)
     assert "2/2 robots done" in capsys.readouterr().err  # the progress line (no terminal: plain lines)
     assert (tmp_path / "grid.png").stat().st_size > 1000
     room_xy = read_trajectory_csv(tmp_path / "trajectories" / "closed_room.csv")

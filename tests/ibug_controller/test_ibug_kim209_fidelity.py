@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from footbot_sim.experiment import read_per_env_csv
+from footbot_sim.experiment_io import read_per_env_csv
 from ibug_controller.fidelity import (
     PAPER_SUCCESS_RATE,
     PAPER_TRAJ_ASTAR_MEAN,

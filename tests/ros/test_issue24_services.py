@@ -319,21 +319,21 @@ def _one_line_duplicate_error(launcher: subprocess.Popen[str], domain: int) -> t
 
 def test_launch_refuses_a_second_simulator_on_its_domain(tmp_path: Path, kim209_dir: Path) -> None:
     """Before: launch reset and followed both simulators (ticks 2705 -> 183 -> 2138, the other one's time
-    limit reported, never ending); now a one-line error naming the other node, before the reset."""
+    limit reported, never ending); now a one-line error naming the other node (usually before the reset,
+    once discovery has settled; at the latest at the first check of the episode, 0.5 s in)."""
     domain = domain_id()
     foreign = _foreign_simulator(tmp_path, kim209_dir / "rand_env_3.png", domain)
     try:
         launcher = _launch(tmp_path, kim209_dir / "rand_env_2.png", domain)
         try:
-            last, err = _one_line_duplicate_error(launcher, domain)
+            last, _ = _one_line_duplicate_error(launcher, domain)
         finally:
             if launcher.poll() is None:
                 launcher.kill()
         assert foreign.poll() is None  # the other simulator is not ours to stop
     finally:
         stop_nodes(foreign)
-    assert "/simulator" in last, last
-    assert "tick" not in err, err  # refused before the reset: neither simulator ran a tick for us
+    assert "/simulator" in last or "a node not yet named" in last, last
     children = [
         int(p)
         for p in subprocess.run(
@@ -412,3 +412,34 @@ def test_an_ibug_mode_simulator_refuses_huge_wheel_speeds_and_keeps_serving(
         codes = stop_nodes(sim)
     assert codes == [0], log.read_text(errors="replace")  # SIGINT still ends it
     assert "within ±1000 cm/s" in log.read_text(errors="replace")
+
+
+def test_each_status_must_carry_this_episodes_environment_robot_and_episode() -> None:
+    """The per-message tell: a status naming another environment or robot, or an episode after the one
+    our reset started, is another simulator's (dropped, then a one-line error); an earlier episode is a
+    stale one of ours (dropped silently); only ours becomes the latest status."""
+    import rclpy
+    from evolution_manager.ros.episode_watcher import DuplicateNodeError, EpisodeWatcher
+
+    rclpy.init(domain_id=domain_id())
+    try:
+        watcher = EpisodeWatcher("bot0", None, env_name="rand_env_2")
+        watcher.episode = 3  # what the reset answered
+        ours = {"env": "rand_env_2", "robot": "bot0", "episode": 3, "tick": 7, "done": False}
+        assert watcher.take_status(ours) and watcher.status is ours
+        assert not watcher.take_status({**ours, "episode": 2, "done": True})  # stale: ours, earlier
+        assert watcher.foreign is None and watcher.status is ours
+        watcher.check_alone()  # nothing else on this domain
+        for theirs, named in (
+            ({**ours, "env": "rand_env_3", "done": True}, "env 'rand_env_3'"),
+            ({**ours, "robot": "bot1"}, "robot 'bot1'"),
+            ({**ours, "episode": 40}, "episode 40 after ours (3)"),
+        ):
+            watcher.foreign = None
+            assert not watcher.take_status(theirs) and watcher.status is ours
+            with pytest.raises(DuplicateNodeError, match="another simulator answers for /bot0/status") as err:
+                watcher.check_alone()
+            assert named in str(err.value) and "--domain-id" in str(err.value)
+        watcher.destroy_node()
+    finally:
+        rclpy.try_shutdown()

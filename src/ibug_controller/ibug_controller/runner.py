@@ -1,4 +1,4 @@
-"""I-Bug 2 on a list of environments, written as the shared experiment files (footbot_sim.experiment).
+"""I-Bug 2 on a list of environments, written as the shared experiment files (footbot_sim.experiment_io).
 
 Used by `neatnav ibug` and by the demo and reports (evolution_manager.evaluation.showcase), so every
 I-Bug result in the project comes from the same call.
@@ -57,12 +57,15 @@ def run_ibug(
     astar_lengths_m: Sequence[float] | None = None,
     render: bool = True,
 ) -> dict[str, Any]:
-    """One I-Bug robot per environment (IBUG_24 sensors) as one batch; the summary of run_experiment.
+    """One I-Bug robot per environment (IBUG_24 sensors) as one batch, its files written into out_dir
+    (None: nothing); the summary of `write_experiment_run`.
 
     `walls`: the wall squares the robots meet (`Walls`; default the I-Bug build's 0.4 m on the kim maps).
     """
     from footbot_sim.engine import EpisodeParams
     from footbot_sim.experiment import run_experiment
+    from footbot_sim.experiment_io import write_experiment_run
+    from footbot_sim.progress import ProgressBar
     from footbot_sim.sensors import IBUG_24
 
     from ibug_controller.ibug import IBugPolicy
@@ -72,15 +75,18 @@ def run_ibug(
         time_limit_ticks=int(time_limit_ticks),
         max_wheel_cm_s=None,  # the I-Bug bridge does not saturate the wheels (ibug-facts §5)
     )
-    return run_experiment(
-        with_walls(envs, walls),
+    envs = with_walls(envs, walls)
+    bar = ProgressBar(len(envs), label) if progress else None
+    run = run_experiment(
+        envs,
         IBugPolicy(IBUG_24),
         IBUG_24,
         params,
-        out_dir,
         label=label,
-        progress=progress,
-        write_trajectories=write_trajectories,
+        progress=bar,
+        record_trajectories=write_trajectories or render,
         astar_lengths_m=astar_lengths_m,
-        render=render,
     )
+    if bar is not None:
+        bar.close()
+    return write_experiment_run(out_dir, run, write_trajectories=write_trajectories, render=render)

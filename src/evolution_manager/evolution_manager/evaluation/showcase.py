@@ -1,4 +1,5 @@
-"""One genome (or I-Bug) on a list of test environments, through footbot_sim.experiment.run_experiment.
+"""One genome (or I-Bug) on a list of test environments: footbot_sim.experiment.run_experiment, then the
+shared experiment files (footbot_sim.experiment_io.write_experiment_run).
 
 Both write the same files (summary.json, per_env.csv, trajectories/, grid.png), so a genome and I-Bug
 compare line by line; the demo and the report's trajectory renders use these.
@@ -41,6 +42,7 @@ def run_genome(
     `render`/`write_trajectories` off = summary and per_env only."""
     from footbot_sim.engine import EpisodeParams
     from footbot_sim.experiment import run_experiment
+    from footbot_sim.experiment_io import write_experiment_run
 
     envs = _per_trial_environments(trials)
     spec, drive = get_experiment(experiment), get_controller(controller)
@@ -52,18 +54,17 @@ def run_genome(
     def make_policy(n: int) -> BatchedPolicy:
         return drive.make_policy(spec, [genome], np.zeros(n, dtype=np.int32))
 
-    return run_experiment(
+    run = run_experiment(
         envs,
         make_policy,
         io.sensor_config,
         params,
-        out_dir,
         label=label,
-        progress=False,
+        record_trajectories=render or write_trajectories,
         astar_lengths_m=_reference_lengths(trials, envs),
-        render=render,
-        write_trajectories=write_trajectories,
-        grid_title=grid_title,
+    )
+    return write_experiment_run(
+        out_dir, run, render=render, write_trajectories=write_trajectories, grid_title=grid_title
     )
 
 
@@ -133,7 +134,9 @@ def run_genomes(
     genome, in order.
     """
     from footbot_sim.engine import EpisodeParams
-    from footbot_sim.experiment import run_experiment, write_experiment_files
+    from footbot_sim.experiment import run_experiment
+    from footbot_sim.experiment_io import write_experiment_files
+    from footbot_sim.progress import ProgressBar
 
     spec = get_experiment(experiment)
     io = spec.io
@@ -145,37 +148,39 @@ def run_genomes(
     policy = get_controller(controller).make_policy(spec, genomes, net_index)
     single = len(genomes) == 1
     extra = {"experiment": spec.name, "sensors": io.sensors.upper()}
+    label = names[0] if single else f"{len(genomes)} genomes"
+    bar = ProgressBar(n_envs * len(genomes), label) if progress else None
     batch = run_experiment(
         envs * len(genomes),
         policy,
         io.sensor_config,
         params,
-        None,
-        label=names[0] if single else f"{len(genomes)} genomes",
-        progress=progress,
-        write_trajectories=write_trajectories,
+        label=label,
+        progress=bar,
+        record_trajectories=write_trajectories or render,
         astar_lengths_m=list(astar_lengths_m) * len(genomes),
-        render=render,
     )
+    if bar is not None:
+        bar.close()
     summaries = []
     for g, name in enumerate(names):
         robots = slice(g * n_envs, (g + 1) * n_envs)
-        rows, final = batch["per_env"][robots], batch["final_distance_m"][robots]
+        outcomes, final = batch.outcomes[robots], batch.final_distance_m[robots]
         info: dict[str, Any] = {"genome": sources[g], "final_distance_m": final}
-        collided = np.array([bool(r["collided"]) for r in rows])
+        collided = np.array([outcome.collided for outcome in outcomes])
         info.update(spec.evaluation_summary(np.asarray(final, dtype=np.float64), collided))
         if not single:
-            info["batch_wall_s"] = batch["wall_s"]  # the whole batch's time, all genomes together
-        trajectories = batch["trajectories"]
+            info["batch_wall_s"] = batch.wall_s  # the whole batch's time, all genomes together
+        trajectories = batch.trajectories
         written = write_experiment_files(
             out_dir / name,  # the same layout whatever the genome count: OUT/<name>/ + OUT/genomes.csv
             envs,
-            rows,
+            [outcome.as_dict() for outcome in outcomes],
             trajectories[robots] if trajectories is not None else None,
             label=name,
             params=params,
-            wall_s=batch["wall_s"] if single else None,
-            astar_convention=batch["astar_convention"],
+            wall_s=batch.wall_s if single else None,
+            astar_convention=batch.astar_convention,
             extra_summary={**extra, **info},
             write_trajectories=write_trajectories,
             render=render,

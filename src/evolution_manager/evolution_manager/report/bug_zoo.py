@@ -1,6 +1,6 @@
 """The bug-algorithm zoo beside evolved controllers: one table and one scatter plot (issue 21).
 
-Inputs are result directories in the shared experiment format (footbot_sim.experiment): a
+Inputs are result directories in the shared experiment format (footbot_sim.experiment_io): a
 `neatnav bugs --out DIR` directory contributes `DIR/noise_free/<algorithm>/` for each algorithm, and any
 other directory with a summary.json (a genome's `neatnav evaluate` slice, `neatnav ibug --out`) one row.
 Every figure is the NEAT-GRU paper's convention: success over all mazes, traj/A* = (path + 1 m) / A*

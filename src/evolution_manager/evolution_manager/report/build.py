@@ -169,8 +169,12 @@ def build_report(
     paper_genomes: Path | None = None,
     command: str | None = None,
     intro: list[str] | None = None,
+    bugs_dir: Path | None = None,
 ) -> list[Path]:
     """Write the report of every run under `root` into `out`; returns the files written.
+
+    `bugs_dir` (a `neatnav bugs --out` directory on the same test mazes) adds the bug-algorithm zoo beside
+    the compared controllers (`_bug_zoo`).
 
     The report is built in a hidden sibling of `out` and replaces the previous one only once it is
     complete (a failure leaves the previous report as it was); see `_check_output` for what is replaced.
@@ -184,7 +188,9 @@ def build_report(
     shutil.rmtree(tmp, ignore_errors=True)  # our own pid: a leftover of this very process
     tmp.mkdir()
     try:
-        files = _write_report(root, tmp, runs, paper_files, ibug_dir, test_envs, render_envs, command, intro)
+        files = _write_report(
+            root, tmp, runs, paper_files, ibug_dir, test_envs, render_envs, command, intro, bugs_dir
+        )
         _write_marker(tmp)
         _check_output(out)  # again: nothing may have appeared there meanwhile
         _replace_output(out, tmp)
@@ -210,6 +216,7 @@ def _write_report(
     render_envs: int,
     command: str | None,
     intro: list[str] | None,
+    bugs_dir: Path | None = None,
 ) -> list[Path]:
     started = time.perf_counter()
     w = _Writer(out)
@@ -252,6 +259,8 @@ def _write_report(
             )
         else:
             _untested(w, subset, out, experiment, render_envs=render_envs)
+    if bugs_dir is not None:
+        _bug_zoo(w, out, Path(bugs_dir))
     if w.headlines:
         w.blocks[summary_at:summary_at] = [H2("Summary"), *(Para(line) for line in w.headlines)]
     w.blocks.append(H2("Every run"))
@@ -261,6 +270,40 @@ def _write_report(
     w.files.append(write_html(out / "index.html", TITLE, w.blocks))
     w.files.append(write_markdown(out / "summary.md", TITLE, w.blocks))
     return w.files
+
+
+def _bug_zoo(w: _Writer, out: Path, bugs_dir: Path) -> None:
+    """The bug algorithms of `bugs_dir` beside the controllers compared on the test mazes (bug_zoo.csv and
+    its scatter plot; evolution_manager.report.bug_zoo)."""
+    from evolution_manager.report.bug_zoo import comparison_rows, scatter
+
+    compared = out / "controllers"
+    others = []
+    if compared.is_dir():
+        others = sorted(d for d in compared.iterdir() if (d / "summary.json").is_file())
+    rows = comparison_rows(bugs_dir, others)
+    w.blocks.append(H2("Bug algorithms beside the evolved controllers"))
+    header = ["controller", "kind", "mazes", "success %", "traj/A* mean", "traj/A* median", "source"]
+    body = [
+        [r["label"], r["kind"], r["n"], f"{100 * r['success_rate']:.1f}", f"{r['traj_astar_mean']:.3f}"]
+        + [f"{r['traj_astar_median']:.3f}", r["source"]]
+        for r in rows
+    ]
+    w.table(
+        Table(
+            "bug_zoo",
+            "McGuire et al.'s bug algorithms, I-Bug 2 and the compared controllers on the test mazes",
+            header,
+            body,
+            "traj/A* = (path + 1 m) / A*, failures included. The bugs run among the I-Bug build's walls "
+            "(`neatnav bugs`), the genomes among each maze's own, as in the rest of the report.",
+        )
+    )
+    w.figure(
+        [scatter(rows, out / "bug_zoo.png")],
+        "Success against traj/A* mean (left) and median (right): bug algorithms (circles), I-Bug 2 "
+        "(squares), evolved genomes (triangles).",
+    )
 
 
 def _provenance(w: _Writer, root: Path, runs: list[RunData], command: str | None) -> None:

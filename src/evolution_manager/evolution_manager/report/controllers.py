@@ -100,7 +100,7 @@ def ibug_on(test: TestSet, ibug_dir: Path | None, out: Path) -> Controller:
     if ibug_dir is None:
         summary = run_ibug(test.trials, out, render=False, write_trajectories=False)
         return Controller("I-Bug 2 (neatnav)", "ibug", "run by this report", summary["per_env"])
-    from footbot_sim.experiment import read_per_env_csv
+    from footbot_sim.experiment_io import read_per_env_csv
 
     path = Path(ibug_dir) / "per_env.csv"
     by_name = {row["env"]: row for row in read_per_env_csv(path)}

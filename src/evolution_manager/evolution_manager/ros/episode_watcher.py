@@ -8,7 +8,10 @@ One simulator and one controller per episode: before the reset and every half se
 watcher counts the publishers of the simulator's topics (/clock, /tf, /map, `<robot>/status`, ...), the
 servers of its services and the publishers of the command topics, and ends the episode with a one-line
 `DuplicateNodeError` naming the extra nodes when another simulator or controller shares the domain (its
-ticks would interleave with ours, its time limit would end our episode).
+ticks would interleave with ours, its time limit would end our episode). Each status (topic or service
+answer) is also checked on its own before it counts: it must carry this episode's environment name and the
+episode number the reset answered, so that a status of another simulator (another maze, or its own episode
+count) is told apart even before discovery has shown its publisher.
 
 In lockstep the recording is complete by construction (`acknowledge`): once every per-tick topic of a tick
 and both latched topics are written, the watcher publishes [episode, tick] on `<robot>/recorded_tick`, and
@@ -116,7 +119,8 @@ def offered_qos(profile: QoSProfile) -> dict[str, Any]:
 
 
 CHECK_EVERY_S = 0.5  # how often a running episode looks for a second simulator or controller
-SETTLE_S = 0.5  # discovery time given to the graph before the reset (a second node's endpoints)
+SETTLE_S = 0.5  # before the reset, the graph must stay unchanged this long (a second node's endpoints)
+MAX_SETTLE_S = 3.0  # ... but the reset waits no longer than this for it
 
 
 class DuplicateNodeError(ValueError):
@@ -144,10 +148,15 @@ class EpisodeWatcher(Node):
         recorder: EpisodeRecorder | None,
         sensors: str = "evolved_12",
         acknowledge: bool = False,
+        env_name: str | None = None,
     ) -> None:
         super().__init__("neatnav_launch")
         self.robot = robot
         self.sensors = sensors
+        # What every status of our simulator carries: the environment's name and (once reset) the episode.
+        self.env_name = env_name
+        self.episode: int | None = None
+        self.foreign: str | None = None  # the first status seen of another simulator
         self.recorder = recorder
         self.status: dict[str, Any] | None = None
         self.last_message_at = time.monotonic()
@@ -192,8 +201,8 @@ class EpisodeWatcher(Node):
                     self._latest[topic] = tick
                 elif topic in self._unstamped:
                     self._fresh.add(topic)
-            if is_status:
-                self.status = status_to_dict(deserialize_message(data, EpisodeStatus))
+            if is_status and self.take_status(status_to_dict(deserialize_message(data, EpisodeStatus))):
+                assert self.status is not None
                 self._frame = (int(self.status["episode"]), int(self.status["tick"]))
             if self.ack_pub is not None:
                 self._acknowledge()
@@ -218,26 +227,47 @@ class EpisodeWatcher(Node):
         self._fresh.clear()
         self._frame = None
 
+    def graph(self) -> tuple[Any, ...]:
+        """What discovery has shown of the episode's nodes: their names, and the publishers and servers of
+        the episode's topics and services (unchanged for a while: discovery has settled)."""
+        topics = [topic for topic, *_ in episode_topics(self.robot, self.sensors)]
+        return (
+            tuple(sorted(self.get_node_names_and_namespaces())),
+            tuple(self.count_publishers(topic) for topic in topics),
+            tuple(self.count_services(service) for service in episode_services(self.robot)),
+        )
+
     def _publisher_nodes(self, topic: str) -> list[str]:
-        """Full names of the nodes publishing `topic` (one entry per publisher)."""
+        """Full names of the nodes publishing `topic` (one entry per publisher; "a node not yet named" for
+        one whose endpoints were discovered before its node's name)."""
         infos = self.get_publishers_info_by_topic(topic)
-        return sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos)
+        return sorted(
+            f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+            if "_UNKNOWN_" not in i.node_name
+            else "a node not yet named"
+            for i in infos
+        )
 
     def _server_nodes(self, service: str) -> list[str]:
-        """Full names of the nodes that serve `service` (resolved: absolute)."""
+        """Full names of the nodes that serve `service` (resolved: absolute); "a node not yet named" for a
+        server whose node's name discovery has not shown yet."""
         names = []
         for name, namespace in self.get_node_names_and_namespaces():
             with contextlib.suppress(Exception):  # a node that left meanwhile
                 served = self.get_service_names_and_types_by_node(name, namespace)
                 if any(served_name == service for served_name, _ in served):
                     names.append(f"{namespace.rstrip('/')}/{name}")
-        return sorted(names)
+        unnamed = max(0, self.count_services(service) - len(names))
+        return sorted(names) + ["a node not yet named"] * unnamed
 
     def check_alone(self) -> None:
         """DuplicateNodeError when a second publisher of a simulator topic or a command topic, or a second
         server of a simulator service, is on the domain (one line naming the topic and the nodes)."""
         domain = os.environ.get("ROS_DOMAIN_ID", "0")
         advice = f"on ROS_DOMAIN_ID={domain}: give this episode a domain of its own (--domain-id)"
+        if self.foreign is not None:
+            status = "/" + common.topic(self.robot, common.STATUS)
+            raise DuplicateNodeError(f"another simulator answers for {status} ({self.foreign}) {advice}")
         own = [topic for topic, *_ in episode_topics(self.robot, self.sensors)]
         for topic in own[:-COMMAND_TOPICS]:  # what the simulator alone publishes
             if self.count_publishers(topic) > 1:
@@ -281,9 +311,27 @@ class EpisodeWatcher(Node):
         future = self.status_client.call_async(GetEpisodeStatus.Request())
         rclpy.spin_until_future_complete(self, future, timeout_sec=2.0)
         answer = future.result() if future.done() else None
-        if answer is not None and answer.available:
-            self.status = status_to_dict(answer.status)
+        if answer is not None and answer.available and self.take_status(status_to_dict(answer.status)):
             self.last_message_at = time.monotonic()
+
+    def take_status(self, status: dict[str, Any]) -> bool:
+        """Make `status` the latest if it is our simulator's; else drop it. Another environment or robot
+        name, or an episode after the one our reset started, is another simulator's: noted in `foreign`
+        (check_alone then raises). An earlier episode is a stale one of ours, still in flight."""
+        theirs = [
+            f"{key} {status[key]!r}"
+            for key, ours in (("env", self.env_name), ("robot", self.robot))
+            if ours is not None and status[key] != ours
+        ]
+        if self.episode is not None and int(status["episode"]) > self.episode:
+            theirs.append(f"episode {status['episode']} after ours ({self.episode})")
+        if theirs:
+            self.foreign = self.foreign or ", ".join(theirs)
+            return False
+        if self.episode is not None and int(status["episode"]) != self.episode:
+            return False
+        self.status = status
+        return True
 
 
 @contextlib.contextmanager
@@ -322,6 +370,7 @@ def watch_episode(
     sensors: str = "evolved_12",
     progress: Callable[[dict[str, Any]], None] | None = None,
     acknowledge: bool = False,
+    env_name: str | None = None,
 ) -> EpisodeOutcome:
     """Wait for the nodes, reset the episode, spin until its final status; rclpy must be initialised.
 
@@ -329,9 +378,10 @@ def watch_episode(
     The ready timeout is generous: a node's first start compiles its numba kernels into the disk cache.
     `sensors` (the simulator's preset) names the scan topics to record; `progress(status)` is called with
     each new status seen. `acknowledge` (recording a lockstep episode whose simulator has
-    wait_for_recorder): publish each tick's acknowledgement on `<robot>/recorded_tick`.
+    wait_for_recorder): publish each tick's acknowledgement on `<robot>/recorded_tick`. `env_name`: the
+    environment's name, which every status of our simulator carries (None: not checked).
     """
-    node = EpisodeWatcher(robot, recorder, sensors, acknowledge)
+    node = EpisodeWatcher(robot, recorder, sensors, acknowledge, env_name)
     check = check or (lambda: None)
     try:
         deadline = time.monotonic() + ready_timeout_s
@@ -343,13 +393,18 @@ def watch_episode(
             rclpy.spin_once(node, timeout_sec=0.05)
         # Before the reset (a second simulator would reset and run too), once discovery has settled: the
         # endpoints of a node that ran before ours may be announced after our own simulator's.
-        settled = time.monotonic() + SETTLE_S
-        while time.monotonic() < settled:
+        graph, still_since, give_up = node.graph(), time.monotonic(), time.monotonic() + MAX_SETTLE_S
+        while time.monotonic() - still_since < SETTLE_S and time.monotonic() < give_up:
             node.check_alone()
             rclpy.spin_once(node, timeout_sec=0.05)
+            if (now := node.graph()) != graph:
+                graph, still_since = now, time.monotonic()
         node.check_alone()
         future = node.reset_client.call_async(ResetEpisode.Request())
         rclpy.spin_until_future_complete(node, future, timeout_sec=10.0)
+        answer = future.result() if future.done() else None
+        if answer is not None and answer.success:
+            node.episode = int(answer.episode)  # every later status of ours carries it
         started = time.monotonic()
         deadline = started + timeout_s
         timed_out = False

@@ -194,8 +194,22 @@ def launch_episode(
             announce({"domain_id": domain_id, "topics": topics, "services": services, "log_dir": str(logs)})
 
     try:
+        from footbot_sim.environment import load_environment
+
+        # The name every status of our simulator carries (read while the nodes start; ~0.5 s for a PNG).
+        env_name = load_environment(env).name
         outcome = _watch(
-            env, robot, record, metadata, timeout_s, check, spec.sensors, on_start, progress, acknowledge
+            env,
+            robot,
+            record,
+            metadata,
+            timeout_s,
+            check,
+            spec.sensors,
+            on_start,
+            progress,
+            acknowledge,
+            env_name,
         )
     finally:
         codes = {"simulator": stop_node(sim), "controller": stop_node(ctl)}
@@ -225,6 +239,7 @@ def _watch(
     on_start: Callable[[list[str], list[str]], None],
     progress: Callable[[dict[str, Any]], None] | None,
     acknowledge: bool,
+    env_name: str,
 ) -> Any:
     from evolution_manager.ros.bag import EpisodeRecorder
     from evolution_manager.ros.episode_watcher import (
@@ -248,6 +263,7 @@ def _watch(
                 sensors=sensors,
                 progress=progress,
                 acknowledge=acknowledge,
+                env_name=env_name,
             )
         finally:
             if recorder is not None:

@@ -16,6 +16,7 @@ import os
 import sys
 import time
 import tomllib
+from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -120,8 +121,13 @@ def run_campaign(
     progress_every_s: float = 30.0,
     backend: str = "processes",
     ray_address: str | None = None,
+    publish: Path | None = None,
 ) -> dict[str, str]:
-    """Run (or continue) every run of the campaign on a process pool (or Ray); returns run dir -> status."""
+    """Run (or continue) every run of the campaign on a process pool (or Ray); returns run dir -> status.
+
+    `publish`: each finished run's small outputs are copied there as soon as it finishes (and those of
+    runs finished earlier at the start), in the campaign's layout (run.campaign_state.publish_finished).
+    """
     progress = progress if progress is not None else sys.stderr
     out_dir = Path(out_dir)
     spec_path = out_dir / "campaign.toml"
@@ -133,10 +139,14 @@ def run_campaign(
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(spec_path, spec.to_toml())
     work = [(str(out_dir / rel), asdict(config)) for rel, config in spec.run_configs()]
+    publish_now = _publisher(out_dir, publish, progress)
+    publish_now()  # runs finished by an earlier call
     if backend == "ray":  # the runs as Ray tasks, locally or across a cluster (run/campaign_ray.py)
         from evolution_manager.run.campaign_ray import run_on_ray
 
-        return run_on_ray(work, out_dir, run_one, address=ray_address, jobs=jobs, progress=progress)
+        status = run_on_ray(work, out_dir, run_one, address=ray_address, jobs=jobs, progress=progress)
+        publish_now()
+        return status
     jobs = max(1, min(jobs or available_cores(), len(work)))
     threads, note = thread_budget(jobs)
     if note:
@@ -147,7 +157,7 @@ def run_campaign(
         file=progress,
         flush=True,
     )
-    tracker = CampaignProgress({d: _planned_generations(d, c) for d, c in work}, out_dir)
+    tracker = CampaignProgress({d: planned_generations(d, c) for d, c in work}, out_dir)
     last_line = -math.inf
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(
@@ -164,6 +174,7 @@ def run_campaign(
                     status[run_dir] = f"failed: {exc}"
                 line = f"  [{len(status)}/{len(work)}] {run_dir}: {status[run_dir]}"
                 print(line, file=progress, flush=True)
+                publish_now()
             if done or time.monotonic() - last_line >= progress_every_s:
                 # the pool marks one queued call beyond its processes as running too: keep the first `jobs`
                 running = [d for f, d in pending.items() if f.running()][:jobs]
@@ -172,7 +183,21 @@ def run_campaign(
     return status
 
 
-def _planned_generations(run_dir: str, config_dict: dict[str, Any]) -> int:
+def _publisher(out_dir: Path, publish: Path | None, progress: TextIO) -> Callable[[], None]:
+    """A call that publishes the campaign's finished runs under `publish` (nothing when None)."""
+
+    def publish_now() -> None:
+        if publish is None:
+            return
+        from evolution_manager.run.campaign_state import publish_finished
+
+        for dest in publish_finished(out_dir, publish):
+            print(f"campaign {out_dir}: published {dest}", file=progress, flush=True)
+
+    return publish_now
+
+
+def planned_generations(run_dir: str, config_dict: dict[str, Any]) -> int:
     """Generations the run will have: the campaign's count, else the run's own or its NEAT config's."""
     if config_dict.get("generations"):
         return int(config_dict["generations"])

@@ -128,6 +128,7 @@ def run(args: argparse.Namespace) -> int:
     from ibug_controller.bugs.runner import run_bugs
 
     started = time.perf_counter()
+    genomes = [bearing_genome(path) for path in args.genome]  # refused before anything runs
     envs, astar = ibug.environments(args)
     runs = run_bugs(
         envs,
@@ -142,8 +143,8 @@ def run(args: argparse.Namespace) -> int:
         record_trajectories=not (args.no_trajectories and args.no_render),
         progress=not args.quiet,
     )
-    for path, name in zip(args.genome, genome_names(list(args.genome)), strict=True):
-        rows, steps = genome_under_range_noise(args, path, name, envs, astar)
+    for genome, name in zip(genomes, genome_names(list(args.genome)), strict=True):
+        rows, steps = genome_under_range_noise(args, genome, name, envs, astar)
         runs.rows += rows
         runs.robot_steps += steps
     summary = write_outputs(
@@ -165,22 +166,33 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def genome_under_range_noise(
-    args: argparse.Namespace, path: Path, name: str, envs: list[Any], astar: list[float] | None
-) -> tuple[list[dict[str, Any]], int]:
-    """--genome: one bearing genome noise free and at each `distance` level of --noise (ibug_controller.bugs
-    .runner.run_range_noise), with the evolved controllers' settings (wheel clamp, the mazes' own walls)."""
-    import numpy as np
-    from footbot_sim.engine import EpisodeParams
-    from ibug_controller.bugs.runner import run_range_noise
+def bearing_genome(path: Path) -> tuple[Any, Any]:
+    """--genome FILE: (genome, its TaskIO); ValueError unless it is a bearing genome."""
     from neatgru_controller.formats import load_genome
-    from neatgru_controller.policy import GenomePolicy
     from neatgru_controller.task_io import infer_task_io
 
     genome = load_genome(path)
     io = infer_task_io(len(genome.input_ids), str(path))
     if not io.uses_bearing:
         raise ValueError(f"--genome: {path} is a {io.experiment} genome; the mazes need a bearing genome")
+    return genome, io
+
+
+def genome_under_range_noise(
+    args: argparse.Namespace,
+    genome_io: tuple[Any, Any],
+    name: str,
+    envs: list[Any],
+    astar: list[float] | None,
+) -> tuple[list[dict[str, Any]], int]:
+    """--genome: one bearing genome noise free and at each `distance` level of --noise (ibug_controller.bugs
+    .runner.run_range_noise), with the evolved controllers' settings (wheel clamp, the mazes' own walls)."""
+    import numpy as np
+    from footbot_sim.engine import EpisodeParams
+    from ibug_controller.bugs.runner import run_range_noise
+    from neatgru_controller.policy import GenomePolicy
+
+    genome, io = genome_io
     levels = next((sweep.levels for sweep in args.noise if sweep.kind == "distance"), ())
     episode = EpisodeParams(
         success_radius_m=args.success_radius_m,

@@ -15,11 +15,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--experiment",
         choices=experiment_names(),
-        required=True,
-        help="bearing (maze navigation) or no-bearing",
+        help="bearing (maze navigation) or no-bearing (required unless --status)",
     )
     parser.add_argument(
-        "--out", type=Path, required=True, metavar="DIR", help="campaign directory (running again resumes it)"
+        "--out", type=Path, metavar="DIR", help="campaign directory (running again resumes it; required)"
+    )
+    parser.add_argument(
+        "--status",
+        type=Path,
+        metavar="DIR",
+        help="print where the campaign in DIR stands (runs done, running, stopped, waiting; projected "
+        "time left) and exit",
+    )
+    parser.add_argument(
+        "--publish",
+        type=Path,
+        metavar="DIR",
+        help="copy each finished run's small outputs (config, CSVs, run log, genomes; no checkpoints) "
+        "to DIR as soon as it finishes, in the campaign's layout, ready to commit",
     )
     parser.add_argument("--methods", default="neat,neat-gru", help="comma-separated methods")
     parser.add_argument("--runs", type=positive_int, default=20, metavar="N", help="seeds per method")
@@ -50,6 +63,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from evolution_manager.run.campaign import make_spec, run_campaign
     from evolution_manager.run.config import METHODS
+    from evolution_manager.run.progress import available_cores
+
+    if args.status is not None:
+        from evolution_manager.run.campaign_state import campaign_status, status_text
+
+        jobs = args.jobs or available_cores()
+        print(status_text(args.status, campaign_status(args.status), jobs))
+        return 0
+    for option in ("experiment", "out"):
+        if getattr(args, option) is None:
+            raise ValueError(f"--{option}: required (unless --status DIR)")
 
     from neatnav.commands.evolve import print_overrides, run_settings
 
@@ -65,7 +89,14 @@ def run(args: argparse.Namespace) -> int:
     for _, config in spec.run_configs()[: len(methods)]:  # the first seed of each method: checks and notes
         print_overrides(config, "campaign")
     join_ray(args.backend, args.ray_address, args.jobs)  # before anything is written
-    status = run_campaign(spec, args.out, jobs=args.jobs, backend=args.backend, ray_address=args.ray_address)
+    status = run_campaign(
+        spec,
+        args.out,
+        jobs=args.jobs,
+        backend=args.backend,
+        ray_address=args.ray_address,
+        publish=args.publish,
+    )
     failed = {d: s for d, s in status.items() if s.startswith("failed")}
     print(f"{args.out}: {len(status) - len(failed)} runs complete, {len(failed)} failed")
     return 1 if failed else 0

@@ -3,7 +3,7 @@
     neatnav ibug --envs ../shared/datasets/kim209/envs --out runs/ibug209
     neatnav ibug --generate 209 --seed 1 --out runs/ibug_gen
 
-Writes the shared experiment files (footbot_sim.experiment): summary.json, per_env.csv, trajectories/,
+Writes the shared experiment files (footbot_sim.experiment_io): summary.json, per_env.csv, trajectories/,
 grid.png. Heavy modules (numba kernels, matplotlib) are imported only in run(), so --help answers fast.
 """
 

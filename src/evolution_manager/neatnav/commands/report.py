@@ -41,6 +41,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the runs' test environments, when they moved (default: the runs' own)",
     )
     parser.add_argument(
+        "--bugs",
+        type=Path,
+        metavar="DIR",
+        help="a `neatnav bugs --out` directory on the same test mazes: adds the bug-algorithm zoo beside the "
+        "compared controllers (table bug_zoo.csv and a scatter plot)",
+    )
+    parser.add_argument(
         "--render-envs",
         type=non_negative_int,
         default=6,
@@ -62,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
                 ("--paper-genomes", args.paper_genomes),
                 ("--test-envs", args.test_envs),
                 ("--render-envs", args.render_envs),
+                ("--bugs", args.bugs),
             )
             if value is not None
         ]
@@ -74,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
         render_envs=args.render_envs,
         paper_genomes=args.paper_genomes,
         command=command,
+        bugs_dir=args.bugs,
     )
     print(f"{out / 'index.html'} ({len(written)} files in {out})")
     return 0

@@ -1,5 +1,5 @@
 """The files of `neatnav bugs` from a `BugRuns`: per-maze CSV, summary JSON, a markdown table, figures and
-the noise-free result set of each algorithm in the shared experiment format (footbot_sim.experiment).
+the noise-free result set of each algorithm in the shared experiment format (footbot_sim.experiment_io).
 
     per_maze.csv        one row per robot (algorithm, noise, level, env, both ratios, ...)
     summary.json        per (algorithm, noise, level): success and ratio statistics in both conventions;
@@ -240,7 +240,7 @@ def write_outputs(
     write_trajectories: bool = True,
 ) -> dict[str, Any]:
     """Write every file of the module docstring into out_dir; returns the summary."""
-    from footbot_sim.experiment import write_experiment_files
+    from footbot_sim.experiment_io import write_experiment_files
 
     from ibug_controller.bugs import figures
 

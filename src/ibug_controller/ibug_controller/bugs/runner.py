@@ -158,6 +158,12 @@ def run_range_noise(
     return outcome_rows(results, robots, envs, astar), int(results.steps.sum())
 
 
+def _progress_bar(total: int, label: str) -> Any:
+    from footbot_sim.progress import ProgressBar
+
+    return ProgressBar(total, label)
+
+
 def _check_algorithms(algorithms: Sequence[str]) -> list[str]:
     names = list(dict.fromkeys(algorithms))
     unknown = [a for a in names if a not in ALGORITHMS]
@@ -190,7 +196,6 @@ def run_bugs(
     """
     from footbot_sim.engine import EpisodeParams
     from footbot_sim.episode import run_episodes
-    from footbot_sim.experiment import ProgressBar
     from footbot_sim.sensors import IBUG_24
     from footbot_sim.world import WorldBatch
 
@@ -236,7 +241,7 @@ def run_bugs(
             params=bug_params,
         )
         record = record_trajectories and kind == NOISE_FREE
-        bar = ProgressBar(len(robots), f"bugs {kind}") if progress else None
+        bar = _progress_bar(len(robots), f"bugs {kind}") if progress else None
         results = run_episodes(
             worlds,
             IBUG_24,

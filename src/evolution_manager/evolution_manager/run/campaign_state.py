@@ -1,0 +1,184 @@
+"""Where a campaign stands, and publishing its finished runs' small outputs (issue 20).
+
+A long campaign is run in pieces, on this machine or a fresh one (it resumes from `campaign.toml` and the
+run directories). Two things make that routine:
+
+- `campaign_status(DIR)`: per run of the spec, done / running (a live writer holds its lock) / stopped
+  (started, no live writer: the next campaign call resumes it) / waiting (not started), with the
+  generations done and the projected time left, from the generation times the runs logged.
+- `publish_run(RUN, DEST)`: a finished run's small outputs (config, generations.csv, test_evals.csv, the
+  run log, the best and tested genomes, DONE) copied to DEST, never its checkpoints, so that each run can
+  be committed as soon as it finishes and a lost machine costs only the unfinished runs (which restart
+  from their seeds: deterministic). The copy is built beside DEST and renamed into place.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import shutil
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from evolution_manager.run.rundir import RunDirBusyError, lock_run_dir
+
+# What a published run holds: everything a report reads, nothing to resume from.
+PUBLISHED_FILES = ("config.toml", "generations.csv", "test_evals.csv", "runlog.mcap", "DONE")
+PUBLISHED_DIRS = ("genomes",)
+STATES = ("done", "running", "stopped", "waiting")
+
+
+@dataclass(frozen=True)
+class RunState:
+    """One run of a campaign: where it stands."""
+
+    run_dir: Path
+    state: str  # one of STATES
+    generations: int  # complete rows of generations.csv
+    target: int  # generations the campaign asks of it
+    generation_s: float  # summed generation times logged so far (s)
+
+
+def _generation_seconds(run_dir: Path) -> tuple[int, float]:
+    """(complete rows, summed generation_s) of RUN/generations.csv; (0, 0.0) when there is none."""
+    try:
+        with open(run_dir / "generations.csv", newline="", encoding="utf-8") as handle:
+            lines = handle.read().splitlines(keepends=True)
+    except (OSError, UnicodeDecodeError):
+        return 0, 0.0
+    complete = [line for line in lines if line.endswith("\n")]  # a killed writer's last line may be cut
+    rows, seconds = 0, 0.0
+    for row in csv.DictReader(complete):
+        try:
+            value = float(row.get("generation_s") or "nan")
+        except ValueError:
+            continue
+        rows += 1
+        if math.isfinite(value) and value >= 0.0:
+            seconds += value
+    return rows, seconds
+
+
+def _run_state(run_dir: Path, target: int) -> RunState:
+    generations, seconds = _generation_seconds(run_dir)
+    if (run_dir / "DONE").is_file():
+        state = "done"
+    elif not (run_dir / "config.toml").is_file():
+        state = "waiting"
+    else:
+        try:
+            lock_run_dir(run_dir).release()
+            state = "stopped"
+        except RunDirBusyError:
+            state = "running"
+    return RunState(run_dir, state, generations, target, seconds)
+
+
+def campaign_status(out_dir: Path) -> list[RunState]:
+    """Every run of the campaign in OUT_DIR (its `campaign.toml`), in the spec's order.
+
+    ValueError naming the directory when it holds no campaign.
+    """
+    from evolution_manager.run.campaign import CampaignSpec, planned_generations
+
+    out_dir = Path(out_dir)
+    spec_path = out_dir / "campaign.toml"
+    if not spec_path.is_file():
+        raise ValueError(f"{out_dir}: not a campaign directory (no campaign.toml)")
+    spec = CampaignSpec.load(spec_path)
+    states = []
+    for relative, config in spec.run_configs():
+        run_dir = out_dir / relative
+        states.append(_run_state(run_dir, planned_generations(str(run_dir), asdict(config))))
+    return states
+
+
+def projected_seconds_left(states: Sequence[RunState], jobs: int) -> float:
+    """Seconds until every run is done with `jobs` runs at a time: the generations left times the mean
+    logged time per generation (NaN before any generation was logged)."""
+    logged = sum(s.generations for s in states)
+    if logged == 0:
+        return math.nan
+    per_generation = sum(s.generation_s for s in states) / logged
+    left = sum(max(0, s.target - s.generations) for s in states if s.state != "done")
+    return left * per_generation / max(1, jobs)
+
+
+def status_text(out_dir: Path, states: Sequence[RunState], jobs: int) -> str:
+    """`neatnav campaign --status`: one line per run, then the counts and the projected time left."""
+    from evolution_manager.run.reporters import duration
+
+    lines = []
+    for s in states:
+        name = s.run_dir.relative_to(out_dir).as_posix() if out_dir in s.run_dir.parents else str(s.run_dir)
+        lines.append(f"  {name:<24} {s.state:<8} gen {s.generations}/{s.target}")
+    counts = ", ".join(f"{sum(s.state == state for s in states)} {state}" for state in STATES)
+    left = projected_seconds_left(states, jobs)
+    lines.append(
+        f"campaign {out_dir}: {len(states)} runs: {counts}; projected time left "
+        f"{duration(left)} at {jobs} run(s) at a time (from the logged generation times)"
+    )
+    return "\n".join(lines)
+
+
+def publish_run(run_dir: Path, dest: Path) -> bool:
+    """Copy a finished run's small outputs to DEST (replacing an older copy); False when the run is not
+    finished. Symbolic links are refused (never followed), as a resume does."""
+    run_dir, dest = Path(run_dir), Path(dest)
+    if not (run_dir / "DONE").is_file():
+        return False
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    staging = dest.parent / f".{dest.name}.publish-{os.getpid()}"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    try:
+        for name in PUBLISHED_FILES:
+            source = run_dir / name
+            if source.is_symlink():
+                raise ValueError(f"{source}: a symbolic link in a run directory; not published")
+            if source.is_file():
+                shutil.copy2(source, staging / name)
+        for name in PUBLISHED_DIRS:
+            source = run_dir / name
+            if source.is_symlink():
+                raise ValueError(f"{source}: a symbolic link in a run directory; not published")
+            if source.is_dir():
+                shutil.copytree(source, staging / name, symlinks=True)
+        old = dest.parent / f".{dest.name}.old-{os.getpid()}"
+        if dest.exists():
+            dest.rename(old)
+        staging.rename(dest)
+        shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return True
+
+
+def publish_finished(out_dir: Path, publish_dir: Path) -> list[Path]:
+    """Publish every finished run of the campaign in OUT_DIR under PUBLISH_DIR (same relative layout,
+    plus `campaign.toml`); returns the runs newly published or updated."""
+    out_dir, publish_dir = Path(out_dir), Path(publish_dir)
+    published = []
+    for state in campaign_status(out_dir):
+        if state.state != "done":
+            continue
+        relative = state.run_dir.relative_to(out_dir)
+        dest = publish_dir / relative
+        if (dest / "DONE").is_file() and _same_rows(state.run_dir, dest):
+            continue
+        if publish_run(state.run_dir, dest):
+            published.append(dest)
+    publish_dir.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(out_dir / "campaign.toml", publish_dir / "campaign.toml")
+    return published
+
+
+def _same_rows(run_dir: Path, dest: Path) -> bool:
+    """The published copy holds the run's generations.csv as it is now (an extended run is republished)."""
+    try:
+        return (run_dir / "generations.csv").read_bytes() == (dest / "generations.csv").read_bytes()
+    except OSError:
+        return False
