@@ -8,11 +8,10 @@ import math
 from pathlib import Path
 
 import pytest
-from evolution_manager.run.campaign import make_spec, run_campaign
+from evolution_manager.run.campaign import campaign_status, make_spec, run_campaign
 from evolution_manager.run.campaign_state import (
     PUBLISHED_FILES,
     RunState,
-    campaign_status,
     projected_seconds_left,
     publish_run,
 )
@@ -68,7 +67,8 @@ def test_publish_copies_finished_runs_without_checkpoints_and_status_counts_them
             (runs / "campaign.toml").write_text(
                 (runs / "campaign.toml").read_text().replace("runs = 3", "runs = 2")
             )
-        assert main(["report", str(root), "--out", str(out), "--test-envs", "none", "--render-envs", "1"]) == 0
+        report = ["report", str(root), "--out", str(out), "--test-envs", "none", "--render-envs", "1"]
+        assert main(report) == 0
     assert (tmp_path / "report_runs" / "runs.csv").read_text() == (
         tmp_path / "report_published" / "runs.csv"
     ).read_text().replace(str(published), str(runs))

@@ -13,6 +13,7 @@ import io
 import math
 import multiprocessing
 import os
+import shutil
 import sys
 import time
 import tomllib
@@ -26,6 +27,7 @@ import tomli_w
 
 from evolution_manager.evaluation.lifeline import die_with_parent
 from evolution_manager.run.atomic import atomic_write_text
+from evolution_manager.run.campaign_state import RunState, publish_run, run_state, same_rows
 from evolution_manager.run.config import OMITTED_WHEN_DEFAULT, RunConfig
 from evolution_manager.run.extend import extended_spec
 from evolution_manager.run.progress import CampaignProgress, available_cores, thread_budget
@@ -144,9 +146,9 @@ def run_campaign(
     if backend == "ray":  # the runs as Ray tasks, locally or across a cluster (run/campaign_ray.py)
         from evolution_manager.run.campaign_ray import run_on_ray
 
-        status = run_on_ray(work, out_dir, run_one, address=ray_address, jobs=jobs, progress=progress)
+        on_ray = run_on_ray(work, out_dir, run_one, address=ray_address, jobs=jobs, progress=progress)
         publish_now()
-        return status
+        return on_ray
     jobs = max(1, min(jobs or available_cores(), len(work)))
     threads, note = thread_budget(jobs)
     if note:
@@ -189,8 +191,6 @@ def _publisher(out_dir: Path, publish: Path | None, progress: TextIO) -> Callabl
     def publish_now() -> None:
         if publish is None:
             return
-        from evolution_manager.run.campaign_state import publish_finished
-
         for dest in publish_finished(out_dir, publish):
             print(f"campaign {out_dir}: published {dest}", file=progress, flush=True)
 
@@ -236,3 +236,35 @@ def make_spec(
         first_seed=int(first_seed),
         template=fields,
     )
+
+
+def campaign_status(out_dir: Path) -> list[RunState]:
+    """Every run of the campaign in OUT_DIR (its `campaign.toml`), in the spec's order
+    (run.campaign_state). ValueError naming the directory when it holds no campaign."""
+    out_dir = Path(out_dir)
+    spec_path = out_dir / "campaign.toml"
+    if not spec_path.is_file():
+        raise ValueError(f"{out_dir}: not a campaign directory (no campaign.toml)")
+    states = []
+    for relative, config in CampaignSpec.load(spec_path).run_configs():
+        run_dir = out_dir / relative
+        states.append(run_state(run_dir, planned_generations(str(run_dir), asdict(config))))
+    return states
+
+
+def publish_finished(out_dir: Path, publish_dir: Path) -> list[Path]:
+    """Publish every finished run of the campaign in OUT_DIR under PUBLISH_DIR (same relative layout,
+    plus `campaign.toml`); returns the runs newly published or updated."""
+    out_dir, publish_dir = Path(out_dir), Path(publish_dir)
+    published = []
+    for state in campaign_status(out_dir):
+        if state.state != "done":
+            continue
+        dest = publish_dir / state.run_dir.relative_to(out_dir)
+        if (dest / "DONE").is_file() and same_rows(state.run_dir, dest):
+            continue
+        if publish_run(state.run_dir, dest):
+            published.append(dest)
+    publish_dir.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(out_dir / "campaign.toml", publish_dir / "campaign.toml")
+    return published

@@ -3,9 +3,10 @@
 A long campaign is run in pieces, on this machine or a fresh one (it resumes from `campaign.toml` and the
 run directories). Two things make that routine:
 
-- `campaign_status(DIR)`: per run of the spec, done / running (a live writer holds its lock) / stopped
-  (started, no live writer: the next campaign call resumes it) / waiting (not started), with the
-  generations done and the projected time left, from the generation times the runs logged.
+- `run.campaign.campaign_status(DIR)` (`run_state` of each run of the spec): done / running (a live
+  writer holds its lock) / stopped (started, no live writer: the next campaign call resumes it) /
+  waiting (not started), with the generations done and the projected time left, from the generation
+  times the runs logged.
 - `publish_run(RUN, DEST)`: a finished run's small outputs (config, generations.csv, test_evals.csv, the
   run log, the best and tested genomes, DONE) copied to DEST, never its checkpoints, so that each run can
   be committed as soon as it finishes and a lost machine costs only the unfinished runs (which restart
@@ -19,7 +20,7 @@ import math
 import os
 import shutil
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 from evolution_manager.run.rundir import RunDirBusyError, lock_run_dir
@@ -61,7 +62,8 @@ def _generation_seconds(run_dir: Path) -> tuple[int, float]:
     return rows, seconds
 
 
-def _run_state(run_dir: Path, target: int) -> RunState:
+def run_state(run_dir: Path, target: int) -> RunState:
+    """Where the run in RUN_DIR stands (its DONE, config.toml, lock and generations.csv)."""
     generations, seconds = _generation_seconds(run_dir)
     if (run_dir / "DONE").is_file():
         state = "done"
@@ -74,25 +76,6 @@ def _run_state(run_dir: Path, target: int) -> RunState:
         except RunDirBusyError:
             state = "running"
     return RunState(run_dir, state, generations, target, seconds)
-
-
-def campaign_status(out_dir: Path) -> list[RunState]:
-    """Every run of the campaign in OUT_DIR (its `campaign.toml`), in the spec's order.
-
-    ValueError naming the directory when it holds no campaign.
-    """
-    from evolution_manager.run.campaign import CampaignSpec, planned_generations
-
-    out_dir = Path(out_dir)
-    spec_path = out_dir / "campaign.toml"
-    if not spec_path.is_file():
-        raise ValueError(f"{out_dir}: not a campaign directory (no campaign.toml)")
-    spec = CampaignSpec.load(spec_path)
-    states = []
-    for relative, config in spec.run_configs():
-        run_dir = out_dir / relative
-        states.append(_run_state(run_dir, planned_generations(str(run_dir), asdict(config))))
-    return states
 
 
 def projected_seconds_left(states: Sequence[RunState], jobs: int) -> float:
@@ -157,26 +140,7 @@ def publish_run(run_dir: Path, dest: Path) -> bool:
     return True
 
 
-def publish_finished(out_dir: Path, publish_dir: Path) -> list[Path]:
-    """Publish every finished run of the campaign in OUT_DIR under PUBLISH_DIR (same relative layout,
-    plus `campaign.toml`); returns the runs newly published or updated."""
-    out_dir, publish_dir = Path(out_dir), Path(publish_dir)
-    published = []
-    for state in campaign_status(out_dir):
-        if state.state != "done":
-            continue
-        relative = state.run_dir.relative_to(out_dir)
-        dest = publish_dir / relative
-        if (dest / "DONE").is_file() and _same_rows(state.run_dir, dest):
-            continue
-        if publish_run(state.run_dir, dest):
-            published.append(dest)
-    publish_dir.mkdir(parents=True, exist_ok=True)
-    shutil.copy2(out_dir / "campaign.toml", publish_dir / "campaign.toml")
-    return published
-
-
-def _same_rows(run_dir: Path, dest: Path) -> bool:
+def same_rows(run_dir: Path, dest: Path) -> bool:
     """The published copy holds the run's generations.csv as it is now (an extended run is republished)."""
     try:
         return (run_dir / "generations.csv").read_bytes() == (dest / "generations.csv").read_bytes()

@@ -66,7 +66,8 @@ def run(args: argparse.Namespace) -> int:
     from evolution_manager.run.progress import available_cores
 
     if args.status is not None:
-        from evolution_manager.run.campaign_state import campaign_status, status_text
+        from evolution_manager.run.campaign import campaign_status
+        from evolution_manager.run.campaign_state import status_text
 
         jobs = args.jobs or available_cores()
         print(status_text(args.status, campaign_status(args.status), jobs))
