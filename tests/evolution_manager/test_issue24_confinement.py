@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from evolution_manager.report.build import build_report
@@ -263,6 +264,56 @@ def test_a_failed_report_keeps_the_previous_one(
     assert "No space left on device" in err and str(out) in err and len(err.strip().splitlines()) == 1
     assert _tree(out) == before
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_full_disk_during_a_report_write_names_the_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A write that fails after its file opened (the disk fills: an OSError with no file name) names the
+    file it was writing, under --out (not the hidden directory the report is built in)."""
+    import errno
+
+    root = _campaign(tmp_path / "camp")
+    out = tmp_path / "rep"
+    real_write_text = Path.write_text
+
+    def fills_up(self: Path, *args: Any, **kwargs: Any) -> int:
+        if self.name == "summary.md":
+            raise OSError(errno.ENOSPC, "No space left on device")  # as a failing write(2): no file name
+        return real_write_text(self, *args, **kwargs)
+
+    monkeypatch.setattr(Path, "write_text", fills_up)
+    assert main(["report", str(root), "--out", str(out), "--render-envs", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "No space left on device" in err
+    assert str(out / "summary.md") in err
+    assert not out.exists()
+    # the same for a figure and a CSV table
+    import matplotlib.figure
+    from evolution_manager.report import tables
+
+    real_savefig = matplotlib.figure.Figure.savefig
+    monkeypatch.setattr(Path, "write_text", real_write_text)
+
+    def figure_fills_up(self: Any, path: Any, *args: Any, **kwargs: Any) -> None:
+        if Path(path).name == "fitness_bearing.png":
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real_savefig(self, path, *args, **kwargs)
+
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", figure_fills_up)
+    assert main(["report", str(root), "--out", str(out), "--render-envs", "0"]) == 2
+    assert str(out / "fitness_bearing.png") in capsys.readouterr().err
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig", real_savefig)
+    real_writerows = tables.csv.writer
+
+    def csv_fills_up(handle: Any, *args: Any, **kwargs: Any) -> Any:
+        if Path(handle.name).name == "runs.csv":
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real_writerows(handle, *args, **kwargs)
+
+    monkeypatch.setattr(tables.csv, "writer", csv_fills_up)
+    assert main(["report", str(root), "--out", str(out), "--render-envs", "0"]) == 2
+    assert str(out / "runs.csv") in capsys.readouterr().err
 
 
 def test_report_of_a_run_dir_with_non_utf8_name(tmp_path: Path) -> None:

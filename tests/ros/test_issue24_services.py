@@ -415,9 +415,11 @@ def test_an_ibug_mode_simulator_refuses_huge_wheel_speeds_and_keeps_serving(
 
 
 def test_each_status_must_carry_this_episodes_environment_robot_and_episode() -> None:
-    """The per-message tell: a status naming another environment or robot, or an episode after the one
-    our reset started, is another simulator's (dropped, then a one-line error); an earlier episode is a
-    stale one of ours (dropped silently); only ours becomes the latest status."""
+    """The per-message tell: a status stamped by another simulator instance, or naming another
+    environment or robot, or an episode after the one our reset started, is another simulator's
+    (dropped, then a one-line error); an earlier episode is a stale one of ours (dropped silently); only
+    ours becomes the latest status. The instance stamp tells apart two simulators on the same maze at
+    the same episode number, which nothing else does."""
     import rclpy
     from evolution_manager.ros.episode_watcher import DuplicateNodeError, EpisodeWatcher
 
@@ -425,7 +427,15 @@ def test_each_status_must_carry_this_episodes_environment_robot_and_episode() ->
     try:
         watcher = EpisodeWatcher("bot0", None, env_name="rand_env_2")
         watcher.episode = 3  # what the reset answered
-        ours = {"env": "rand_env_2", "robot": "bot0", "episode": 3, "tick": 7, "done": False}
+        watcher.simulator = "/simulator@host:100"
+        ours = {
+            "env": "rand_env_2",
+            "robot": "bot0",
+            "episode": 3,
+            "tick": 7,
+            "done": False,
+            "simulator": "/simulator@host:100",
+        }
         assert watcher.take_status(ours) and watcher.status is ours
         assert not watcher.take_status({**ours, "episode": 2, "done": True})  # stale: ours, earlier
         assert watcher.foreign is None and watcher.status is ours
@@ -434,6 +444,7 @@ def test_each_status_must_carry_this_episodes_environment_robot_and_episode() ->
             ({**ours, "env": "rand_env_3", "done": True}, "env 'rand_env_3'"),
             ({**ours, "robot": "bot1"}, "robot 'bot1'"),
             ({**ours, "episode": 40}, "episode 40 after ours (3)"),
+            ({**ours, "simulator": "/simulator@host:200"}, "simulator '/simulator@host:200'"),
         ):
             watcher.foreign = None
             assert not watcher.take_status(theirs) and watcher.status is ours

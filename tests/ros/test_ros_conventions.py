@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import socket
 from pathlib import Path
 from typing import Any
 
@@ -56,7 +57,9 @@ class LockstepProbe:
         spin_until(self.node, lambda: all(s.get_publisher_count() >= 1 for s in self.subs), 120.0, self.log)
         spin_until(self.node, lambda: self.cmd_vel.get_subscription_count() >= 1, 30.0, self.log)
         reset = self.node.create_client(ResetEpisode, "bot0/reset_episode")
-        assert call(self.node, reset, ResetEpisode.Request()).success  # type: ignore[attr-defined]
+        answer = call(self.node, reset, ResetEpisode.Request())
+        assert answer.success  # type: ignore[attr-defined]
+        self.simulator = answer.simulator  # type: ignore[attr-defined]
         spin_until(self.node, lambda: bool(self.statuses) and self.statuses[-1].tick == 0, 30.0, self.log)
 
     def send(self, publisher: Any, msg: Any) -> Any:
@@ -190,6 +193,9 @@ def test_clock_tf_map_goal_and_scan_follow_the_ros_conventions(tmp_path: Path, k
             assert quaternion_to_yaw(frame.transform.rotation) == yaw
         last = odoms[30 * 100_000_000].pose.pose.position
         assert (last.x, last.y) == (statuses[-1].x, statuses[-1].y)
+        # every status is stamped with the instance the reset answered: node, host and process
+        assert probe.simulator == f"/simulator@{socket.gethostname()}:{sim.pid}"
+        assert {s.simulator for s in statuses} == {probe.simulator}
         static = {(f.header.frame_id, f.child_frame_id): f for m in heard["/tf_static"] for f in m.transforms}
         assert set(static) == {("map", "odom"), ("bot0/base_link", "bot0/proximity")}
         assert static[("map", "odom")].transform.rotation.w == 1.0

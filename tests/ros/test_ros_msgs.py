@@ -127,6 +127,7 @@ def test_status_message_round_trip_and_quaternions() -> None:
         distance_m=9.5,
         env="rand_env_1",
         sensors="ibug_24",
+        simulator="/simulator@host:42",
         range_cm=950.0000000000001,
         bearing=0.1,
         x=-5.4,

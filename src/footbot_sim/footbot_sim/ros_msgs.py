@@ -46,6 +46,7 @@ STATUS_FIELDS = (
     "distance_m",
     "env",
     "sensors",
+    "simulator",
     "range_cm",
     "bearing",
     "x",
@@ -356,7 +357,8 @@ def status_to_dict(msg: Any) -> dict[str, Any]:
     """An EpisodeStatus message (rclpy, or as a bag reader decodes it) as plain JSON-able values."""
     out: dict[str, Any] = {}
     for name in STATUS_FIELDS:
-        value = getattr(msg, name)
+        # a bag recorded before a field existed decodes without it: "" (strings are the only additions)
+        value = getattr(msg, name, "")
         if name == "proximity":
             out[name] = [float(v) for v in value]
         elif isinstance(value, (bool, np.bool_)):

@@ -12,6 +12,7 @@ float64 path_length_m         # metres travelled by the centre in this episode
 float64 distance_m            # centre-to-centre distance to the goal, metres
 string env                    # environment name
 string sensors                # sensor preset: evolved_12 | ibug_24 | range_only
+string simulator              # the publishing simulator's instance (node, host, pid): tells two apart
 
 # The tick's exact readings, in the units of the original controllers (what the policies consume):
 float64 range_cm              # centre-to-centre distance to the goal in cm (goal_range is the same in m)

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from evolution_manager.report.discovery import load_ibug
+from evolution_manager.report.files import naming
 
 COLUMNS = ("label", "kind", "n", "success_rate", "traj_astar_mean", "traj_astar_median", "source")
 BUG_ORDER = ("wf", "com", "com1", "bug2", "alg1", "alg2", "ibug2")
@@ -101,7 +102,8 @@ def scatter(rows: Sequence[dict[str, Any]], png: Path) -> Path:
     fig.suptitle("bug algorithms (circles), I-Bug 2 (square), evolved genomes (triangles)", fontsize=9)
     fig.tight_layout()
     png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png)
+    with naming(png):
+        fig.savefig(png)
     return png
 
 
@@ -109,10 +111,11 @@ def write_comparison(rows: Sequence[dict[str, Any]], out_dir: Path, *, render: b
     """bug_zoo.csv, bug_zoo.md and (with `render`) bug_zoo.png in out_dir."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "bug_zoo.csv").open("w", newline="") as handle:
+    with naming(out / "bug_zoo.csv"), (out / "bug_zoo.csv").open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=COLUMNS)
         writer.writeheader()
         writer.writerows({k: r[k] for k in COLUMNS} for r in rows)
-    (out / "bug_zoo.md").write_text(markdown(rows))
+    with naming(out / "bug_zoo.md"):
+        (out / "bug_zoo.md").write_text(markdown(rows))
     files = [out / "bug_zoo.csv", out / "bug_zoo.md"]
     return files + [scatter(rows, out / "bug_zoo.png")] if render else files

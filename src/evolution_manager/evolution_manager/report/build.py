@@ -49,6 +49,7 @@ from evolution_manager.report.discovery import (
     load_ibug,
     printable,
 )
+from evolution_manager.report.files import naming
 from evolution_manager.report.page import H2, Block, Figure, Para, Pre, TableBlock, write_html, write_markdown
 from evolution_manager.report.provenance import commands, neat_configs, version
 from evolution_manager.report.series import by_method, test_success
@@ -148,7 +149,8 @@ def _replace_output(out: Path, new: Path) -> None:
 def _write_marker(out: Path) -> None:
     """MARKER, listing every file of the finished report (all that a later report may replace)."""
     names = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
-    (out / MARKER).write_text("\n".join([MARKER_HEAD, *names]) + "\n", encoding="utf-8")
+    with naming(out / MARKER):
+        (out / MARKER).write_text("\n".join([MARKER_HEAD, *names]) + "\n", encoding="utf-8")
 
 
 def _incomplete_note(runs: list[RunData]) -> str:
@@ -480,17 +482,14 @@ def _copy_best_genomes(runs: list[RunData], out: Path) -> list[Path]:
         if source is not None:
             target.mkdir(exist_ok=True)
             path = target / f"{slug(run.name.replace('/', '__'))}_best.json"
-            shutil.copyfile(source, path)
+            with naming(path):
+                shutil.copyfile(source, path)
             written.append(path)
     if written:
-        (target / "README.json").write_text(
-            json.dumps(
-                {
-                    "what": "the all-time best genome (training fitness) of each run, neatnav genome JSON",
-                    "files": [p.name for p in written],
-                },
-                indent=1,
-            )
-            + "\n"
-        )
+        about = {
+            "what": "the all-time best genome (training fitness) of each run, neatnav genome JSON",
+            "files": [p.name for p in written],
+        }
+        with naming(target / "README.json"):
+            (target / "README.json").write_text(json.dumps(about, indent=1) + "\n")
     return written

@@ -14,6 +14,7 @@ import numpy as np
 
 from evolution_manager.report.controllers import Controller
 from evolution_manager.report.discovery import RunData
+from evolution_manager.report.files import naming
 from evolution_manager.report.series import band, by_method, quartiles
 from evolution_manager.report.tables import beats, write_csv
 
@@ -46,7 +47,8 @@ def _figure(width: float = 7.0, height: float = 4.5, ncols: int = 1) -> Any:
 
 def _save(figure: Any, path: Path, title: str, note: str) -> Path:
     figure.suptitle(title + (f"\n{note}" if note else ""), fontsize=11 if not note else 10)
-    figure.savefig(path, dpi=100)
+    with naming(path):
+        figure.savefig(path, dpi=100)
     return path
 
 

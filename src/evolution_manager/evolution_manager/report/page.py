@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from evolution_manager.report.files import naming
 from evolution_manager.report.tables import Table, cell, markdown_table
 
 
@@ -120,7 +121,8 @@ def write_html(path: Path, title: str, blocks: list[Block]) -> Path:
             note = f"{html.escape(table.note)} " if table.note else ""
             parts.append(f'<p class="note">{note}Data: <a href="{table.name}.csv">{table.name}.csv</a></p>')
     parts.append("</body></html>")
-    path.write_text("\n".join(parts) + "\n", encoding="utf-8")
+    with naming(path):
+        path.write_text("\n".join(parts) + "\n", encoding="utf-8")
     return path
 
 
@@ -145,5 +147,6 @@ def write_markdown(path: Path, title: str, blocks: list[Block]) -> Path:
             parts.append(
                 (f"{table.note} " if table.note else "") + f"Data: [{table.name}.csv]({table.name}.csv)\n"
             )
-    path.write_text("\n".join(parts), encoding="utf-8")
+    with naming(path):
+        path.write_text("\n".join(parts), encoding="utf-8")
     return path

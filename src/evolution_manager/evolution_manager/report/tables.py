@@ -15,6 +15,7 @@ from typing import Any
 
 from evolution_manager.experiment.registry import get_experiment
 from evolution_manager.report.discovery import RunData, test_key
+from evolution_manager.report.files import naming
 from evolution_manager.report.series import quartiles
 from evolution_manager.report.stats import fisher_exact, mann_whitney_u, wilson_interval
 
@@ -48,7 +49,7 @@ def beats(test: dict[str, Any], ibug: dict[str, Any], metrics: int) -> bool:
 
 def write_csv(path: Path, header: list[str], rows: list[list[Any]]) -> None:
     """A CSV file with a header row."""
-    with open(path, "w", newline="", encoding="utf-8") as handle:
+    with naming(path), open(path, "w", newline="", encoding="utf-8") as handle:
         writer = csv.writer(handle)
         writer.writerow(header)
         writer.writerows(rows)

@@ -156,6 +156,7 @@ class EpisodeWatcher(Node):
         # What every status of our simulator carries: the environment's name and (once reset) the episode.
         self.env_name = env_name
         self.episode: int | None = None
+        self.simulator: str | None = None  # our simulator's instance, from its reset answer
         self.foreign: str | None = None  # the first status seen of another simulator
         self.recorder = recorder
         self.status: dict[str, Any] | None = None
@@ -320,7 +321,7 @@ class EpisodeWatcher(Node):
         (check_alone then raises). An earlier episode is a stale one of ours, still in flight."""
         theirs = [
             f"{key} {status[key]!r}"
-            for key, ours in (("env", self.env_name), ("robot", self.robot))
+            for key, ours in (("simulator", self.simulator), ("env", self.env_name), ("robot", self.robot))
             if ours is not None and status[key] != ours
         ]
         if self.episode is not None and int(status["episode"]) > self.episode:
@@ -405,6 +406,7 @@ def watch_episode(
         answer = future.result() if future.done() else None
         if answer is not None and answer.success:
             node.episode = int(answer.episode)  # every later status of ours carries it
+            node.simulator = str(answer.simulator) or None  # and our simulator's instance
         started = time.monotonic()
         deadline = started + timeout_s
         timed_out = False

@@ -30,6 +30,8 @@ on `recorded_tick`) nothing is waited for.
 from __future__ import annotations
 
 import math
+import os
+import socket
 from pathlib import Path
 from typing import Any
 
@@ -113,6 +115,9 @@ class SimulatorNode(Node):
         self.state: engine.RobotState | None = None
         self.obs: engine.Observation | None = None
         self.episode = -1
+        # This simulator's instance in every status and reset answer: a client on a shared domain tells
+        # its simulator's messages from another's even on the same maze and episode number.
+        self.instance = f"{self.get_fully_qualified_name()}@{socket.gethostname()}:{os.getpid()}"
         self.command = np.zeros((1, 2), dtype=np.float64)
         self.rejected = 0
         self._frame: list[tuple[Any, Any]] = []
@@ -216,7 +221,7 @@ class SimulatorNode(Node):
 
     def _on_reset(self, request: ResetEpisode.Request, response: ResetEpisode.Response) -> Any:
         self.start_episode()
-        response.success, response.episode = True, self.episode
+        response.success, response.episode, response.simulator = True, self.episode, self.instance
         response.message = f"episode {self.episode} started in {self.env.name}"
         return response
 
@@ -335,6 +340,7 @@ class SimulatorNode(Node):
             distance_m=float(math.hypot(goal[0] - x, goal[1] - y)),
             env=self.env.name,
             sensors=self.sensors_name,
+            simulator=self.instance,
             range_cm=float(obs.range_cm[0]),
             bearing=float(obs.bearing[0]),
             x=x,
