@@ -64,7 +64,7 @@ def test_defaults_and_required_options_are_shown(capsys: pytest.CaptureFixture[s
     assert main(["campaign", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert "--runs N seeds per method (default: 20)" in text
-    assert "or no-bearing (required)" in text  # --experiment
+    assert "or no-bearing (required unless --status)" in text  # --experiment
     assert main(["evolve", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())
     assert "a new run (required unless --resume DIR):" in text

@@ -88,8 +88,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--distances",
         choices=DISTANCES,
         default="batch",
-        help="the follower's stateful d_ref (bug-zoo-facts A1): 'batch' = 0.4 m, a long batch in one process "
-        "(default); 'fresh-process' = 0.5 m until the run's first leave, hit threshold from 0.5 m",
+        help="the follower's stateful d_ref (kept across episodes, as in the study's code): 'batch' = 0.4 m, "
+        "a long batch in one process (default); 'fresh-process' = 0.5 m until the run's first leave, hit "
+        "threshold from 0.5 m",
     )
     parser.add_argument(
         "--variant",
