@@ -43,19 +43,23 @@ demo: venv
 	$(VENV)/bin/neatnav demo --out demo_out
 
 # The committed replication (results/): a bearing campaign and a no-bearing campaign of both methods, then
-# the report. The default size finishes in about 40 minutes on a 2-core machine; the paper's size is
-# RESULTS_RUNS=20 RESULTS_GENERATIONS=1000 RESULTS_NB_RUNS=20 RESULTS_NB_GENERATIONS=5000 (README).
+# the report. The defaults are the size results/ was made at (3 runs x 20 generations bearing, tests every 5;
+# 3 x 50 no-bearing), so `make results` remakes what is committed (same seeds, deterministic); about 25
+# minutes of both cores. The paper's size is RESULTS_RUNS=20 RESULTS_GENERATIONS=1000 RESULTS_TEST_EVERY=25
+# RESULTS_NB_RUNS=10 RESULTS_NB_GENERATIONS=5000 (`make results-full` runs exactly that, resumable).
 # The campaigns live in $(RESULTS_RUNS_DIR) (ignored by git; re-running resumes or extends them).
-RESULTS_RUNS ?= 4
-RESULTS_GENERATIONS ?= 60
+RESULTS_RUNS ?= 3
+RESULTS_GENERATIONS ?= 20
+RESULTS_TEST_EVERY ?= 5
 RESULTS_NB_RUNS ?= 3
-RESULTS_NB_GENERATIONS ?= 300
-RESULTS_TEST_EVERY ?= 25
+RESULTS_NB_GENERATIONS ?= 50
+RESULTS_NB_TEST_EVERY ?= 25
+RESULTS_NICE ?= 10
 RESULTS_RUNS_DIR ?= runs/results
 RESULTS_OUT ?= results
 results: venv
-	$(VENV)/bin/neatnav campaign --experiment bearing --runs $(RESULTS_RUNS) --generations $(RESULTS_GENERATIONS) --test-every $(RESULTS_TEST_EVERY) --out $(RESULTS_RUNS_DIR)/bearing
-	$(VENV)/bin/neatnav campaign --experiment no-bearing --runs $(RESULTS_NB_RUNS) --generations $(RESULTS_NB_GENERATIONS) --out $(RESULTS_RUNS_DIR)/no-bearing
+	nice -n $(RESULTS_NICE) $(VENV)/bin/neatnav campaign --experiment bearing --runs $(RESULTS_RUNS) --generations $(RESULTS_GENERATIONS) --test-every $(RESULTS_TEST_EVERY) --out $(RESULTS_RUNS_DIR)/bearing
+	nice -n $(RESULTS_NICE) $(VENV)/bin/neatnav campaign --experiment no-bearing --runs $(RESULTS_NB_RUNS) --generations $(RESULTS_NB_GENERATIONS) --test-every $(RESULTS_NB_TEST_EVERY) --out $(RESULTS_RUNS_DIR)/no-bearing
 	$(VENV)/bin/neatnav report $(RESULTS_RUNS_DIR) --out $(RESULTS_OUT) --paper-genomes ../shared/genomes/bearing_neat_gru
 
 # The paper's campaigns at the paper's size (issue 20): 20 bearing runs per method x 1000 generations (tests
@@ -98,7 +102,7 @@ bench-sim bench-network bench-evolve bench-ros: bench-%: venv
 
 # The paper's I-Bug 2 experiment on the 209 test mazes of ../shared (about 10 s).
 ibug209: venv
-	$(VENV)/bin/neatnav ibug --envs ../shared/datasets/kim209/envs --out runs/ibug209
+	$(VENV)/bin/neatnav ibug --envs ../shared/datasets/kim209/envs --out runs/ibug209 --overwrite
 
 clean:
 	rm -rf $(VENV) demo_out .pytest_cache

@@ -33,8 +33,10 @@ RUN source /opt/ros/jazzy/setup.bash \
     && cd ros2_ws \
     && colcon build --symlink-install --event-handlers console_direct+
 
-# Defaults: I-Bug on the paper's third test environment, lockstep; override ENV_FILE / CONTROLLER / GENOME.
+# Defaults: I-Bug on the paper's third test environment, 10x real time; override ENV_FILE / CONTROLLER /
+# GENOME. `exec`: ros2 launch replaces the shell, so the SIGINT of `docker stop`-like signals and of Ctrl-C
+# (`docker run -it`, best with --init) reaches it and it stops the nodes cleanly (docker/check.sh).
 ENV ENV_FILE=/shared/datasets/kim209/envs/rand_env_3.png CONTROLLER=ibug GENOME=""
 CMD source /opt/ros/jazzy/setup.bash && source /neatnav/ros2_ws/install/setup.bash \
-    && ros2 launch evolution_manager episode.launch.py env:="${ENV_FILE}" controller:="${CONTROLLER}" \
+    && exec ros2 launch evolution_manager episode.launch.py env:="${ENV_FILE}" controller:="${CONTROLLER}" \
        genome:="${GENOME}" lockstep:=false real_time_factor:=10.0

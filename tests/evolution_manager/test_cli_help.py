@@ -72,7 +72,8 @@ def test_defaults_and_required_options_are_shown(capsys: pytest.CaptureFixture[s
     # Units are in the names of the options that could be read either way.
     assert "--time-limit-s" in text
     assert main(["launch", "--help"]) == 0
-    assert "--time-limit-ticks" in capsys.readouterr().out
+    launch = capsys.readouterr().out
+    assert "--time-limit-s" in launch and "--time-limit-ticks" not in launch  # one unit (seconds) everywhere
 
 
 def test_version(capsys: pytest.CaptureFixture[str]) -> None:

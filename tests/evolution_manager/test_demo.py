@@ -42,6 +42,18 @@ def test_demo_without_kim_generates_envs_and_reports(tmp_path: Path, monkeypatch
     demo = (out / "report" / "demo.md").read_text()
     assert "| I-Bug 2 (neatnav) |" in demo and "| neat-gru best (run/" in demo and "results/" in demo
     assert "| paper genome" not in demo
+    # every row says on how many mazes it was scored; the selection on the test set is said plainly
+    assert "| I-Bug 2 (neatnav) | 3 |" in demo and "| controller | mazes |" in demo
+    best = re.search(r"\| neat-gru best \(run/(g\d+_r\d+)\) \| 3 \|", demo)
+    assert best is not None and "'neat-gru best' is selected on the test set" in demo
+    # the genome the table calls best is the report's genomes/run_best.json, and the page names it
+    assert "That genome is genomes/run_best.json" in demo
+    tested = out / "run" / "genomes" / "tested" / f"{best.group(1)}.json"
+    assert (out / "report" / "genomes" / "run_best.json").read_bytes() == tested.read_bytes()
+    assert (
+        "Size of this report: bearing 1 run per method × 2 generations"
+        in (out / "report" / "index.html").read_text()
+    )
     images = re.findall(r"\]\(([^)]+\.png)\)", demo)
     assert "head_to_head.png" in images and all((out / "report" / i).exists() for i in images)
     # A second demo replaces its own output; a foreign directory is refused.

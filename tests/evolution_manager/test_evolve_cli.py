@@ -73,8 +73,8 @@ def test_killed_run_resumes_identically_on_another_backend(tmp_path: Path) -> No
 
 
 def test_cli_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["evolve", "--experiment", "bearing", "--method", "neat", "--out", str(tmp_path / "a")]) == 2
-    assert "missing option(s): --seed" in capsys.readouterr().err
+    assert main(["evolve", "--experiment", "bearing", "--method", "neat"]) == 2
+    assert "missing option(s): --out" in capsys.readouterr().err
     assert main(["evolve", "--resume", str(tmp_path / "nothing")]) == 2
     assert "does not exist" in capsys.readouterr().err
     (tmp_path / "bad").mkdir()

@@ -239,11 +239,33 @@ def test_report_end_to_end_on_a_tiny_campaign(tmp_path: Path, genomes_dir: Path)
     solved = [r["method"] for r in _rows(out / "solved_no-bearing.csv")]
     assert solved[:2] == ["neat", "neat-gru"] and solved[2].startswith("Fisher")
     assert len(list((out / "genomes").glob("*_best.json"))) == 8
+    # each tested run's <run>_best.json is its best tested genome (what the tables call its best)
+    for run in _rows(out / "runs.csv")[:4]:
+        tests = _rows(runs / run["run"] / "test_evals.csv")
+        top = max(tests, key=lambda t: (float(t["success_rate"]), -float(t["traj_astar_mean"])))
+        best = out / "genomes" / f"{run['run'].replace('/', '__')}_best.json"
+        assert best.read_bytes() == (runs / run["run"] / top["genome_file"]).read_bytes()
+    # the paper's claims beside this report's, and the GRU nodes of every best genome and paper genome
+    claims = _rows(out / "paper_vs_report.csv")
+    assert len(claims) == 4 + 2 + 2 + 1 and all(r["this report"] != "not run" for r in claims)
+    assert claims[-1]["the paper"].startswith("195/209 = 93.3 %")
+    ibug = _rows(out / "controllers.csv")[0]
+    assert claims[-1]["this report"].startswith(f"{ibug['successes']}/{ibug['mazes']} = ")
+    gru = {(r["experiment"], r["method"]): r for r in _rows(out / "gru_nodes.csv")}
+    assert gru[("bearing", "paper genomes")]["best genomes"] == "5"
+    assert gru[("bearing", "paper genomes")]["with a GRU node"] == "5"
+    assert (
+        gru[("bearing", "neat")]["with a GRU node"] == gru[("no-bearing", "neat")]["with a GRU node"] == "0"
+    )
     # the page shows every figure and names what made it; summary.md links the same images
     page = (out / "index.html").read_text()
     images = set(re.findall(r'<img src="([^"]+)"', page))
     assert {f for f in FIGURES} <= images and all((out / image).exists() for image in images)
     assert "neatnav campaign --experiment bearing" in page and "neatnav report" in page
     assert "neatnav 0." in page  # the version
+    assert (
+        "Size of this report: bearing 2 runs per method × 3 generations (the paper: 20 × 1000); no-bearing"
+        in page
+    )
     markdown = (out / "summary.md").read_text()
     assert set(re.findall(r"\]\(([^)]+\.png)\)", markdown)) == images

@@ -1,9 +1,11 @@
-"""The report's statistics against values computed by hand (the arithmetic is in each test's comments)."""
+"""The report's statistics (scipy.stats calls) against values computed by hand (the arithmetic is in each
+test's comments)."""
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from evolution_manager.report import stats
 from evolution_manager.report.stats import fisher_exact, mann_whitney_u, wilson_interval
@@ -68,3 +70,45 @@ def test_wilson_interval() -> None:
     assert wilson_interval(0, 0) == (0.0, 1.0)
     with pytest.raises(ValueError, match="0 <= k <= n"):
         wilson_interval(5, 4)
+
+
+def test_tied_samples_match_scipys_exact_permutation_test() -> None:
+    # Ties, where scipy's exact U test does not apply: the counted permutation distribution equals
+    # scipy.stats.permutation_test enumerating every split, with the statistic |U - n1 n2 / 2|.
+    from scipy.stats import mannwhitneyu, permutation_test
+
+    rng = np.random.default_rng(7)
+    for _ in range(12):
+        n1, n2 = (int(v) for v in rng.integers(2, 6, size=2))
+        x, y = rng.integers(0, 3, n1).astype(float), rng.integers(0, 3, n2).astype(float)
+        if len(np.unique(np.concatenate([x, y]))) in (1, n1 + n2):
+            continue  # no ties, or no evidence at all: other paths
+
+        def distance(a: np.ndarray, b: np.ndarray, axis: int) -> np.ndarray:
+            u = mannwhitneyu(a, b, axis=axis, method="asymptotic").statistic
+            return np.abs(u - a.shape[axis] * b.shape[axis] / 2)
+
+        reference = permutation_test(
+            (x, y), distance, permutation_type="independent", alternative="greater", n_resamples=np.inf
+        )
+        result = mann_whitney_u(x, y)
+        assert result.method == "exact" and result.p_value == pytest.approx(reference.pvalue, abs=1e-12)
+
+
+def test_the_calls_agree_with_the_exact_formulas() -> None:
+    # The hand-computed definitions of the module docstring, on a grid: scipy's Fisher p and Wilson bounds.
+    for a, b, c, d in [(0, 3, 3, 0), (2, 1, 0, 3), (5, 0, 1, 4), (3, 3, 3, 3), (0, 20, 3, 17)]:
+        row1, row2, col1 = a + b, c + d, a + c
+        weights = [
+            math.comb(row1, x) * math.comb(row2, col1 - x)
+            for x in range(max(0, col1 - row2), min(row1, col1) + 1)
+        ]
+        observed = math.comb(row1, a) * math.comb(row2, c)
+        exact = sum(w for w in weights if w <= observed) / sum(weights)
+        assert fisher_exact([[a, b], [c, d]]) == pytest.approx(exact, abs=1e-14)
+    z = stats.Z_95
+    for k, n in [(1, 3), (2, 3), (7, 20), (19, 20)]:
+        p, denominator = k / n, 1 + z * z / n
+        centre = (p + z * z / (2 * n)) / denominator
+        half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
+        assert wilson_interval(k, n) == pytest.approx((centre - half, centre + half), abs=1e-14)

@@ -12,10 +12,12 @@ The `neatnav` application package (CLI, demo, benchmarks) sits above it.
 Public names (imported on first use): `make_task(experiment, seed)` (the paper's bearing / no-bearing
 training task), `make_evaluator(backend, workers)` (in-process, processes or ROS workers), `evolve(fitness,
 generations=..., seed=...)` (a search on your own fitness function, neat-python style; see
-evolution_manager.api) with `EvolveResult`, and the reporters `StdoutReporter` and `StatisticsReporter`;
+evolution_manager.api) with `EvolveResult`, the reporters `StdoutReporter` and `StatisticsReporter`,
+`Checkpointer` / `restore_checkpoint` (save and continue an `evolve` search, JSON) and `ParallelEvaluator`
+(a per-genome `eval_genome(genome, config)` over processes or Ray);
 for new experiments and objectives: `Experiment`, `get_experiment`, `register_experiment`, `Evaluation`
 (what `Evaluator.evaluate` returns) and `Objective` (docs/interfaces.md has a worked example of each).
-The Gymnasium environments register on `import evolution_manager.gym`.
+The Gymnasium environments register on `import evolution_manager.gym` (or `import neatnav`).
 """
 
 from footbot_sim.lazy_exports import lazy_exports as _lazy_exports
@@ -27,6 +29,9 @@ _EXPORTS = {
     "EvolveResult": "evolution_manager.api",
     "StatisticsReporter": "evolution_manager.api",
     "StdoutReporter": "evolution_manager.run.reporters",
+    "Checkpointer": "evolution_manager.checkpointer",
+    "restore_checkpoint": "evolution_manager.checkpointer",
+    "ParallelEvaluator": "evolution_manager.evaluation.parallel",
     "Experiment": "evolution_manager.experiment.base",
     "get_experiment": "evolution_manager.experiment.registry",
     "register_experiment": "evolution_manager.experiment.registry",

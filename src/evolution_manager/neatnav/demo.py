@@ -4,7 +4,9 @@
    the first test environments (kim209 from ../shared when present, else freshly generated ones);
 2. the report (evolution_manager.report) in DIR/report: the run's best genome, I-Bug 2 and, with
    ../shared, the authors' NEAT-GRU winners (labelled "paper genome") on the same test environments
-   (300 s, 1 m radius), every figure and table, and demo.md with the comparison table.
+   (300 s, 1 m radius), every figure and table, and demo.md with the comparison table (every row with
+   its maze count; the best genome is selected on those same test mazes, which demo.md says, and it is
+   the report's genomes/run_best.json).
 """
 
 from __future__ import annotations
@@ -70,6 +72,29 @@ def full_run_note(paper: bool) -> str:
     )
 
 
+def selection_note(n_test: int) -> str:
+    """How the demo's 'best' genome is chosen, said plainly: on the same mazes it is scored on."""
+    return (
+        f"'neat-gru best' is selected on the test set: of the genomes tested during the run, the one with "
+        f"the most successes on these {n_test} test mazes, then scored on the same {n_test} mazes, so its "
+        "row is optimistic (a fair score needs mazes it was not chosen on: `neatnav evaluate` on others). "
+        "The paper's I-Bug row is its published figure on all 209 mazes (ARGoS), the other rows ran here."
+    )
+
+
+def best_genome_note(report: Path, run_name: str) -> str:
+    """Which file of the report is the table's 'best' genome (genomes/<run>_best.json; the run's best by
+    training fitness beside it when that is another genome)."""
+    best = report / "genomes" / f"{run_name}_best.json"
+    training = report / "genomes" / f"{run_name}_best_training.json"
+    if not best.is_file():
+        return "The run has no best genome file."
+    text = f"That genome is {best.relative_to(report).as_posix()}"
+    if training.is_file():
+        text += f"; the run's best by training fitness is {training.relative_to(report).as_posix()}"
+    return text + "."
+
+
 DEMO_FIGURES = (  # report figures that demo.md shows (file, alt text)
     ("test_success_bearing.png", "test success per test generation"),
     ("traj_astar_box.png", "traj/A* per controller over successes"),
@@ -79,13 +104,13 @@ DEMO_FIGURES = (  # report figures that demo.md shows (file, alt text)
 
 
 def demo_table(controllers_csv: Path) -> str:
-    """The demo's table (Markdown) from the report's controllers.csv."""
+    """The demo's table (Markdown) from the report's controllers.csv, every row with its maze count."""
     import csv
 
     lines = [
-        "| controller | success | traj/A* mean (all episodes) | traj/A* median (all episodes) | "
+        "| controller | mazes | success | traj/A* mean (all episodes) | traj/A* median (all episodes) | "
         "traj/A* mean (successes) |",
-        "|---|---|---|---|---|",
+        "|---|---|---|---|---|---|",
     ]
     with open(controllers_csv, newline="", encoding="utf-8") as handle:
         for row in csv.DictReader(handle):
@@ -95,7 +120,8 @@ def demo_table(controllers_csv: Path) -> str:
                 row["traj/A* mean, successes only"],
             ]
             cells = [f"{float(v):.4f}" if v not in ("", "nan") else "-" for v in values]
-            lines.append(f"| {row['controller']} | {float(row['success %']):.1f} % | {' | '.join(cells)} |")
+            success = f"{float(row['success %']):.1f} %"
+            lines.append(f"| {row['controller']} | {row['mazes']} | {success} | {' | '.join(cells)} |")
     return "\n".join(lines) + "\n"
 
 
@@ -143,20 +169,23 @@ def run_demo(out: Path, settings: DemoSettings) -> None:
         + (", the authors' NEAT-GRU winners (labelled 'paper genome')" if paper else "")
         + f" and I-Bug 2 on the same {settings.n_test} test mazes.",
         full_run_note(paper is not None),
+        selection_note(settings.n_test),
     ]
     build_report(run_dir, out / "report", test_envs=test_dir, render_envs=4, paper_genomes=paper, intro=intro)
     table = demo_table(out / "report" / "controllers.csv")
     report = out / "report"
+    best = best_genome_note(report, "run")
     figures = [(name, caption) for name, caption in DEMO_FIGURES if (report / name).exists()]
     figures += [
         (p.relative_to(report).as_posix(), f"trajectories: {p.parent.name.replace('_', ' ')}")
         for p in sorted(report.glob("renders/*/grid.png"))
     ]
     (report / "demo.md").write_text(
-        f"# neatnav demo\n\n{intro[0]}\n\n{table}\n{intro[1]}\n\n"
+        f"# neatnav demo\n\n{intro[0]}\n\n{table}\n{intro[2]} {best}\n\n{intro[1]}\n\n"
         + "".join(f"![{caption}]({name})\n\n" for name, caption in figures)
         + "Every figure and table: [index.html](index.html) ([summary.md](summary.md)).\n"
     )
     print(table)
+    print(f"{intro[2]} {best}")
     print(intro[1])
     print(f"demo finished in {time.perf_counter() - started:.0f} s; see {out / 'report'}")

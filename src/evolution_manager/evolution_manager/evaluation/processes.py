@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 from evolution_manager.evaluation.chunked import ChunkedEvaluator
-from evolution_manager.evaluation.lifeline import die_with_parent
+from evolution_manager.evaluation.lifeline import spawn_pool
 from evolution_manager.evaluation.work import run_work
 
 
@@ -24,13 +23,7 @@ class ProcessEvaluator(ChunkedEvaluator):
 
     def _submit(self, requests: list[dict[str, Any]]) -> Callable[[], list[dict[str, Any]]]:
         if self._pool is None:
-            # spawn: no forked copy of the parent's numba/threads state, same behaviour on every OS.
-            self._pool = ProcessPoolExecutor(
-                max_workers=self.workers,
-                mp_context=multiprocessing.get_context("spawn"),
-                initializer=die_with_parent,  # no orphans when this process is killed
-                initargs=(os.getpid(),),
-            )
+            self._pool = spawn_pool(self.workers)
         futures = [self._pool.submit(run_work, request) for request in requests]
         return lambda: [future.result() for future in futures]
 

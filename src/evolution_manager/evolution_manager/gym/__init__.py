@@ -11,7 +11,9 @@
 - `neatnav/FootbotMaze-v0`: the bearing task (goal range and bearing, 12 proximity rays of 0.1 m);
 - `neatnav/FootbotArena-v0`: the no-bearing task (goal range only, the empty 10 m arena).
 Observation, action, reward and episode end are documented in `evolution_manager.gym.core` and
-docs/guide.md. Gymnasium 1.x loads no plugin entry points, so registration happens on this import.
+docs/guide.md. The single environments render `render_mode="rgb_array"` (`gym.render`; so
+`gymnasium.wrappers.RecordVideo` records them). Gymnasium 1.x loads no plugin entry points, so
+registration happens on this import (or on `import neatnav`).
 """
 
 from gymnasium.envs.registration import register, registry

@@ -1,14 +1,20 @@
 """The report of runs and campaigns: `build_report(root, out)` writes the paper's figures and tables.
 
-Into `out`: `index.html` (one self-contained page: every table and figure, the command lines and config
-that produced them, the neatnav version) and `summary.md` (the same, images linked); per figure a PNG and
+Into `out`: `index.html` (one self-contained page: under the title the report's size beside the paper's
+(report.paper), then every table and figure, the command lines and config that produced them, the neatnav
+version and the git tree of its code) and `summary.md` (the same, images linked); per figure a PNG and
 the CSV of its numbers; per table a CSV; `controllers/` (summary.json + per_env.csv of every controller
 on the test mazes), `renders/` (trajectory grids), `genomes/` (each run's best genome, JSON).
+
+At the top, the "paper vs this report" table: each claim of the paper beside this report's count, with
+Wilson intervals and what that many runs can show (report.paper). At the end, the GRU nodes of each run's
+best genome (and of the paper's genomes) and one row per run.
 
 Per experiment:
 - training fitness and species per generation (median and interquartile band over runs, per method);
 - bearing: test success per test generation (median, IQR; I-Bug as a line), the scatter plots of every
-  tested genome (2- and 3-metric winners coloured, a marker per method), the winners table (Fisher's exact
+  tested genome (a colour and marker per method, 2- and 3-metric winners highlighted, the paper's genomes
+  beside them), the winners table (Fisher's exact
   test, Wilson intervals), the test-success table (Mann–Whitney U), and on the runs' test mazes: I-Bug 2,
   each method's best genome and the paper's genomes (`paper_genomes`): the controllers table (over all
   episodes, the paper's convention, and over successes only), a box plot of traj/A* over successes and
@@ -50,12 +56,24 @@ from evolution_manager.report.discovery import (
     printable,
 )
 from evolution_manager.report.files import naming
-from evolution_manager.report.page import H2, Block, Figure, Para, Pre, TableBlock, write_html, write_markdown
+from evolution_manager.report.page import (
+    H2,
+    Banner,
+    Block,
+    Figure,
+    Para,
+    Pre,
+    TableBlock,
+    write_html,
+    write_markdown,
+)
+from evolution_manager.report.paper import PAPER_G8, PAPER_G89, Count, paper_table, size_banner
 from evolution_manager.report.provenance import commands, neat_configs, version
 from evolution_manager.report.series import by_method, test_success
 from evolution_manager.report.tables import (
     Table,
     controllers_table,
+    gru_table,
     runs_table,
     solved_table,
     test_success_table,
@@ -74,6 +92,7 @@ class _Writer:
         self.blocks: list[Block] = []
         self.files: list[Path] = []
         self.headlines: list[str] = []  # the key numbers, shown in "Summary" at the top
+        self.ibug: Count | None = None  # I-Bug's successes on the test mazes, when run here
 
     def figure(self, paths: list[Path], caption: str, note: str = "") -> None:
         """A figure block; `note` (incomplete runs it includes) goes in front of the caption too."""
@@ -222,6 +241,7 @@ def _write_report(
 ) -> list[Path]:
     started = time.perf_counter()
     w = _Writer(out)
+    w.blocks.append(Banner(size_banner(runs)))
     for line in intro or []:
         w.say(line)
     _provenance(w, root, runs, command)
@@ -242,7 +262,7 @@ def _write_report(
         w.figure(
             fig.fitness_figure(subset, experiment, out, note),
             "Training fitness (left: best genome of each generation; right: population mean), median over "
-            "runs with the interquartile band. The trial mazes are new every generation, so it is noisy.",
+            f"runs with the interquartile band. {training_caption(experiment)}",
             note,
         )
         w.figure(
@@ -263,8 +283,19 @@ def _write_report(
             _untested(w, subset, out, experiment, render_envs=render_envs)
     if bugs_dir is not None:
         _bug_zoo(w, out, Path(bugs_dir))
-    if w.headlines:
-        w.blocks[summary_at:summary_at] = [H2("Summary"), *(Para(line) for line in w.headlines)]
+    complete = [r for r in runs if r.complete]
+    groups = {
+        e: by_method([r for r in complete if r.config.experiment == e])
+        for e in sorted({r.config.experiment for r in runs})
+    }
+    claims = paper_table(groups, reference, w.ibug)
+    w.files.append(claims.write(out))
+    summary: list[Block] = [H2("Summary"), *(Para(line) for line in w.headlines), TableBlock(claims)]
+    w.blocks[summary_at:summary_at] = summary
+    best = _best_genomes(runs, paper_files)
+    if best:
+        w.blocks.append(H2("GRU nodes in the best genomes"))
+        w.table(gru_table({key: [(name, path) for name, path, _ in group] for key, group in best.items()}))
     w.blocks.append(H2("Every run"))
     w.table(runs_table(runs, reference))
     w.files += _copy_best_genomes(runs, out)
@@ -272,6 +303,41 @@ def _write_report(
     w.files.append(write_html(out / "index.html", TITLE, w.blocks))
     w.files.append(write_markdown(out / "summary.md", TITLE, w.blocks))
     return w.files
+
+
+def training_caption(experiment: str) -> str:
+    """What the training fitness of a generation is measured on, for the fitness caption."""
+    spec = get_experiment(experiment)
+    if spec.test_set:
+        return (
+            f"Every generation is trained on {spec.trials_per_generation} {spec.trials_description} that "
+            "are new every generation, so the curves are noisy; the test success below is the signal that "
+            "matters."
+        )
+    return (
+        f"Every generation runs the same trials: one arena, {spec.trials_description} "
+        f"({spec.trials_per_generation} trials), so a genome's fitness does not change between "
+        "generations."
+    )
+
+
+def _best_genomes(
+    runs: list[RunData], paper_files: list[Path]
+) -> dict[tuple[str, str], list[tuple[str, Path, str]]]:
+    """{(experiment, method): [(run name, the genome the report calls the run's best, how it was chosen)]},
+    and the paper's genome files under (bearing, "paper genomes")."""
+    best: dict[tuple[str, str], list[tuple[str, Path, str]]] = {}
+    for run in runs:
+        path = best_genome_path([run])
+        if path is not None:
+            chosen = (
+                "best tested genome" if run.tests and path != run.best_file else "best by training fitness"
+            )
+            best.setdefault(run.key, []).append((run.name, path, chosen))
+    if paper_files and any(get_experiment(e).test_set for e, _ in best):
+        experiment = next(e for e, _ in sorted(best) if get_experiment(e).test_set)
+        best[(experiment, "paper genomes")] = [(p.stem, p, "the authors' genome") for p in paper_files]
+    return dict(sorted(best.items()))
 
 
 def _bug_zoo(w: _Writer, out: Path, bugs_dir: Path) -> None:
@@ -342,6 +408,7 @@ def _tested(
         )
         ibug = controllers[0]
         s = ibug.summary()
+        w.ibug = Count(int(s["n_success"]), int(s["n"]))
         reference = {
             "success_rate": s["success_rate"],
             "traj_astar_mean": s["traj_astar_mean"],
@@ -374,13 +441,33 @@ def _tested(
         winners = winners_table(by_method(complete), reference)
         w.table(winners)
         w.headlines += _tested_headlines(experiment, success_table, winners, reference)
+        paper_points = [
+            fig.PaperPoint(
+                c.label.removeprefix("paper genome "),
+                float(c.summary()["success_rate"]),
+                float(c.summary()["traj_astar_mean"]),
+                float(c.summary()["traj_astar_median"]),
+                True,
+            )
+            for c in controllers
+            if c.kind == "paper"
+        ] + [
+            fig.PaperPoint(g.name, g.successes / g.mazes, g.mean, g.median, False)
+            for g in (PAPER_G89, PAPER_G8)
+        ]
         mean_png, median_png = fig.scatter_figures(
-            {m: t for m, t in tests.items() if t}, reference, out, note
+            {m: t for m, t in tests.items() if t}, reference, out, note, paper_points
         )
         w.figure(
             [mean_png],
-            "The paper's scatter plot: every tested genome, success rate against traj/A* mean; green = "
-            "2-metric winners (beat I-Bug on success and mean), purple = 3-metric winners (median too).",
+            "The paper's scatter plot: every tested genome, success rate against traj/A* mean, each method "
+            f"in its colour ({fig.method_legend(list(tests))}); winners are drawn larger with a "
+            "green edge (2-metric: beat I-Bug on success and mean) or a purple one (3-metric: the median "
+            "too). Black crosses: the paper's genome files run here on the same mazes; open diamonds: the "
+            "paper's published G89 and G8 (ARGoS, 209 mazes). traj/A* = (path + 1 m) / A* over all mazes, "
+            "failures included with the path they drove: a point below 1 (the red line) is not shorter "
+            "than A*, it is a genome that stops or crashes early on most mazes (a low success rate and a "
+            "short path).",
             note,
         )
         w.figure([median_png], "The same against the traj/A* median.", note)
@@ -410,6 +497,10 @@ def _tested(
     return reference
 
 
+def _runs_text(n: int) -> str:
+    return f"{n} run" if n == 1 else f"{n} runs"
+
+
 def _tested_headlines(
     experiment: str, success: Table, winners: Table, reference: dict[str, Any]
 ) -> list[str]:
@@ -418,7 +509,11 @@ def _tested_headlines(
     methods = [h.removesuffix(" median %") for h in success.header if h.endswith(" median %")]
     if success.rows:
         last = success.rows[-1]
-        parts = [f"{m} {last[success.header.index(f'{m} median %')]:.1f} %" for m in methods]
+        parts = [
+            f"{m} {last[success.header.index(f'{m} median %')]:.1f} % "
+            f"({_runs_text(int(last[success.header.index(f'{m} runs')]))})"
+            for m in methods
+        ]
         p = f" (Mann–Whitney p = {last[-2]:.3g})" if "Mann–Whitney p (two-sided)" in success.header else ""
         lines.append(
             f"{experiment}, test success of the best tested genome at generation {last[0]}, median over "
@@ -474,21 +569,35 @@ def _networks(w: _Writer, runs: list[RunData], out: Path, experiment: str) -> No
 
 
 def _copy_best_genomes(runs: list[RunData], out: Path) -> list[Path]:
-    """Each run's all-time best genome (JSON) into out/genomes/<run>_best.json."""
+    """Each run's best genome (JSON) into out/genomes/<run>_best.json: the genome the report's tables call
+    the run's best (its best tested genome, else its best by training fitness); a tested run's best by
+    training fitness, when it is another genome, into <run>_best_training.json."""
     target = out / "genomes"
     written = []
+    files: dict[str, str] = {}
     for run in runs:
-        source = run.best_file  # a genome file inside the run (discovery.inside_run), never a link
-        if source is not None:
+        best = best_genome_path([run])  # genome files inside the run (discovery.inside_run), never links
+        base = slug(run.name.replace("/", "__"))
+        copies = []
+        if best is not None:
+            how = "best tested genome" if run.tests and best != run.best_file else "best by training fitness"
+            copies.append((best, f"{base}_best.json", how))
+        if run.best_file is not None and best is not None and run.best_file != best:
+            copies.append((run.best_file, f"{base}_best_training.json", "best by training fitness"))
+        for source, name, how in copies:
             target.mkdir(exist_ok=True)
-            path = target / f"{slug(run.name.replace('/', '__'))}_best.json"
+            path = target / name
             with naming(path):
                 shutil.copyfile(source, path)
             written.append(path)
+            files[name] = f"{run.name}: {how} ({printable(source.relative_to(run.path).as_posix())})"
     if written:
         about = {
-            "what": "the all-time best genome (training fitness) of each run, neatnav genome JSON",
-            "files": [p.name for p in written],
+            "what": "each run's best genome, neatnav genome JSON: <run>_best.json is the genome the report "
+            "calls the run's best (its best tested genome on the test mazes, else its best by training "
+            "fitness); <run>_best_training.json is a tested run's best by training fitness when that is "
+            "another genome",
+            "files": files,
         }
         with naming(target / "README.json"):
             (target / "README.json").write_text(json.dumps(about, indent=1) + "\n")

@@ -7,6 +7,7 @@ passes the list of incomplete runs a figure includes, so no figure hides half-fi
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,16 @@ from evolution_manager.report.tables import beats, write_csv
 
 METHOD_COLORS = {"neat": "tab:blue", "neat-gru": "tab:orange"}
 METHOD_MARKERS = {"neat": "o", "neat-gru": "^"}
-WINNER_COLORS = {0: "#b0b0b0", 2: "tab:green", 3: "tab:purple"}  # not a winner / 2-metric / 3-metric
+MARKER_NAMES = {"o": "circles", "^": "triangles", "s": "squares"}
+
+
+def method_legend(methods: Sequence[str]) -> str:
+    """'neat blue circles, neat-gru orange triangles': how the scatter plots draw each method."""
+    return ", ".join(
+        f"{m} {METHOD_COLORS.get(m, 'tab:gray').removeprefix('tab:')} "
+        f"{MARKER_NAMES[METHOD_MARKERS.get(m, 's')]}"
+        for m in methods
+    )
 
 
 def fitness_units(experiment: str) -> str:
@@ -28,6 +38,16 @@ def fitness_units(experiment: str) -> str:
     from evolution_manager.experiment.registry import get_experiment
 
     return get_experiment(experiment).fitness_units
+
+
+def trials_per_generation(experiment: str) -> str:
+    """What a generation's trials are: fresh mazes (bearing) or the same arena (no-bearing)."""
+    from evolution_manager.experiment.registry import get_experiment
+
+    spec = get_experiment(experiment)
+    if spec.test_set:
+        return f"{spec.trials_description}, new every generation"
+    return f"{spec.trials_description}, the same every generation"
 
 
 RATIO_LABEL = "trajectory length / A* length (ratio, 1 = A*)"
@@ -43,6 +63,13 @@ def _figure(width: float = 7.0, height: float = 4.5, ncols: int = 1) -> Any:
     figure = new_figure(1, ncols, panel_in=1.0)
     figure.set_size_inches(width, height)
     return figure
+
+
+def integer_generations(ax: Any) -> None:
+    """Generation axes show whole generations only."""
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
 
 
 def _save(figure: Any, path: Path, title: str, note: str) -> Path:
@@ -96,6 +123,7 @@ def fitness_figure(runs: list[RunData], experiment: str, out: Path, note: str = 
     mean_rows = _band_plot(right, runs, "mean")
     for ax, what in ((left, "best genome of the generation"), (right, "population mean")):
         ax.set_xlabel("generation")
+        integer_generations(ax)
         ax.set_ylabel(fitness_units(experiment))
         ax.set_title(what, fontsize=10)
         ax.grid(alpha=0.3)
@@ -103,7 +131,7 @@ def fitness_figure(runs: list[RunData], experiment: str, out: Path, note: str = 
     png = _save(
         figure,
         out / f"fitness_{experiment}.png",
-        f"{experiment}: training fitness per generation (fresh trial mazes every generation)",
+        f"{experiment}: training fitness per generation ({trials_per_generation(experiment)})",
         note,
     )
     csv_path = out / f"fitness_{experiment}.csv"
@@ -122,6 +150,7 @@ def species_figure(runs: list[RunData], experiment: str, out: Path, note: str = 
     ax = figure.subplots()
     rows = _band_plot(ax, runs, "species")
     ax.set_xlabel("generation")
+    integer_generations(ax)
     ax.set_ylabel("species (count)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -164,6 +193,7 @@ def max_so_far_figure(runs: list[RunData], out: Path, note: str, experiment: str
     solved_label = f"first generation solved ({n}/{n} trials)"
     ax.plot([], [], marker="*", ms=11, color="white", mec="k", ls="", label=solved_label)
     ax.set_xlabel("generation")
+    integer_generations(ax)
     ax.set_ylabel(fitness_units(experiment).replace("fitness", "maximum fitness so far"))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -209,6 +239,7 @@ def test_success_figure(
     ax.axhline(100 * rate, color="black", ls="--", lw=1.0, label=f"{label}: {100 * rate:.1f} %")
     gaps = sorted({b - a for a, b in zip(list(success), list(success)[1:], strict=False)})
     ax.set_xlabel(f"generation (a test every {gaps[0]} generations)" if gaps else "generation")
+    integer_generations(ax)
     ax.set_ylabel("success rate on the test mazes (%)")
     ax.set_ylim(-2, 102)
     ax.grid(alpha=0.3)
@@ -235,30 +266,79 @@ def winner_class(test: dict[str, str], reference: dict[str, Any]) -> int:
     return 3 if beats(test, reference, 3) else 2 if beats(test, reference, 2) else 0
 
 
+@dataclass(frozen=True)
+class PaperPoint:
+    """A genome of the paper on the scatter plots: `measured` ones ran on this report's test mazes (the
+    authors' genome files), the others are the paper's published figures (ARGoS)."""
+
+    label: str
+    success_rate: float  # 0..1
+    traj_astar_mean: float
+    traj_astar_median: float
+    measured: bool
+
+
+WINNER_EDGES = {2: "tab:green", 3: "tab:purple"}  # 2-metric / 3-metric winners: edge colour
+
+
 def scatter_figures(
-    tests: dict[str, list[dict[str, str]]], reference: dict[str, Any], out: Path, note: str = ""
+    tests: dict[str, list[dict[str, str]]],
+    reference: dict[str, Any],
+    out: Path,
+    note: str = "",
+    paper: Sequence[PaperPoint] = (),
 ) -> list[Path]:
-    """The paper's scatter plots: tested genomes, success vs traj/A* mean and vs median, I-Bug's lines."""
+    """The paper's scatter plots: tested genomes, success vs traj/A* mean and vs median, I-Bug's lines.
+
+    Each method has its colour and marker; winners are drawn larger with a green (2-metric) or purple
+    (3-metric) edge; the paper's genomes are black: filled when run here, open for its published figures.
+    """
     paths = []
     for metric, name in (("traj_astar_mean", "mean"), ("traj_astar_median", "median")):
-        figure = _figure(7, 5.2)
+        figure = _figure(7.5, 5.6)
         ax = figure.subplots()
         for method, rows in tests.items():
             marker = METHOD_MARKERS.get(method, "s")
+            color = METHOD_COLORS.get(method, "tab:gray")
             for cls, what in ((0, "not a winner"), (2, "2-metric winner"), (3, "3-metric winner")):
                 chosen = [t for t in rows if winner_class(t, reference) == cls]
                 if chosen:
                     ax.scatter(
                         [100 * float(t["success_rate"]) for t in chosen],
                         [float(t[metric]) for t in chosen],
-                        s=22 if cls else 12,
+                        s=70 if cls else 20,
                         marker=marker,
-                        color=WINNER_COLORS[cls],
-                        alpha=0.8 if cls else 0.5,
-                        edgecolors="k" if cls else "none",
-                        linewidths=0.4,
+                        color=color,
+                        alpha=0.95 if cls else 0.55,
+                        edgecolors=WINNER_EDGES.get(cls, "none"),
+                        linewidths=2.0 if cls else 0.0,
+                        zorder=3 if cls else 2,
                         label=f"{method} ({marker}), {what}: {len(chosen)}",
                     )
+        for measured, marker, what in ((True, "P", "run here"), (False, "D", "the paper's figures, ARGoS")):
+            points = [p for p in paper if p.measured == measured]
+            if not points:
+                continue
+            values = [getattr(p, metric) for p in points]
+            ax.scatter(
+                [100 * p.success_rate for p in points],
+                values,
+                s=60,
+                marker=marker,
+                facecolors="black" if measured else "none",
+                edgecolors="black",
+                linewidths=1.2,
+                zorder=4,
+                label=f"paper genomes ({what}): {', '.join(p.label for p in points)}",
+            )
+            for p, value in zip(points, values, strict=True):
+                ax.annotate(
+                    p.label,
+                    (100 * p.success_rate, value),
+                    xytext=(4, 3),
+                    textcoords="offset points",
+                    fontsize=7,
+                )
         ax.axvline(
             100 * reference["success_rate"],
             color="black",
@@ -268,10 +348,11 @@ def scatter_figures(
             f"{name} {reference[metric]:.3f}",
         )
         ax.axhline(reference[metric], color="black", ls=":", lw=1.0)
+        ax.axhline(1.0, color="tab:red", ls="-", lw=0.6, alpha=0.6, label="traj/A* = 1 (the A* path)")
         ax.set_xlabel("success rate on the test mazes (%)")
         ax.set_ylabel(f"traj/A* {name} over all test mazes (ratio)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
+        ax.legend(fontsize=6.5, loc="upper left")
         title = f"tested genomes against I-Bug: success vs traj/A* {name} (winners: lower right of the lines)"
         paths.append(_save(figure, out / f"test_vs_ibug_{name}.png", title, note))
     return paths

@@ -1,7 +1,8 @@
 """The report's pages: `index.html` (self-contained: inline CSS, images beside it, no script, no network)
 and `summary.md`, both written from one list of blocks so that they always hold the same content.
 
-Blocks: `H2(text)`, `Para(text)`, `Pre(text, summary)` (collapsed in HTML when `summary` is set),
+Blocks: `H2(text)`, `Para(text)`, `Banner(text)` (highlighted, under the title), `Pre(text, summary)`
+(collapsed in HTML when `summary` is set),
 `Figure(path, caption)` (path relative to the report directory) and `TableBlock(table, csv_name)`.
 """
 
@@ -32,6 +33,13 @@ class Para:
 
 
 @dataclass(frozen=True)
+class Banner:
+    """A highlighted paragraph under the title (the report's size beside the paper's)."""
+
+    text: str
+
+
+@dataclass(frozen=True)
 class Pre:
     """Preformatted text (commands, config files)."""
 
@@ -54,7 +62,7 @@ class TableBlock:
     table: Table
 
 
-Block = H2 | Para | Pre | Figure | TableBlock
+Block = H2 | Para | Banner | Pre | Figure | TableBlock
 
 STYLE = """
 body { font-family: sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em; color: #222; }
@@ -64,6 +72,7 @@ th, td { border: 1px solid #ccc; padding: 0.25em 0.5em; } th { background: #f0f0
 td.num { text-align: right; font-variant-numeric: tabular-nums; }
 figure { margin: 1em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption, .note { color: #555; font-size: 0.9em; }
+p.banner { background: #fff4d6; border: 1px solid #e0c060; padding: 0.6em; font-weight: bold; }
 pre { background: #f6f6f6; padding: 0.6em; overflow-x: auto; font-size: 0.8em; }
 """
 
@@ -102,6 +111,8 @@ def write_html(path: Path, title: str, blocks: list[Block]) -> Path:
             parts.append(f"<h2>{html.escape(block.text)}</h2>")
         elif isinstance(block, Para):
             parts.append(f"<p>{html.escape(block.text)}</p>")
+        elif isinstance(block, Banner):
+            parts.append(f'<p class="banner">{html.escape(block.text)}</p>')
         elif isinstance(block, Pre):
             pre = f"<pre>{html.escape(block.text)}</pre>"
             parts.append(
@@ -134,6 +145,8 @@ def write_markdown(path: Path, title: str, blocks: list[Block]) -> Path:
             parts.append(f"## {block.text}\n")
         elif isinstance(block, Para):
             parts.append(f"{block.text}\n")
+        elif isinstance(block, Banner):
+            parts.append(f"> **{block.text}**\n")
         elif isinstance(block, Pre):
             code = f"```\n{block.text.rstrip()}\n```\n"
             # GitHub-flavoured Markdown shows <details> collapsed, as index.html does

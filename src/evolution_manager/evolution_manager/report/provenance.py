@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 from pathlib import Path
+from typing import Any
 
 from evolution_manager.report.discovery import RunData
 from evolution_manager.run.campaign import CampaignSpec
@@ -23,7 +24,13 @@ CAMPAIGN_OPTIONS = (
 
 
 def version() -> str:
-    """'neatnav 0.1.0 (git abc1234, uncommitted changes)' as far as it can be told."""
+    """'neatnav 0.1.0 (git abc1234)' when the code (src/) is the commit's, else the tree hash of the code.
+
+    A report is usually committed together with the code that made it, so at writing time the code is
+    not committed yet. The stamp then gives the git tree hash of src/ as it is on disk (tracked and
+    untracked files that git does not ignore): `git rev-parse COMMIT:src` prints the same hash for the
+    commit that holds this code, whichever it is.
+    """
     from importlib.metadata import PackageNotFoundError
     from importlib.metadata import version as package_version
 
@@ -33,23 +40,61 @@ def version() -> str:
         text = "neatnav (version unknown: not installed)"
     repo = Path(__file__).resolve().parents[4]
     try:
-        commit = subprocess.run(
-            ["git", "-C", str(repo), "rev-parse", "--short", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        ).stdout.strip()
+        commit = _git(repo, "rev-parse", "--short", "HEAD")
+        committed = _git(repo, "rev-parse", "HEAD:src")
+        listed = _git(repo, "ls-files", "-z", "--cached", "--others", "--exclude-standard", "--", "src")
     except (OSError, subprocess.SubprocessError):
         return text
-    return f"{text} (git {commit}{', uncommitted changes' if dirty else ''})"
+    on_disk = source_tree_hash(repo, "src", [name for name in listed.split("\0") if name])
+    if on_disk == committed:
+        return f"{text} (git {commit}, src/ tree {on_disk[:10]})"
+    return (
+        f"{text} (code: src/ tree {on_disk[:10]}, on top of git {commit}; `git rev-parse COMMIT:src` gives "
+        "this hash for the commit that holds the code)"
+    )
+
+
+def _git(repo: Path, *args: str) -> str:
+    return subprocess.run(
+        ["git", "-C", str(repo), *args], capture_output=True, text=True, timeout=10, check=True
+    ).stdout.strip()
+
+
+def source_tree_hash(repo: Path, prefix: str, files: list[str]) -> str:
+    """The git tree hash (SHA-1) of directory `prefix` of `repo` holding `files` (paths relative to `repo`,
+    all under `prefix`), computed from the files on disk as git would store them; nothing is written."""
+    import hashlib
+    import os
+
+    def obj(kind: str, data: bytes) -> bytes:
+        return hashlib.sha1(f"{kind} {len(data)}\0".encode() + data, usedforsecurity=False).digest()
+
+    root: dict[str, Any] = {}
+    for name in files:
+        path = repo / name
+        if path.is_symlink():
+            entry = ("120000", obj("blob", os.readlink(path).encode()))
+        elif path.is_file():
+            executable = os.access(path, os.X_OK)
+            entry = ("100755" if executable else "100644", obj("blob", path.read_bytes()))
+        else:
+            continue  # a tracked file deleted on disk
+        node = root
+        parts = name.removeprefix(prefix.rstrip("/") + "/").split("/")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = entry
+
+    def tree(node: dict[str, Any]) -> bytes:
+        entries = []
+        for key, value in node.items():
+            if isinstance(value, dict):
+                entries.append((key + "/", b"40000 " + key.encode() + b"\0" + tree(value)))
+            else:
+                entries.append((key, value[0].encode() + b" " + key.encode() + b"\0" + value[1]))
+        return obj("tree", b"".join(data for _, data in sorted(entries, key=lambda e: e[0].encode())))
+
+    return tree(root).hex()
 
 
 def _value(value: object) -> str:

@@ -1,16 +1,19 @@
-"""Statistics of the report, implemented exactly (no scipy): Fisher's exact test, Mann–Whitney U, Wilson.
+"""Statistics of the report, from scipy.stats: Fisher's exact test, Mann–Whitney U, Wilson intervals.
 
 - `fisher_exact(table)`: two-sided p of a 2×2 table [[a, b], [c, d]] under the hypergeometric null (fixed
-  margins): the sum of the probabilities of every table no more likely than the observed one. The
-  probabilities are compared as exact integers (C(r1, x)·C(r2, c1 − x) over a common denominator), so
-  there is no floating-point tolerance to choose.
+  margins), `scipy.stats.fisher_exact`: the sum of the probabilities of every table no more likely than
+  the observed one.
 - `mann_whitney_u(x, y)`: U of `x` (the number of pairs with x > y, ties counting one half) and the
   two-sided p of the permutation null, P(|U − n1·n2/2| >= |u − n1·n2/2|) over every split of the pooled
-  values into groups of n1 and n2 (mid-ranks for ties, so ties are handled exactly). The permutation
-  distribution is counted up to `EXACT_MAX_N` pooled values (a dynamic programme over doubled rank
-  sums, exact integers below 2**53); beyond that the normal approximation with tie and continuity
-  corrections is used.
-- `wilson_interval(k, n)`: the Wilson score interval of a proportion (95 % by default).
+  values into groups of n1 and n2. Up to `EXACT_MAX_N` pooled values p is exact: without ties
+  `scipy.stats.mannwhitneyu(method="exact")`; with ties (mid-ranks), which scipy's exact method does not
+  correct for and its `permutation_test` can only enumerate for tiny samples, the permutation
+  distribution is counted here (a dynamic programme over doubled rank sums, exact integers below 2**53).
+  Beyond that: `mannwhitneyu(method="asymptotic")`, the normal approximation with tie and continuity
+  corrections.
+- `wilson_interval(k, n)`: the Wilson score interval of a proportion (95 % by default),
+  `scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`.
+tests/evolution_manager/test_report_stats.py checks each call against values computed by hand.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import stats as scipy_stats
 
 EXACT_MAX_N = 80  # pooled sample size up to which the U test's null distribution is counted exactly
 Z_95 = 1.959963984540054  # the 97.5 % quantile of the standard normal
@@ -30,15 +34,7 @@ def fisher_exact(table: Sequence[Sequence[int]]) -> float:
     (a, b), (c, d) = ((int(v) for v in row) for row in table)
     if min(a, b, c, d) < 0:
         raise ValueError(f"fisher_exact: counts must be >= 0, got {[[a, b], [c, d]]}")
-    row1, row2, col1 = a + b, c + d, a + c
-    low, high = max(0, col1 - row2), min(row1, col1)
-    # Numerators over the common denominator C(n, col1): exact integer comparisons.
-    weights = {x: math.comb(row1, x) * math.comb(row2, col1 - x) for x in range(low, high + 1)}
-    observed = weights[a]
-    total = sum(weights.values())
-    if total == 0:
-        return 1.0
-    return min(1.0, sum(w for w in weights.values() if w <= observed) / total)
+    return min(1.0, float(scipy_stats.fisher_exact([[a, b], [c, d]], alternative="two-sided").pvalue))
 
 
 @dataclass(frozen=True)
@@ -63,10 +59,12 @@ def mann_whitney_u(x: Sequence[float], y: Sequence[float]) -> UTest:
     doubled = _doubled_midranks(pooled)  # 2 × mid-rank: integers even with ties
     rank_sum2 = int(doubled[:n1].sum())
     u = rank_sum2 / 2 - n1 * (n1 + 1) / 2
-    centre = n1 * n2 / 2
     if len(np.unique(pooled)) == 1:
         return UTest(u, 1.0, "exact")  # every split gives the same U
-    if n1 + n2 <= EXACT_MAX_N:
+    if n1 + n2 <= EXACT_MAX_N and len(np.unique(pooled)) == n1 + n2:  # no ties: scipy's exact test
+        p = scipy_stats.mannwhitneyu(xs, ys, alternative="two-sided", method="exact").pvalue
+        return UTest(u, min(1.0, float(p)), "exact")
+    if n1 + n2 <= EXACT_MAX_N:  # ties: the permutation distribution of the mid-rank sums, counted
         counts = _rank_sum_counts(doubled, n1)  # counts[s] = number of subsets with doubled rank sum s
         sums = np.nonzero(counts)[0]
         # |U − centre| = |S − n1 (n + 1) / 2| for the rank sum S; compared in doubled (integer) units.
@@ -74,12 +72,10 @@ def mann_whitney_u(x: Sequence[float], y: Sequence[float]) -> UTest:
         extreme = np.abs(sums - s_centre2) >= abs(rank_sum2 - s_centre2)
         hits = float(counts[sums[extreme]].sum())
         return UTest(u, min(1.0, hits / math.comb(n1 + n2, n1)), "exact")
-    n = n1 + n2
-    _, tie_sizes = np.unique(pooled, return_counts=True)
-    tie_term = float((tie_sizes**3 - tie_sizes).sum()) / (n * (n - 1))
-    sigma = math.sqrt(n1 * n2 / 12 * ((n + 1) - tie_term))
-    z = max(0.0, abs(u - centre) - 0.5) / sigma
-    return UTest(u, min(1.0, math.erfc(z / math.sqrt(2))), "normal")
+    p = scipy_stats.mannwhitneyu(
+        xs, ys, alternative="two-sided", method="asymptotic", use_continuity=True
+    ).pvalue
+    return UTest(u, min(1.0, float(p)), "normal")
 
 
 def _doubled_midranks(values: np.ndarray) -> np.ndarray:
@@ -115,9 +111,8 @@ def wilson_interval(k: int, n: int, z: float = Z_95) -> tuple[float, float]:
         raise ValueError(f"wilson_interval: need 0 <= k <= n, got k={k}, n={n}")
     if n == 0:
         return 0.0, 1.0
-    p = k / n
-    denominator = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / denominator
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denominator
-    # exact bounds at the ends (centre - half is 0 there only up to rounding)
-    return (0.0 if k == 0 else max(0.0, centre - half)), (1.0 if k == n else min(1.0, centre + half))
+    confidence = math.erf(z / math.sqrt(2))  # z = 1.959964 -> 0.95
+    interval = scipy_stats.binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
+    # exact bounds at the ends (the formula gives 0 and 1 there only up to rounding)
+    low = 0.0 if k == 0 else max(0.0, float(interval.low))
+    return low, (1.0 if k == n else min(1.0, float(interval.high)))

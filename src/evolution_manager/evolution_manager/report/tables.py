@@ -233,7 +233,9 @@ def runs_table(runs: list[RunData], reference: dict[str, Any] | None) -> Table:
                 "" if bearing else (solved if solved else "no"),
             ]
         )
-    return Table("runs", "Every run", header, rows)
+    return Table(
+        "runs", "One row per run: its length, status, best fitness, best test and winners", header, rows
+    )
 
 
 def solved_table(groups: dict[str, list[RunData]], experiment: str) -> Table:
@@ -279,3 +281,60 @@ def solved_table(groups: dict[str, list[RunData]], experiment: str) -> Table:
         note += " Last row: Fisher's exact test (p-value in the count column)."
     title = f"{experiment[:1].upper()}{experiment[1:]}: solved runs per method"
     return Table(f"solved_{experiment}", title, header, rows, note)
+
+
+def gru_usage(path: Path) -> tuple[int, int, int]:
+    """(GRU nodes, GRU nodes with an enabled link in and out, other hidden nodes) of a genome file."""
+    from neatgru_controller.formats import load_genome
+    from neatgru_controller.genome import NodeKind
+
+    genome = load_genome(path)
+    enabled = [c for c in genome.connections if c.enabled]
+    into = {c.out_id for c in enabled}
+    out_of = {c.in_id for c in enabled}
+    grus = [n.id for n in genome.gru_nodes]
+    connected = sum(1 for n in grus if n in into and n in out_of)
+    hidden = sum(1 for n in genome.nodes if n.kind is NodeKind.HIDDEN)
+    return len(grus), connected, hidden
+
+
+def gru_table(best: dict[tuple[str, str], list[tuple[str, Path]]]) -> Table:
+    """Per (experiment, method): how many best genomes hold GRU nodes, and how many GRU nodes each.
+
+    `best`: {(experiment, method or "paper genomes"): [(name, genome file)]}, one genome per run (the one
+    the report calls the run's best) or per paper genome.
+    """
+    header = [
+        "experiment",
+        "method",
+        "best genomes",
+        "with a GRU node",
+        "with a connected GRU node",
+        "GRU nodes per genome",
+        "connected GRU nodes per genome",
+        "other hidden nodes per genome",
+        "genomes",
+    ]
+    rows: list[list[Any]] = []
+    for (experiment, method), genomes in best.items():
+        usage = [gru_usage(path) for _, path in genomes]
+        rows.append(
+            [
+                experiment,
+                method,
+                len(genomes),
+                sum(u[0] > 0 for u in usage),
+                sum(u[1] > 0 for u in usage),
+                " ".join(str(u[0]) for u in usage),
+                " ".join(str(u[1]) for u in usage),
+                " ".join(str(u[2]) for u in usage),
+                " ".join(name for name, _ in genomes),
+            ]
+        )
+    note = (
+        "One genome per run: the one this report calls the run's best (its best tested genome, else its "
+        "best by training fitness; the files of genomes/). Connected: the GRU node has an enabled link in "
+        "and one out. A method whose best genomes hold no connected GRU node behaves as a plain NEAT network "
+        "there: a difference between the methods then comes from their NEAT presets, not from memory."
+    )
+    return Table("gru_nodes", "GRU nodes in the best genomes, per method", header, rows, note)

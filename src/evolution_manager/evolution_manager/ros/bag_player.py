@@ -11,6 +11,7 @@ import importlib
 import math
 import signal
 import time
+from collections.abc import Callable
 from typing import Any
 
 import rclpy
@@ -77,11 +78,18 @@ class _Stop:
             time.sleep(min(left, SLEEP_SLICE_S))
 
 
-def play_bag(bag: EpisodeBag, rate: float = 1.0, wait_for_listeners_s: float = 10.0) -> int:
+def play_bag(
+    bag: EpisodeBag,
+    rate: float = 1.0,
+    wait_for_listeners_s: float = 10.0,
+    progress: Callable[[int, int, float], None] | None = None,
+) -> int:
     """Publish every message of the bag, `rate` times the recorded pace; returns how many were sent.
 
     Publishing starts once a subscriber listens to one of the bag's topics, or after
     `wait_for_listeners_s` seconds with nobody listening (then nothing is heard, as with `ros2 bag play`).
+    `progress(sent, total, sim_s)` is called when publishing starts and after each message (the caller
+    decides how often to show it), `sim_s` being the bag time reached since its first message.
     """
     if not (math.isfinite(rate) and rate > 0):
         raise ValueError(f"--rate: must be a finite number > 0, got {rate!r}")
@@ -108,10 +116,12 @@ def play_bag(bag: EpisodeBag, rate: float = 1.0, wait_for_listeners_s: float = 1
                 rclpy.spin_once(node, timeout_sec=0.05)
         if not bag.messages:
             return 0
-        sent, cut_s = 0, 0.0
+        sent, cut_s, total = 0, 0.0, len(bag.messages)
         with _Stop() as stop:
             first = previous = bag.messages[0].log_time_ns
             started = time.monotonic()
+            if progress is not None:
+                progress(0, total, 0.0)
             for item in bag.messages:
                 gap_s = (item.log_time_ns - previous) / 1e9 / rate
                 cut_s += max(0.0, gap_s - MAX_PAUSE_S)  # a long gap is cut, never slept through
@@ -124,6 +134,8 @@ def play_bag(bag: EpisodeBag, rate: float = 1.0, wait_for_listeners_s: float = 1
                 message = deserialize_message(_cdr(item), classes[item.topic])
                 publishers[item.topic].publish(message)
                 sent += 1
+                if progress is not None:
+                    progress(sent, total, (item.log_time_ns - first) / 1e9)
         return sent
     finally:
         node.destroy_node()

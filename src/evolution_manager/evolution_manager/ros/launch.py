@@ -121,9 +121,37 @@ def controller_config(spec: ControllerSpec) -> str:
     return IBUG_CONTROLLER if spec.kind == IBUG else GENOME_CONTROLLER
 
 
+def controller_text(spec: ControllerSpec) -> str:
+    """The `--controller` spelling of a spec (the report's and the bag's `controller` field)."""
+    if spec.kind == IBUG:
+        return IBUG if spec.algorithm == "ibug2" else spec.algorithm
+    return f"genome:{spec.genome}@{spec.experiment}"
+
+
+def check_params_file(path: Path) -> Path:
+    """A user's ROS 2 parameter YAML for the nodes (`neatnav launch --params-file`): a mapping of node
+    names (`simulator`, `genome_controller`, `ibug_controller`, or `/**` for all) to `ros__parameters`
+    mappings; ValueError / FileNotFoundError in one line naming the file otherwise."""
+    import yaml  # type: ignore[import-untyped]  # PyYAML (pinned) ships no type information
+
+    if not path.is_file():
+        raise FileNotFoundError(f"--params-file: {path}: no such file")
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ValueError(f"--params-file: {path}: not YAML ({first})") from None
+    if not isinstance(data, dict) or not data:
+        raise ValueError(f"--params-file: {path}: expected node names mapping to 'ros__parameters'")
+    for node, body in data.items():
+        if not (isinstance(body, dict) and isinstance(body.get("ros__parameters"), dict)):
+            raise ValueError(f"--params-file: {path}: {node!r} has no 'ros__parameters' mapping")
+    return path
+
+
 def launch_episode(
     env: Path,
-    controller: str,
+    controller: str | ControllerSpec,
     *,
     record: Path | None = None,
     lockstep: bool = True,
@@ -136,15 +164,21 @@ def launch_episode(
     log_dir: Path | None = None,
     announce: Callable[[dict[str, Any]], None] | None = None,
     progress: Callable[[dict[str, Any]], None] | None = None,
+    user_params: Path | None = None,
 ) -> dict[str, Any]:
     """Run one episode over ROS; the report (outcome, wall time in s, exit codes) as a JSON-able dict.
 
     `announce({"domain_id", "topics", "services", "log_dir"})` is called once the nodes are starting (so a
     user can attach `ros2 topic echo` or a bridge); `progress(status)` with each status seen.
+    `user_params`: a ROS 2 parameter YAML given to both nodes after footbot_sim's own files (so it overrides
+    them); the episode's own parameters (environment, sensors, pace, robot name, time limit) are set on
+    the command line after it and stay as this call asks.
     """
     if not env.is_file():
         raise FileNotFoundError(f"--env: environment file {env} does not exist")
-    spec = parse_controller(controller)
+    spec = controller if isinstance(controller, ControllerSpec) else parse_controller(controller)
+    controller = controller if isinstance(controller, str) else controller_text(spec)
+    user_files = ["--params-file", str(check_params_file(user_params))] if user_params is not None else []
     domain_id = domain_id if domain_id is not None else default_domain_id()
     os.environ.update(ros_environment(domain_id))  # this process joins the same domain
     # Node output always goes to files, so that a node that fails can be explained in one line.
@@ -165,10 +199,16 @@ def launch_episode(
         ),
         domain_id,
         logs / "simulator.log",
-        params_file(SIMULATOR),
+        [*params_file(SIMULATOR), *user_files],
     )
     module, params = controller_node(spec, robot, sensor_source)
-    ctl = start_node(module, params, domain_id, logs / "controller.log", params_file(controller_config(spec)))
+    ctl = start_node(
+        module,
+        params,
+        domain_id,
+        logs / "controller.log",
+        [*params_file(controller_config(spec)), *user_files],
+    )
 
     def check() -> None:
         for name, process in (("simulator", sim), ("controller", ctl)):

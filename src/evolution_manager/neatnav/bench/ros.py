@@ -27,7 +27,8 @@ import numpy as np
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from evolution_manager.experiment.tasks import shared_dir
 
-    from neatnav.argtypes import non_negative_int, positive_float, positive_int
+    from neatnav.argtypes import positive_float, positive_int
+    from neatnav.parsers import add_domain_id
 
     shared = shared_dir()
     parser.add_argument(
@@ -57,13 +58,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="episode limit of the evaluation in seconds",
     )
     parser.add_argument("--skip-workers", action="store_true", help="skip the 1 vs 2 worker-node evaluations")
-    parser.add_argument(
-        "--domain-id",
-        type=non_negative_int,
-        default=None,
-        metavar="N",
-        help="ROS_DOMAIN_ID (default: from the process id)",
-    )
+    add_domain_id(parser, "the benchmark's nodes")
 
 
 def _in_process_steps_per_s(env_path: Path, genome_path: Path, repeats: int) -> tuple[float, int]:

@@ -6,11 +6,17 @@ import argparse
 from pathlib import Path
 
 from neatnav.argtypes import non_negative_int, positive_int
-from neatnav.parsers import add_time_limit_s
+from neatnav.parsers import add_renamed, add_time_limit_s
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, default=Path("demo_out"), metavar="DIR", help="output directory")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("demo_out"),
+        metavar="DIR",
+        help="output directory; an earlier demo output there is replaced, any other non-empty one refused",
+    )
     parser.add_argument("--seed", type=non_negative_int, default=1, metavar="N", help="run seed")
     parser.add_argument("--generations", type=positive_int, default=50, metavar="N", help="generations")
     parser.add_argument(
@@ -26,7 +32,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="test environments (default: kim209 from ../shared, else generated mazes)",
     )
-    parser.add_argument("--n-test", type=positive_int, default=48, metavar="N", help="test environments used")
+    add_renamed(
+        parser,
+        "--test-limit",
+        "--n-test",
+        dest="n_test",
+        type=positive_int,
+        default=48,
+        metavar="N",
+        help="use only the first N test environments",
+    )
     parser.add_argument(
         "--backend", choices=("inprocess", "processes"), default="processes", help="evaluation backend"
     )

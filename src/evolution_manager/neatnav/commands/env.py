@@ -15,6 +15,8 @@ import json
 import sys
 from pathlib import Path
 
+from neatnav.parsers import add_out, check_out
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub = parser.add_subparsers(dest="env_command", metavar="ACTION", required=True)
@@ -25,13 +27,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--size", type=float, default=14.0, help="side in metres, a multiple of 2, at most 60 (14)"
     )
     generate.add_argument("--count", type=int, default=1, help="number of environments, seeds S..S+K-1")
-    generate.add_argument(
-        "--out", type=Path, required=True, help="output .json (or original-format .png); a directory if K > 1"
+    add_out(
+        generate,
+        help_text="output .json (or original-format .png); a directory if K > 1",
+        directory=False,
+        metavar="PATH",
     )
 
     render = sub.add_parser("render", help="draw an environment (and trajectories) to a PNG")
     render.add_argument("file", type=Path, help="environment: our .json or an original .png")
-    render.add_argument("--out", type=Path, required=True, help="output PNG")
+    add_out(render, help_text="output PNG", directory=False, metavar="PNG")
     render.add_argument("--trajectory", type=Path, action="append", default=[], help="tick,x_m,y_m CSV")
     render.add_argument("--astar", action="store_true", help="also draw the original A* path")
     render.add_argument("--radius", type=float, default=1.0, help="success radius to draw (m)")
@@ -50,6 +55,7 @@ def _generate(args: argparse.Namespace) -> int:
         raise ValueError(f"--count must be >= 1, got {args.count}")
     if args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
+    check_out(args.out, args.overwrite, directory=args.count > 1)
     if args.count == 1:
         targets = [(args.seed, args.out)]
     else:
@@ -74,6 +80,7 @@ def _render(args: argparse.Namespace) -> int:
     from footbot_sim.render import save_environment_png
     from footbot_sim.trajectory import read_trajectory_csv
 
+    check_out(args.out, args.overwrite, directory=False)
     env = load_environment(args.file)
     trajectories = [read_trajectory_csv(p) for p in args.trajectory]
     path = None

@@ -22,31 +22,24 @@ from pathlib import Path
 from typing import Any
 
 from neatnav.argtypes import controller_names, existing_file, experiment_names, positive_float
-from neatnav.parsers import add_time_limit_s
+from neatnav.parsers import add_envs_limit, add_genome, add_out, add_time_limit_s, check_out
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--genome",
-        nargs="+",
+    add_genome(
+        parser,
+        many=True,
         required=True,
-        type=existing_file,
-        metavar="FILE",
-        help="genome files (original text or neatnav JSON); all run in one batch",
+        help_text="genome files (original text or neatnav JSON); all run in one batch",
     )
-    parser.add_argument(
-        "--out",
-        required=True,
-        type=Path,
-        metavar="DIR",
-        help="output directory: DIR/<genome>/ per genome and DIR/genomes.csv",
-    )
+    add_out(parser, help_text="output directory: DIR/<genome>/ per genome and DIR/genomes.csv")
     parser.add_argument(
         "--envs",
         nargs="+",
         metavar="DIR_OR_FILE",
         help="environments (PNG/JSON files or directories); bearing experiment only",
     )
+    add_envs_limit(parser)
     parser.add_argument(
         "--experiment",
         choices=experiment_names(),
@@ -116,7 +109,8 @@ def _load_envs(args: argparse.Namespace, experiment: str) -> list[Any]:
         raise ValueError(f"--envs: the {experiment} experiment needs environment files or directories")
     from footbot_sim.envset import load_environment_set  # the same expansion and order as `neatnav ibug`
 
-    return load_environment_set(args.envs)
+    envs = load_environment_set(args.envs)
+    return envs[: args.envs_limit] if args.envs_limit else envs
 
 
 def run(args: argparse.Namespace) -> int:
@@ -125,6 +119,7 @@ def run(args: argparse.Namespace) -> int:
     from neatgru_controller.formats import load_genome
     from neatgru_controller.task_io import infer_task_io
 
+    check_out(args.out, args.overwrite)  # before anything runs
     genomes = [load_genome(path) for path in args.genome]
     n_inputs = {len(g.input_ids) for g in genomes}
     if len(n_inputs) > 1:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import io
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,7 @@ from neatnav.argtypes import (
     positive_int,
     time_limit_s,
 )
+from neatnav.errors import CliError
 from neatnav.ray_options import add_ray_address, join_ray
 
 
@@ -29,9 +31,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     new_run.add_argument("--method", choices=METHODS, help="NEAT or NEAT-GRU")
     new_run.add_argument(
-        "--seed", type=non_negative_int, metavar="N", help="run seed (everything is deterministic given it)"
+        "--seed",
+        type=non_negative_int,
+        metavar="N",
+        help=f"run seed; everything is deterministic given it (default: {DEFAULT_SEED}, printed)",
     )
-    new_run.add_argument("--out", type=Path, metavar="DIR", help="new run directory (must not hold files)")
+    new_run.add_argument(
+        "--out", type=Path, metavar="DIR", help="new run directory (refused when it holds files)"
+    )
+    new_run.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace the run that --out holds (its files are removed first; a directory holding other "
+        "files is still refused)",
+    )
     parser.add_argument(
         "--resume",
         type=Path,
@@ -135,10 +148,14 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
+DEFAULT_SEED = 1
+
+
 def run(args: argparse.Namespace) -> int:
     from evolution_manager.run.config import RunConfig
     from evolution_manager.run.loop import resume_run, start_run
 
+    started = time.perf_counter()
     progress = io.StringIO() if args.quiet else sys.stderr
     join_ray(args.backend, args.ray_address, args.workers)  # before anything is written
     if args.resume is not None:
@@ -160,10 +177,14 @@ def run(args: argparse.Namespace) -> int:
             generations=args.generations,
         )
         print(out)
+        print(closing_line(Path(out), time.perf_counter() - started), file=sys.stderr)
         return 0
-    missing = [name for name in ("experiment", "method", "seed", "out") if getattr(args, name) is None]
+    missing = [name for name in ("experiment", "method", "out") if getattr(args, name) is None]
     if missing:
         raise ValueError(f"missing option(s): {', '.join('--' + m for m in missing)} (or use --resume DIR)")
+    if args.seed is None:
+        args.seed = DEFAULT_SEED
+        print(f"neatnav evolve: seed {args.seed} (the default; --seed N for another run)", file=sys.stderr)
     config = RunConfig(
         experiment=args.experiment,
         method=args.method,
@@ -173,8 +194,57 @@ def run(args: argparse.Namespace) -> int:
         **run_settings(args),
     )
     print_overrides(config, "evolve")
-    print(start_run(config, args.out, progress=progress))
+    if args.overwrite:
+        remove_old_run(args.out)
+    out = start_run(config, args.out, progress=progress)
+    print(out)
+    print(closing_line(Path(out), time.perf_counter() - started), file=sys.stderr)
     return 0
+
+
+def remove_old_run(out: Path) -> None:
+    """--overwrite: empty `out` when it holds a run (config.toml) that no process is writing; a directory
+    holding anything else is left alone (start_run then refuses it with one line)."""
+    import shutil
+
+    from evolution_manager.run.rundir import LOCK_NAME, lock_run_dir
+
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    if not (out / "config.toml").is_file():
+        raise CliError(f"--overwrite: {out} holds files but no run (config.toml); remove them yourself")
+    if (out / LOCK_NAME).exists():
+        lock_run_dir(out).release()  # RunDirBusyError while a live process writes the run
+    for child in out.iterdir():
+        if child.is_dir() and not child.is_symlink():
+            shutil.rmtree(child)
+        else:
+            child.unlink()
+
+
+def closing_line(run_dir: Path, wall_s: float) -> str:
+    """The last line of a run: best fitness, the best genome's file, the last test (if any), wall time."""
+    from evolution_manager.run.csvlog import read_rows
+
+    rows = read_rows(run_dir / "generations.csv") if (run_dir / "generations.csv").is_file() else []
+    best = max((float(row["best"]) for row in rows), default=float("nan"))
+    parts = [
+        f"neatnav evolve: done: {len(rows)} generations",
+        f"best fitness {best:.6g}",
+        f"best genome {run_dir / 'genomes' / 'best.json'}",
+    ]
+    tests = read_rows(run_dir / "test_evals.csv") if (run_dir / "test_evals.csv").is_file() else []
+    if tests:
+        last = max(int(row["generation"]) for row in tests)
+        top = max((r for r in tests if int(r["generation"]) == last), key=lambda r: float(r["success_rate"]))
+        parts.append(
+            f"test at generation {last}: {100 * float(top['success_rate']):.1f} % of {top['n_envs']} "
+            f"environments, traj/A* mean {float(top['traj_astar_mean']):.4f}"
+        )
+    else:
+        parts.append("no test evaluation")
+    parts.append(f"wall time {wall_s:.1f} s")
+    return "; ".join(parts)
 
 
 # What --resume honours: the run's own config.toml decides the rest.

@@ -14,6 +14,8 @@ import json
 from pathlib import Path
 from typing import Any
 
+from neatnav.parsers import add_out, check_out
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     actions = parser.add_subparsers(dest="action", metavar="ACTION", required=True)
@@ -22,11 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     show.add_argument("--json", action="store_true", help="print the summary as JSON")
     render = actions.add_parser("render", help="draw the network as a PNG")
     render.add_argument("genome", type=Path, help="genome file (original text or neatnav JSON)")
-    render.add_argument("--out", type=Path, required=True, help="PNG file to write")
+    add_out(render, help_text="PNG file to write", directory=False, metavar="PNG")
     render.add_argument("--hide-disabled", action="store_true", help="leave disabled genes out")
     convert = actions.add_parser("convert", help="rewrite in the other format (by the --out suffix)")
     convert.add_argument("genome", type=Path, help="genome file (original text or neatnav JSON)")
-    convert.add_argument("--out", type=Path, required=True, help="G.json for JSON, any other name for text")
+    add_out(convert, help_text="G.json for JSON, any other name for text", directory=False, metavar="FILE")
 
 
 def _print_summary(info: dict[str, Any]) -> None:
@@ -51,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
     from neatgru_controller.formats import load_genome, save_genome
     from neatgru_controller.genome_summary import summary
 
+    if args.action != "show":
+        check_out(args.out, args.overwrite, directory=False)
     genome = load_genome(args.genome)
     if args.action == "show":
         info = summary(genome, args.genome)

@@ -12,12 +12,12 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 from footbot_sim.constants import TICKS_PER_S
 
 from neatnav.argtypes import existing_file, non_negative_int, positive_float, positive_int, time_limit_s
+from neatnav.parsers import add_envs_limit, add_out, check_out
 
 
 def walls_choice(text: str) -> str | int:
@@ -45,7 +45,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     source.add_argument(
         "--generate", type=positive_int, metavar="N", help="run on N environments from our generator"
     )
-    parser.add_argument("--out", required=True, type=Path, metavar="DIR", help="output directory")
+    add_envs_limit(parser)
+    add_out(parser, help_text="output directory")
     parser.add_argument(
         "--seed",
         type=non_negative_int,
@@ -81,10 +82,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def environments(args: argparse.Namespace) -> tuple[list[Any], list[float] | None]:
-    """The environments (--envs | --generate, --seed) and their A* lengths (--astar-file, else None)."""
+    """The environments (--envs | --generate, --seed; the first --envs-limit of them) and their A* lengths
+    (--astar-file, else None), once --out is known to be writable (`check_out`: refused when it holds
+    files, unless --overwrite); `neatnav bugs` reads its options through here too."""
     from footbot_sim.envset import load_environment_set, read_astar_file
 
+    check_out(args.out, args.overwrite)
     envs = load_environment_set(args.envs, args.generate, args.seed)
+    if args.envs_limit:
+        envs = envs[: args.envs_limit]
     return envs, read_astar_file(args.astar_file, len(envs)) if args.astar_file else None
 
 

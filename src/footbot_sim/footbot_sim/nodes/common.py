@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import sys
 import threading
 import time
@@ -133,28 +135,57 @@ def ensure_local_discovery() -> None:
 
 
 def run_node(make_node: Callable[[], Node], argv: Sequence[str] | None = None) -> int:
-    """init, build, spin until SIGINT/shutdown, clean up; configuration errors exit 2 with one line."""
+    """init, build, spin until SIGINT/SIGTERM/shutdown, clean up; configuration errors exit 2 with one line.
+
+    A node stops cleanly (no traceback, exit status 0) on one SIGINT, on two in a row (a terminal's Ctrl-C
+    plus the one `ros2 launch` sends to its processes) and on SIGTERM: the first stop signal ends the spin,
+    and from then on SIGINT and SIGTERM are ignored while the node cleans up and the interpreter exits (the
+    clean-up is bounded by CLEANUP_LIMIT_S, see `_exit_if_cleanup_hangs`)."""
     ensure_local_discovery()
     rclpy.init(args=list(sys.argv if argv is None else argv))
     node: Node | None = None
+    code = 0
     try:
-        node = make_node()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            close = getattr(node, "close", None)
-            if callable(close):
-                close()  # the node's own work (a manager's run, a worker's batch) is not hurried
-        _exit_if_cleanup_hangs(CLEANUP_LIMIT_S)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        try:
+            node = make_node()
+            rclpy.spin(node)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except (ValueError, FileNotFoundError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            code = 2
+        finally:
+            ignore_stop_signals()
+            _clean_up(node)
+    except KeyboardInterrupt:  # a second SIGINT in the instant before the signals were ignored
+        ignore_stop_signals()
+        _clean_up(node)
+    return code
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def ignore_stop_signals() -> None:
+    """Ignore SIGINT and SIGTERM from now on (main thread). Left to Python's handlers, a second SIGINT would
+    raise KeyboardInterrupt inside the clean-up, and either signal would kill the process during the
+    interpreter's exit, which resets the handlers it had set to the default action: status -2 or -15."""
+    for signum in STOP_SIGNALS:
+        with contextlib.suppress(ValueError):  # not the main thread: its signals are not ours to set
+            signal.signal(signum, signal.SIG_IGN)
+
+
+def _clean_up(node: Node | None) -> None:
+    """Close the node's own work, destroy it and shut rclpy down (the ROS part bounded by the watchdog)."""
+    if node is not None:
+        close = getattr(node, "close", None)
+        if callable(close):
+            close()  # the node's own work (a manager's run, a worker's batch) is not hurried
+    _exit_if_cleanup_hangs(CLEANUP_LIMIT_S)
+    if node is not None:
+        node.destroy_node()
+    rclpy.try_shutdown()
+    ignore_stop_signals()  # in case rclpy's shutdown gave the signals back to the handlers it found
 
 
 # Seen once in the tests: a node stopped by SIGINT spun for good inside destroy_node (in the DDS
