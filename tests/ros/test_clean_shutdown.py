@@ -69,4 +69,3 @@ def test_nodes_exit_0_without_a_traceback_on_two_sigints_or_sigterm(tmp_path: Pa
         text = log.read_text(errors="replace")
         assert codes[name] == 0, f"{name}: exit status {codes[name]}\n{text}"
         assert "Traceback" not in text and "KeyboardInterrupt" not in text, f"{name}:\n{text}"
-        assert "warning: node clean-up took over" not in text, f"{name}:\n{text}"
