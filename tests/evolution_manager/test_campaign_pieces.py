@@ -108,3 +108,22 @@ def test_status_cli_and_bad_directories(tmp_path: Path, capsys: pytest.CaptureFi
     with pytest.raises(ValueError, match="symbolic link"):
         publish_run(run_dir, tmp_path / "dest")
     assert not (tmp_path / "dest").exists()
+
+
+def test_report_says_each_long_step_as_it_starts(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`neatnav report` prints one progress line per step on stderr, on a terminal as in a log."""
+    runs = tmp_path / "runs"
+    run_campaign(_spec(runs=1, generations=1), runs, jobs=1, progress=io.StringIO())
+    capsys.readouterr()
+    out = tmp_path / "rep"
+    report = ["report", str(runs), "--out", str(out), "--test-envs", "none", "--render-envs", "1"]
+    assert main(report) == 0
+    captured = capsys.readouterr()
+    steps = [line for line in captured.err.splitlines() if line.startswith("[report ")]
+    assert [line.split("] ", 1)[1] for line in steps] == [
+        "no-bearing: figures of 2 runs",
+        "no-bearing: trajectory grids of the best genomes",
+        "tables, the best genomes and the pages",
+    ]
+    assert all(line.split(" ")[1].isdigit() for line in steps)  # seconds since the report started
+    assert "index.html" in captured.out

@@ -243,6 +243,11 @@ def test_report_never_removes_a_directory_holding_runs(
     assert _tree(root) == before
 
 
+def _error_lines(stderr: str) -> str:
+    """stderr without the report's progress lines (`[report N s] step`)."""
+    return "\n".join(line for line in stderr.splitlines() if not line.startswith("[report "))
+
+
 def test_a_failed_report_keeps_the_previous_one(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -260,7 +265,7 @@ def test_a_failed_report_keeps_the_previous_one(
 
     monkeypatch.setattr(build, "write_markdown", full_disk)
     assert main(["report", str(root), "--out", str(out), "--render-envs", "0"]) == 2
-    err = capsys.readouterr().err
+    err = _error_lines(capsys.readouterr().err)
     assert "No space left on device" in err and str(out) in err and len(err.strip().splitlines()) == 1
     assert _tree(out) == before
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
@@ -284,7 +289,7 @@ def test_a_full_disk_during_a_report_write_names_the_file(
 
     monkeypatch.setattr(Path, "write_text", fills_up)
     assert main(["report", str(root), "--out", str(out), "--render-envs", "0"]) == 2
-    err = capsys.readouterr().err.strip()
+    err = _error_lines(capsys.readouterr().err).strip()
     assert len(err.splitlines()) == 1 and "No space left on device" in err
     assert str(out / "summary.md") in err
     assert not out.exists()

@@ -31,6 +31,7 @@ import json
 import os
 import shutil
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -87,8 +88,9 @@ TITLE = "neatnav replication report"
 class _Writer:
     """Collects the page blocks and the files written."""
 
-    def __init__(self, out: Path) -> None:
+    def __init__(self, out: Path, progress: Callable[[str], None] | None = None) -> None:
         self.out = out
+        self.progress = progress  # told each step before it starts (the CLI prints a line per step)
         self.blocks: list[Block] = []
         self.files: list[Path] = []
         self.headlines: list[str] = []  # the key numbers, shown in "Summary" at the top
@@ -109,6 +111,11 @@ class _Writer:
     def table(self, table: Table) -> None:
         self.files.append(table.write(self.out))
         self.blocks.append(TableBlock(table))
+
+    def step(self, what: str) -> None:
+        """Say that the step `what` starts (no-op without a progress callback)."""
+        if self.progress is not None:
+            self.progress(what)
 
     def say(self, text: str) -> None:
         self.blocks.append(Para(text))
@@ -191,8 +198,12 @@ def build_report(
     command: str | None = None,
     intro: list[str] | None = None,
     bugs_dir: Path | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> list[Path]:
     """Write the report of every run under `root` into `out`; returns the files written.
+
+    `progress(step)` is called as each long step starts (figures, controllers on the test mazes, renders,
+    pages): `neatnav report` prints one line per step.
 
     `bugs_dir` (a `neatnav bugs --out` directory on the same test mazes) adds the bug-algorithm zoo beside
     the compared controllers (`_bug_zoo`).
@@ -210,7 +221,7 @@ def build_report(
     tmp.mkdir()
     try:
         files = _write_report(
-            root, tmp, runs, paper_files, ibug_dir, test_envs, render_envs, command, intro, bugs_dir
+            root, tmp, runs, paper_files, ibug_dir, test_envs, render_envs, command, intro, bugs_dir, progress
         )
         _write_marker(tmp)
         _check_output(out)  # again: nothing may have appeared there meanwhile
@@ -238,9 +249,10 @@ def _write_report(
     command: str | None,
     intro: list[str] | None,
     bugs_dir: Path | None = None,
+    progress: Callable[[str], None] | None = None,
 ) -> list[Path]:
     started = time.perf_counter()
-    w = _Writer(out)
+    w = _Writer(out, progress)
     w.blocks.append(Banner(size_banner(runs)))
     for line in intro or []:
         w.say(line)
@@ -258,6 +270,7 @@ def _write_report(
     for experiment in sorted({r.config.experiment for r in runs}):
         subset = [r for r in runs if r.config.experiment == experiment]
         w.blocks.append(H2(f"{experiment} experiment: {len(subset)} runs"))
+        w.step(f"{experiment}: figures of {len(subset)} runs")
         note = _incomplete_note(subset)
         w.figure(
             fig.fitness_figure(subset, experiment, out, note),
@@ -296,6 +309,7 @@ def _write_report(
     if best:
         w.blocks.append(H2("GRU nodes in the best genomes"))
         w.table(gru_table({key: [(name, path) for name, path, _ in group] for key, group in best.items()}))
+    w.step("tables, the best genomes and the pages")
     w.blocks.append(H2("Every run"))
     w.table(runs_table(runs, reference))
     w.files += _copy_best_genomes(runs, out)
@@ -403,6 +417,9 @@ def _tested(
     test = test_set_of(runs, test_envs)
     controllers: list[Controller] = []
     if test is not None:
+        w.step(
+            f"{experiment}: I-Bug 2, the best genomes and the paper's on {len(test.trials.names)} test mazes"
+        )
         controllers = compare_on_test_set(
             runs, test, out / "controllers", ibug_dir=ibug_dir, paper_genomes=paper_files
         )
@@ -491,6 +508,8 @@ def _tested(
                 "Per maze, each genome against I-Bug 2: who reaches the goal, and who has the shorter path "
                 "when both do.",
             )
+        if render_envs > 0 and controllers:
+            w.step(f"{experiment}: trajectory grids of {len(controllers)} controllers")
         for path in render_controllers(controllers, test, out / "renders", render_envs):
             w.figure([path], f"Trajectories: {path.parent.name.replace('_', ' ')}.")
     _networks(w, runs, out, experiment)
@@ -547,6 +566,7 @@ def _untested(w: _Writer, runs: list[RunData], out: Path, experiment: str, *, re
         + "."
     )
     if render_envs > 0:
+        w.step(f"{experiment}: trajectory grids of the best genomes")
         for method, genome, grid in render_no_bearing(runs, out / "renders", experiment):
             w.figure(
                 [grid], f"Trajectories of the {method} best genome ({genome.name}) on the {n_trials} trials."

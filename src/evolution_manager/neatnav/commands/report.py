@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import argparse
 import shlex
+import sys
+import time
 from pathlib import Path
 
 from neatnav.argtypes import non_negative_int
@@ -74,9 +76,15 @@ def run(args: argparse.Namespace) -> int:
             if value is not None
         ]
     )
+    started = time.perf_counter()
+
+    def progress(step: str) -> None:  # one line per step, on a terminal as in a log
+        print(f"[report {time.perf_counter() - started:.0f} s] {step}", file=sys.stderr, flush=True)
+
     written = build_report(
         args.root,
         out,
+        progress=progress,
         ibug_dir=args.ibug,
         test_envs=args.test_envs,
         render_envs=args.render_envs,
