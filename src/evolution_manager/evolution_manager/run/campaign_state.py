@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from evolution_manager.run.rundir import RunDirBusyError, lock_run_dir
+from evolution_manager.run.rundir import RunDirBusyError, lock_run_dir, refuse_links
 
 # What a published run holds: everything a report reads, nothing to resume from.
 PUBLISHED_FILES = ("config.toml", "generations.csv", "test_evals.csv", "runlog.mcap", "DONE")
@@ -108,27 +108,23 @@ def status_text(out_dir: Path, states: Sequence[RunState], jobs: int) -> str:
 
 def publish_run(run_dir: Path, dest: Path) -> bool:
     """Copy a finished run's small outputs to DEST (replacing an older copy); False when the run is not
-    finished. Symbolic links are refused (never followed), as a resume does."""
+    finished. A run holding a symbolic link (or FIFO, device) anywhere is refused with
+    `run.rundir.refuse_links`'s RunDirError, before anything is copied."""
     run_dir, dest = Path(run_dir), Path(dest)
     if not (run_dir / "DONE").is_file():
         return False
+    refuse_links(run_dir)  # as a resume does: nothing in the run is followed
     dest.parent.mkdir(parents=True, exist_ok=True)
     staging = dest.parent / f".{dest.name}.publish-{os.getpid()}"
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir()
     try:
         for name in PUBLISHED_FILES:
-            source = run_dir / name
-            if source.is_symlink():
-                raise ValueError(f"{source}: a symbolic link in a run directory; not published")
-            if source.is_file():
-                shutil.copy2(source, staging / name)
+            if (run_dir / name).is_file():
+                shutil.copy2(run_dir / name, staging / name)
         for name in PUBLISHED_DIRS:
-            source = run_dir / name
-            if source.is_symlink():
-                raise ValueError(f"{source}: a symbolic link in a run directory; not published")
-            if source.is_dir():
-                shutil.copytree(source, staging / name, symlinks=True)
+            if (run_dir / name).is_dir():
+                shutil.copytree(run_dir / name, staging / name)
         old = dest.parent / f".{dest.name}.old-{os.getpid()}"
         if dest.exists():
             dest.rename(old)
